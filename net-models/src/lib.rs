@@ -1,0 +1,47 @@
+//! # net-models: beacons and the channels they cross
+//!
+//! Cooperative controllers never read another vehicle's ground truth: they read the
+//! latest [`Beacon`] that reached them. This crate holds
+//!
+//! - [`Beacon`]: what a vehicle broadcasts (SPEC §6: sender, send time, position, speed,
+//!   actual acceleration, stored controller output `u`, controller letter, length,
+//!   platoon id and index, sequence number);
+//! - [`ChannelModel`]: a seeded, stateful model that decides, for one beacon on one
+//!   [`Link`], whether it is [`Delivery::Dropped`] or delivered after a delay;
+//! - [`IdealChannel`]: every beacon delivered after a fixed delay (default 0);
+//! - [`BeaconSlot`]: sample-and-hold storage on the receiver side that keeps the newest
+//!   beacon by send time (a late, reordered packet never replaces newer data), and
+//!   [`LinkCounters`] for sent / received / lost bookkeeping.
+//!
+//! ```
+//! use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, IdealChannel, Link};
+//! use sim_core::{RngStreams, SimTime, VehicleId};
+//!
+//! let mut channel = IdealChannel::default();
+//! let mut rng = RngStreams::new(7).stream("channel");
+//! let beacon = Beacon {
+//!     sender: VehicleId(0),
+//!     sent_at: SimTime::from_nanos(110_000_000),
+//!     speed: 27.8,
+//!     ..Beacon::default()
+//! };
+//! let link = Link { sender: VehicleId(0), receiver: VehicleId(1), distance_m: 20.0 };
+//! let mut slot = BeaconSlot::default();
+//! match channel.transmit(&link, &beacon, &mut rng) {
+//!     Delivery::Delivered { delay } => {
+//!         assert!(delay.is_zero());
+//!         assert!(slot.offer(beacon));
+//!     }
+//!     Delivery::Dropped => unreachable!("the ideal channel never drops"),
+//! }
+//! let held = slot.latest().expect("delivered");
+//! assert_eq!(slot.age_s(SimTime::from_nanos(150_000_000)), Some(0.04_f64));
+//! assert_eq!(held.speed, 27.8);
+//! ```
+#![forbid(unsafe_code)]
+
+mod beacon;
+mod channel;
+
+pub use beacon::{Beacon, BeaconSlot, LinkCounters};
+pub use channel::{ChannelModel, Delivery, IdealChannel, Link};

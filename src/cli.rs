@@ -1,0 +1,132 @@
+//! Flags shared by the single-platoon examples (`braking_4cars`, `sinusoidal_4cars`, …).
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use vehicles::topology::{parse_alphabet, AllConfigurations};
+use vehicles::Configuration;
+
+use crate::error::SetupError;
+use crate::scenario::{CommMode, PlatoonSetup, ScenarioKind};
+
+/// `--comm` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CommArg {
+    /// 10 Hz beacons with per-vehicle phases, PATH prediction on (Plexe's defaults).
+    Plexe,
+    /// A beacon every step, no prediction.
+    Perfect,
+}
+
+/// Flags of the single-platoon examples.
+#[derive(Debug, Clone, Args)]
+pub struct SinglePlatoonArgs {
+    /// Output folder (default `results/<example>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Master seed (beacon phases).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Communication preset.
+    #[arg(long, value_enum, default_value_t = CommArg::Plexe)]
+    pub comm: CommArg,
+    /// Explicit first-beacon offsets V0..V(N−1) in steps (1..=10), overriding the seed.
+    #[arg(long, value_delimiter = ',')]
+    pub beacon_offsets: Option<Vec<u32>>,
+    /// Letters the followers range over (e.g. `PL` for the 8 {P, L} configurations).
+    #[arg(long, default_value = "PLG")]
+    pub alphabet: String,
+    /// Just these configurations (comma-separated, e.g. `-PLP,-LLL`).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub configs: Option<Vec<String>>,
+    /// Number of vehicles N (with the alphabet: all 3^(N−1) configurations).
+    #[arg(long, default_value_t = 4)]
+    pub n: usize,
+    /// Disable the egoLeader election: everyone uses V0 as leader.
+    #[arg(long)]
+    pub no_election: bool,
+    /// Manoeuvre start t0 [s].
+    #[arg(long, default_value_t = 5.0)]
+    pub settle: f64,
+}
+
+impl SinglePlatoonArgs {
+    /// The set-up these flags describe for a scenario.
+    pub fn setup(&self, kind: ScenarioKind) -> PlatoonSetup {
+        let mut setup = PlatoonSetup::new(kind);
+        setup.seed = self.seed;
+        setup.comm.mode = match self.comm {
+            CommArg::Plexe => CommMode::Plexe,
+            CommArg::Perfect => CommMode::Perfect,
+        };
+        setup.comm.offsets = self.beacon_offsets.clone();
+        setup.election = !self.no_election;
+        setup.start_s = self.settle;
+        setup
+    }
+
+    /// The configurations to run: `--configs`, or every configuration of N over the
+    /// alphabet.
+    pub fn configurations(&self) -> Result<Vec<Configuration>, SetupError> {
+        match &self.configs {
+            Some(list) => list
+                .iter()
+                .map(|c| c.trim().parse().map_err(SetupError::from))
+                .collect(),
+            None => {
+                let alphabet = parse_alphabet(&self.alphabet)?;
+                Ok(AllConfigurations::new(self.n, &alphabet).collect())
+            }
+        }
+    }
+
+    /// The output folder for an example.
+    pub fn out_dir(&self, example: &str) -> PathBuf {
+        self.out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("results").join(example))
+    }
+}
+
+/// What a single-platoon example did.
+#[derive(Debug)]
+pub struct ExampleOutcome {
+    /// Study result.
+    pub result: crate::study::StudyResult,
+    /// Files written.
+    pub written: Vec<PathBuf>,
+}
+
+/// Errors of an example run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExampleError {
+    /// Bad set-up or configuration.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// The study failed.
+    #[error(transparent)]
+    Study(#[from] crate::study::StudyError),
+    /// Writing outputs failed.
+    #[error(transparent)]
+    Output(#[from] crate::report::OutputError),
+}
+
+/// Runs one single-platoon example end to end: the study of the flags' configurations,
+/// the printed table, and `configs.csv`, `vehicles.csv`, the SVG in the output folder.
+pub fn run_single_platoon_example(
+    kind: ScenarioKind,
+    example: &str,
+    args: &SinglePlatoonArgs,
+) -> Result<ExampleOutcome, ExampleError> {
+    let setup = args.setup(kind);
+    let configs = args.configurations()?;
+    let result = crate::study::run_study(&setup, &configs)?;
+    print!("{}", crate::report::format_table(&result));
+    let written =
+        crate::report::write_study_outputs(&args.out_dir(example), std::slice::from_ref(&result))?;
+    for p in &written {
+        println!("wrote {}", p.display());
+    }
+    Ok(ExampleOutcome { result, written })
+}

@@ -1,0 +1,53 @@
+//! # mixplat: mixed-platoon simulation
+//!
+//! Strings of connected vehicles where each car may run a different cooperative adaptive
+//! cruise control (ACC, PLOEG, PATH, GSBL), simulated with SUMO/Plexe's discretisation.
+//!
+//! A tour:
+//! - [`PlatoonSetup`] describes a single-platoon experiment (SPEC §5): the manoeuvre
+//!   (sinusoidal or braking), speeds, dt, controller parameters, communication.
+//! - [`PlatoonSimulation`] runs one configuration (`-PLP`…) on the discrete-event kernel
+//!   of `sim-core`, with beacons from `net-models` and the laws of `vehicles`.
+//! - [`metrics`] reduces runs to the study's Δa, Δa⁺, Δd and η against the
+//!   [`Baselines`](metrics::Baselines) of the same (scenario, N).
+//! - [`study`] runs a list of configurations with their baselines; [`report`] prints the
+//!   table and writes `configs.csv`, `vehicles.csv` and the SVG figure atomically.
+//!
+//! ```
+//! use mixplat::{metrics, PlatoonSetup, PlatoonSimulation, ScenarioKind};
+//! use mixplat::metrics::Baselines;
+//!
+//! let setup = PlatoonSetup::new(ScenarioKind::Braking);
+//! let run = |c: &str| -> Result<_, Box<dyn std::error::Error>> {
+//!     Ok(PlatoonSimulation::new(&setup, &c.parse()?)?.run().summary)
+//! };
+//! let refs = [run("-AAA")?, run("-PPP")?, run("-LLL")?];
+//! let baselines = Baselines::from_runs(&refs).expect("-AAA is among them");
+//! let m = metrics::config_metrics(&run("-PLP")?, &baselines)?;
+//! assert!(m.eta > 1.0, "a CACC platoon is shorter than the ACC string");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![forbid(unsafe_code)]
+
+pub mod cli;
+mod error;
+pub mod metrics;
+pub mod platoon;
+pub mod report;
+pub mod scenario;
+pub mod study;
+
+pub use error::SetupError;
+pub use net_models;
+pub use platoon::{Event, PlatoonSimulation, RunOutcome, Trace};
+pub use scenario::{
+    BrakingParams, CommMode, CommSettings, PlatoonSetup, Scenario, ScenarioKind, SinusoidLeader,
+    SinusoidalParams, KMH,
+};
+pub use sim_core;
+pub use vehicles;
+
+/// The README's Rust snippets, compiled and run as doc-tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -1,0 +1,370 @@
+//! The study's metrics (SPEC §5): comfort Δa, safety Δd, efficiency η.
+//!
+//! A run is first reduced to a [`RunSummary`] (per-vehicle peaks and minimum gap over the
+//! metric window, the largest total platoon length); metrics of a configuration compare
+//! its summary with the [`Baselines`] of the same (scenario, N): the all-ACC string for
+//! Δa and η, and for Δd the homogeneous platoon of each vehicle's own controller.
+
+use std::collections::BTreeMap;
+
+use sim_core::VehicleId;
+use vehicles::{Configuration, ControllerKind};
+
+use crate::scenario::ScenarioKind;
+
+/// Where and when a run collided (any bumper-to-bumper gap below 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collision {
+    /// Time of the first state with an overlap [s].
+    pub time_s: f64,
+    /// The vehicle behind.
+    pub rear: VehicleId,
+    /// The vehicle it ran into.
+    pub front: VehicleId,
+    /// Speed of the rear vehicle at that instant [m/s].
+    pub rear_speed: f64,
+    /// Speed of the front vehicle at that instant [m/s].
+    pub front_speed: f64,
+}
+
+/// Per-vehicle reduction of one run over the metric window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleSummary {
+    /// max_t |a(t)| of the realised acceleration [m/s²].
+    pub max_abs_acc: f64,
+    /// max_t a(t), the signed peak [m/s²].
+    pub max_acc: f64,
+    /// min_t g(t), gap to the predecessor [m] (`+∞` for V0).
+    pub min_gap: f64,
+}
+
+/// One run reduced to what the metrics need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    /// Scenario it ran.
+    pub scenario: ScenarioKind,
+    /// Configuration it ran.
+    pub config: Configuration,
+    /// One entry per vehicle, V0 first.
+    pub vehicles: Vec<VehicleSummary>,
+    /// L_max = max_t Σ_{i≥1} g_i(t) [m].
+    pub max_total_gap: f64,
+    /// The first collision, if any (the run stopped there).
+    pub collision: Option<Collision>,
+    /// Last simulated instant [s].
+    pub end_time_s: f64,
+    /// Control steps simulated.
+    pub steps: u64,
+}
+
+/// Metrics of one follower of a configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleMetrics {
+    /// Vehicle index i ≥ 1.
+    pub vehicle: usize,
+    /// Its controller.
+    pub controller: ControllerKind,
+    /// Δa(c,i) = max|a_i^A| − max|a_i^c| [m/s²] (positive = more comfortable than ACC).
+    pub delta_a: f64,
+    /// Δa⁺(c,i), the same with the signed peak max a [m/s²].
+    pub delta_a_peak: f64,
+    /// Δd(c,i) = min g_i^c − min g_i^⋆ [m] (⋆: homogeneous platoon of V_i's controller).
+    pub delta_d: f64,
+    /// max |a_i^c| [m/s²].
+    pub max_abs_acc: f64,
+    /// min g_i^c [m].
+    pub min_gap: f64,
+}
+
+/// Metrics of one configuration (one row of `configs.csv`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigMetrics {
+    /// Scenario.
+    pub scenario: ScenarioKind,
+    /// Configuration.
+    pub config: Configuration,
+    /// Δa(c) = min_i Δa(c,i) [m/s²].
+    pub delta_a: f64,
+    /// argmin vehicle of Δa.
+    pub delta_a_vehicle: usize,
+    /// Δa⁺(c) = min_i Δa⁺(c,i) [m/s²].
+    pub delta_a_peak: f64,
+    /// argmin vehicle of Δa⁺.
+    pub delta_a_peak_vehicle: usize,
+    /// Δd(c) = min_i Δd(c,i) [m].
+    pub delta_d: f64,
+    /// argmin vehicle of Δd.
+    pub delta_d_vehicle: usize,
+    /// η_c = L_max^A / L_max^c.
+    pub eta: f64,
+    /// Whether this configuration's run collided.
+    pub collided: bool,
+    /// Per-follower metrics, V1 first.
+    pub vehicles: Vec<VehicleMetrics>,
+}
+
+impl ConfigMetrics {
+    /// Number of vehicles N.
+    pub fn n(&self) -> usize {
+        self.config.len()
+    }
+}
+
+/// Why metrics could not be computed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MetricsError {
+    /// No homogeneous baseline run for a controller that the configuration uses.
+    #[error("no homogeneous baseline for controller {0} (N={1})")]
+    MissingBaseline(char, usize),
+    /// Baseline and configuration differ in N or scenario.
+    #[error("baseline `{baseline}` does not match configuration `{config}` (N or scenario)")]
+    Mismatch {
+        /// The baseline's configuration.
+        baseline: String,
+        /// The configuration.
+        config: String,
+    },
+    /// A configuration with fewer than two vehicles has no followers to measure.
+    #[error("configuration `{0}` has no followers")]
+    NoFollowers(String),
+}
+
+/// The reference runs of one (scenario, N): computed once, reused for every configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baselines {
+    /// The all-ACC string `-AAA…`.
+    pub acc: RunSummary,
+    /// Homogeneous `-XXX…` per follower controller.
+    pub homogeneous: BTreeMap<ControllerKind, RunSummary>,
+}
+
+impl Baselines {
+    /// The configurations a set of baselines for N vehicles needs: `-AAA…` and the
+    /// homogeneous platoon of each kind in `kinds`.
+    pub fn required(n: usize, kinds: &[ControllerKind]) -> Vec<Configuration> {
+        let mut out = vec![Configuration::homogeneous(n, ControllerKind::Acc)];
+        for &k in kinds {
+            let c = Configuration::homogeneous(n, k);
+            if !out.contains(&c) {
+                out.push(c);
+            }
+        }
+        out
+    }
+
+    /// Collects baselines from summaries of homogeneous runs (which must include `-AAA…`).
+    pub fn from_runs<'a>(runs: impl IntoIterator<Item = &'a RunSummary>) -> Option<Self> {
+        let mut homogeneous = BTreeMap::new();
+        for run in runs {
+            let kinds = run.config.kinds();
+            if kinds.len() >= 2 && kinds[1..].iter().all(|k| *k == kinds[1]) {
+                homogeneous.insert(kinds[1], run.clone());
+            }
+        }
+        let acc = homogeneous.get(&ControllerKind::Acc)?.clone();
+        Some(Self { acc, homogeneous })
+    }
+}
+
+/// Computes the metrics of `run` against `baselines` (SPEC §5).
+///
+/// Ties in the argmin go to the vehicle nearest the front.
+pub fn config_metrics(
+    run: &RunSummary,
+    baselines: &Baselines,
+) -> Result<ConfigMetrics, MetricsError> {
+    let n = run.config.len();
+    if n < 2 {
+        return Err(MetricsError::NoFollowers(run.config.to_string()));
+    }
+    let check = |b: &RunSummary| {
+        if b.config.len() == n && b.scenario == run.scenario {
+            Ok(())
+        } else {
+            Err(MetricsError::Mismatch {
+                baseline: b.config.to_string(),
+                config: run.config.to_string(),
+            })
+        }
+    };
+    check(&baselines.acc)?;
+    let mut vehicles = Vec::with_capacity(n - 1);
+    for i in 1..n {
+        let kind = run.config.kind(i);
+        let star = baselines
+            .homogeneous
+            .get(&kind)
+            .ok_or(MetricsError::MissingBaseline(kind.letter(), n))?;
+        check(star)?;
+        let own = &run.vehicles[i];
+        let reference = &baselines.acc.vehicles[i];
+        vehicles.push(VehicleMetrics {
+            vehicle: i,
+            controller: kind,
+            delta_a: reference.max_abs_acc - own.max_abs_acc,
+            delta_a_peak: reference.max_acc - own.max_acc,
+            delta_d: own.min_gap - star.vehicles[i].min_gap,
+            max_abs_acc: own.max_abs_acc,
+            min_gap: own.min_gap,
+        });
+    }
+    let argmin = |f: fn(&VehicleMetrics) -> f64| {
+        vehicles
+            .iter()
+            .fold(None::<&VehicleMetrics>, |best, v| match best {
+                Some(b) if f(b) <= f(v) => Some(b),
+                _ => Some(v),
+            })
+            .map(|v| (f(v), v.vehicle))
+            .unwrap_or((f64::NAN, 0))
+    };
+    let (delta_a, delta_a_vehicle) = argmin(|v| v.delta_a);
+    let (delta_a_peak, delta_a_peak_vehicle) = argmin(|v| v.delta_a_peak);
+    let (delta_d, delta_d_vehicle) = argmin(|v| v.delta_d);
+    Ok(ConfigMetrics {
+        scenario: run.scenario,
+        config: run.config.clone(),
+        delta_a,
+        delta_a_vehicle,
+        delta_a_peak,
+        delta_a_peak_vehicle,
+        delta_d,
+        delta_d_vehicle,
+        eta: baselines.acc.max_total_gap / run.max_total_gap,
+        collided: run.collision.is_some(),
+        vehicles,
+    })
+}
+
+/// Streaming reduction of a run's samples over the metric window into per-vehicle peaks,
+/// minimum gaps and L_max (no trace is kept).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricWindow {
+    vehicles: Vec<VehicleSummary>,
+    max_total_gap: f64,
+    samples: u64,
+}
+
+impl MetricWindow {
+    /// An empty window for `n` vehicles.
+    pub fn new(n: usize) -> Self {
+        Self {
+            vehicles: vec![
+                VehicleSummary {
+                    max_abs_acc: 0.0,
+                    max_acc: f64::NEG_INFINITY,
+                    min_gap: f64::INFINITY,
+                };
+                n
+            ],
+            max_total_gap: f64::NEG_INFINITY,
+            samples: 0,
+        }
+    }
+
+    /// Adds one instant: realised accelerations of all vehicles and gaps (`gaps[0]`, V0's,
+    /// is ignored).
+    pub fn observe(&mut self, accelerations: &[f64], gaps: &[f64]) {
+        let mut total = 0.0;
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
+            let a = accelerations[i];
+            v.max_abs_acc = v.max_abs_acc.max(a.abs());
+            v.max_acc = v.max_acc.max(a);
+            if i > 0 {
+                v.min_gap = v.min_gap.min(gaps[i]);
+                total += gaps[i];
+            }
+        }
+        self.max_total_gap = self.max_total_gap.max(total);
+        self.samples += 1;
+    }
+
+    /// Number of instants observed.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Per-vehicle summaries so far.
+    pub fn vehicles(&self) -> &[VehicleSummary] {
+        &self.vehicles
+    }
+
+    /// L_max so far [m].
+    pub fn max_total_gap(&self) -> f64 {
+        self.max_total_gap
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hand-made 3-vehicle trace of 3 instants, metrics computed by hand.
+    fn summary(config: &str, accs: [[f64; 3]; 3], gaps: [[f64; 3]; 3]) -> RunSummary {
+        let mut w = MetricWindow::new(3);
+        for k in 0..3 {
+            w.observe(&accs[k], &gaps[k]);
+        }
+        RunSummary {
+            scenario: ScenarioKind::Braking,
+            config: config.parse().unwrap(),
+            vehicles: w.vehicles().to_vec(),
+            max_total_gap: w.max_total_gap(),
+            collision: None,
+            end_time_s: 0.02,
+            steps: 2,
+        }
+    }
+
+    #[test]
+    fn hand_computed_metrics_on_a_tiny_trace() {
+        // all-ACC reference: V1 |a| peaks 3 (signed max 1), V2 peaks 4 (signed max 2)
+        let acc = summary(
+            "-AA",
+            [[0.0, 1.0, -1.0], [0.0, -3.0, 2.0], [0.0, 0.5, -4.0]],
+            [[0.0, 30.0, 30.0], [0.0, 29.0, 31.0], [0.0, 28.0, 33.0]],
+        );
+        // L_max^A = max(60, 60, 61) = 61
+        assert_eq!(acc.max_total_gap, 61.0);
+        let pp = summary(
+            "-PP",
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [[0.0, 5.0, 5.0], [0.0, 4.0, 6.0], [0.0, 4.5, 4.0]],
+        );
+        let ll = summary(
+            "-LL",
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [[0.0, 15.0, 15.0], [0.0, 14.0, 16.0], [0.0, 13.0, 17.0]],
+        );
+        // the configuration: V1 PATH, V2 PLOEG
+        let c = summary(
+            "-PL",
+            [[0.0, 2.0, -1.0], [0.0, -2.5, 3.0], [0.0, 1.0, -1.5]],
+            [[0.0, 5.0, 15.0], [0.0, 3.0, 15.5], [0.0, 4.0, 12.0]],
+        );
+        let b = Baselines::from_runs([&acc, &pp, &ll]).unwrap();
+        let m = config_metrics(&c, &b).unwrap();
+        // V1: max|a| 2.5 vs 3 → Δa = 0.5; signed 2 vs 1 → Δa⁺ = −1; min gap 3 vs PATH's 4 → −1
+        // V2: max|a| 3 vs 4 → 1; signed 3 vs 2 → −1; min gap 12 vs PLOEG's 15 → −3
+        assert_eq!(m.vehicles[0].delta_a, 0.5);
+        assert_eq!(m.vehicles[1].delta_a, 1.0);
+        assert_eq!((m.delta_a, m.delta_a_vehicle), (0.5, 1));
+        // tie at −1 goes to the front-most vehicle
+        assert_eq!((m.delta_a_peak, m.delta_a_peak_vehicle), (-1.0, 1));
+        assert_eq!((m.delta_d, m.delta_d_vehicle), (-3.0, 2));
+        // L_max^c = max(20, 18.5, 16) = 20 → η = 61/20
+        assert_eq!(m.eta, 61.0 / 20.0);
+    }
+
+    #[test]
+    fn missing_baseline_is_an_error() {
+        let acc = summary("-AA", [[0.0; 3]; 3], [[0.0, 1.0, 1.0]; 3]);
+        let c = summary("-GG", [[0.0; 3]; 3], [[0.0, 1.0, 1.0]; 3]);
+        let b = Baselines::from_runs([&acc]).unwrap();
+        assert_eq!(
+            config_metrics(&c, &b),
+            Err(MetricsError::MissingBaseline('G', 3))
+        );
+    }
+}

@@ -1,0 +1,618 @@
+//! One single-platoon run on the discrete-event kernel (SPEC §2, §5, §6).
+//!
+//! # Event flow
+//! The run is driven by a [`sim_core::EventQueue`] holding one closed [`Event`] enum. At
+//! each instant, events run in phase order:
+//!
+//! | phase | event | what it does |
+//! |---|---|---|
+//! | 0 | `Sample` | records the state at t into the metric window (and trace); checks the end |
+//! | 1 | `BeaconSend(j)` | V_j broadcasts its state at t to the vehicles that listen to it |
+//! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver (zero delay: delivered at once) |
+//! | 3 | `LeaderProfile` | V0's instruction changes (braking start, CC set-point update) |
+//! | 4 | `ControlTick` | every controller on the start-of-step state, then bounds, lag, integration → t + dt |
+//!
+//! So a beacon sent at t is used by the control tick at t (SPEC §6), and every vehicle is
+//! updated from the same start-of-step state (Jacobi, like SUMO's planMove/executeMove).
+
+use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, IdealChannel, Link, LinkCounters};
+use sim_core::rand::RngExt as _;
+use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use vehicles::{
+    BuiltinController, Configuration, ControlInputs, Controller, ControllerKind, EgoState,
+    EquilibriumGap, FirstOrderLag, LeaderMode, RadarTarget, VehicleState,
+};
+
+use crate::error::SetupError;
+use crate::metrics::{Collision, MetricWindow, RunSummary};
+use crate::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
+
+const PHASE_SAMPLE: Phase = Phase(0);
+const PHASE_BEACON_SEND: Phase = Phase(1);
+const PHASE_BEACON_DELIVERY: Phase = Phase(2);
+const PHASE_LEADER_PROFILE: Phase = Phase(3);
+const PHASE_CONTROL_TICK: Phase = Phase(4);
+
+/// The closed set of things that happen in a single-platoon run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// Record the state and check whether the run is over.
+    Sample,
+    /// A vehicle broadcasts a beacon.
+    BeaconSend(VehicleId),
+    /// A delayed beacon arrives.
+    BeaconDelivery {
+        /// Receiving vehicle.
+        receiver: VehicleId,
+        /// The beacon.
+        beacon: Beacon,
+    },
+    /// V0 gets a new instruction.
+    LeaderProfile(LeaderMode),
+    /// All vehicles advance one step.
+    ControlTick,
+}
+
+/// A follower's controller: a built-in law or a user's.
+enum VehicleController {
+    Builtin(BuiltinController),
+    Custom(Box<dyn Controller + Send>),
+}
+
+impl VehicleController {
+    fn get(&self) -> &dyn Controller {
+        match self {
+            Self::Builtin(c) => c,
+            Self::Custom(c) => c.as_ref(),
+        }
+    }
+    #[inline]
+    fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+        match self {
+            Self::Builtin(c) => c.desired_acceleration(inputs),
+            Self::Custom(c) => c.desired_acceleration(inputs),
+        }
+    }
+}
+
+/// Which received-beacon slot of a receiver a sender fills.
+#[derive(Debug, Clone, Copy, Default)]
+struct ListenMask {
+    predecessor: bool,
+    leader: bool,
+    follower: bool,
+}
+
+/// Per-step trace of a run (`record_trace = true`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trace {
+    /// Sample instants [s].
+    pub time_s: Vec<f64>,
+    /// `states[k][i]`: state of vehicle i at `time_s[k]`.
+    pub states: Vec<Vec<VehicleState>>,
+    /// `gaps[k][i]`: gap of vehicle i to its predecessor at `time_s[k]` (NaN for V0).
+    pub gaps: Vec<Vec<f64>>,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutcome {
+    /// Metric reduction.
+    pub summary: RunSummary,
+    /// Beacon counters per vehicle, V0 first.
+    pub beacons: Vec<LinkCounters>,
+    /// First-beacon offsets used, V0 first (steps).
+    pub beacon_offsets: Vec<u32>,
+    /// The per-step trace, if requested.
+    pub trace: Option<Trace>,
+}
+
+/// A single-platoon simulation ready to run.
+///
+/// ```
+/// use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
+/// let setup = PlatoonSetup::new(ScenarioKind::Braking);
+/// let outcome = PlatoonSimulation::new(&setup, &"-PLP".parse()?)?.run();
+/// assert!(outcome.summary.collision.is_none());
+/// assert!(outcome.summary.vehicles[1].min_gap > 0.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct PlatoonSimulation {
+    setup: PlatoonSetup,
+    config: Configuration,
+    controllers: Vec<VehicleController>,
+    lag: FirstOrderLag,
+    channel: Box<dyn ChannelModel + Send>,
+    channel_rng: SimRng,
+    states: Vec<VehicleState>,
+    lengths: Vec<f64>,
+    /// `inbox[i]` = (predecessor, leader, follower) slots of vehicle i.
+    inbox: Vec<[BeaconSlot; 3]>,
+    /// `listeners[j]` = receivers of V_j's beacons and the slots they fill.
+    listeners: Vec<Vec<(usize, ListenMask)>>,
+    ego_leaders: Vec<Option<usize>>,
+    counters: Vec<LinkCounters>,
+    sequence: Vec<u64>,
+    offsets: Vec<u32>,
+    queue: EventQueue<Event>,
+    dt: SimDuration,
+    start: SimTime,
+}
+
+impl PlatoonSimulation {
+    /// Builds the run: validates the set-up, elects egoLeaders, places the platoon at the
+    /// configuration's steady state and schedules the first events.
+    pub fn new(setup: &PlatoonSetup, config: &Configuration) -> Result<Self, SetupError> {
+        setup.validate()?;
+        let n = config.len();
+        if n < 2 || config.kind(0) != ControllerKind::Independent {
+            return Err(SetupError::NeedsIndependentHead(config.to_string()));
+        }
+        let mut setup = setup.clone();
+        if setup.comm.mode == CommMode::Perfect {
+            setup.controllers.path.prediction = false;
+        }
+        let v0 = setup.cruise_speed();
+        let follower_speed = match &setup.scenario {
+            Scenario::Sinusoidal(p) => v0 + p.follower_margin_kmh * KMH,
+            Scenario::Braking(p) => v0 + p.follower_margin_mps,
+        };
+        let roles = config.roles(setup.election);
+        let controllers = (0..n)
+            .map(|i| {
+                let desired = if i == 0 { v0 } else { follower_speed };
+                let mut c = BuiltinController::for_kind(
+                    config.kind(i),
+                    roles[i],
+                    &setup.controllers,
+                    desired,
+                );
+                if let (Some(leader), Scenario::Sinusoidal(p)) =
+                    (c.as_leader_mut(), &setup.scenario)
+                {
+                    if p.leader == SinusoidLeader::Acceleration {
+                        leader.mode = LeaderMode::Sinusoid {
+                            start_s: setup.start_s,
+                            amplitude: p.amplitude_kmh * KMH,
+                            omega: 2.0 * std::f64::consts::PI * p.frequency_hz,
+                        };
+                    }
+                }
+                VehicleController::Builtin(c)
+            })
+            .collect();
+        let dt = SimDuration::from_secs_f64(setup.dt_s).map_err(|_| SetupError::Invalid {
+            field: "dt_s",
+            value: setup.dt_s.to_string(),
+            expected: "a representable duration",
+        })?;
+        let start = SimTime::from_secs_f64(setup.start_s).map_err(|_| SetupError::Invalid {
+            field: "start_s",
+            value: setup.start_s.to_string(),
+            expected: "a representable instant",
+        })?;
+        let lag = FirstOrderLag::new(&setup.powertrain, setup.dt_s)?;
+        let offsets = match (&setup.comm.offsets, setup.comm.mode) {
+            (Some(o), _) if o.len() < n => {
+                return Err(SetupError::OffsetCount {
+                    given: o.len(),
+                    needed: n,
+                })
+            }
+            (Some(o), _) => o[..n].to_vec(),
+            (None, _) => {
+                let streams = RngStreams::new(setup.seed);
+                (0..n)
+                    .map(|j| {
+                        streams
+                            .substream("beacon-phase", j as u64)
+                            .random_range(1..=setup.comm.interval_steps)
+                    })
+                    .collect()
+            }
+        };
+        let channel_rng = RngStreams::new(setup.seed).stream("channel");
+        let mut sim = Self {
+            lengths: vec![setup.length_m; n],
+            states: vec![VehicleState::default(); n],
+            inbox: vec![[BeaconSlot::default(); 3]; n],
+            listeners: vec![Vec::new(); n],
+            ego_leaders: config.ego_leaders(setup.election),
+            counters: vec![LinkCounters::default(); n],
+            sequence: vec![0; n],
+            offsets,
+            queue: EventQueue::with_capacity(4 * n + 8),
+            controllers,
+            config: config.clone(),
+            lag,
+            channel: Box::new(IdealChannel::default()),
+            channel_rng,
+            dt,
+            start,
+            setup,
+        };
+        sim.rebuild_listeners();
+        sim.place_at_equilibrium();
+        Ok(sim)
+    }
+
+    /// Replaces follower `vehicle`'s controller by a user-written one (before the run).
+    /// The configuration letter still decides the egoLeader election and the initial gap
+    /// of the built-in it replaces is replaced by the new controller's equilibrium gap.
+    pub fn replace_controller(
+        &mut self,
+        vehicle: usize,
+        controller: Box<dyn Controller + Send>,
+    ) -> Result<(), SetupError> {
+        if vehicle == 0 || vehicle >= self.controllers.len() {
+            return Err(SetupError::NoSuchFollower(vehicle));
+        }
+        self.controllers[vehicle] = VehicleController::Custom(controller);
+        self.rebuild_listeners();
+        self.place_at_equilibrium();
+        Ok(())
+    }
+
+    /// Uses another beacon channel model (default: ideal, zero delay).
+    pub fn set_channel(&mut self, channel: Box<dyn ChannelModel + Send>) {
+        self.channel = channel;
+    }
+
+    /// The configuration being run.
+    pub fn config(&self) -> &Configuration {
+        &self.config
+    }
+
+    /// Current states, V0 first.
+    pub fn states(&self) -> &[VehicleState] {
+        &self.states
+    }
+
+    fn rebuild_listeners(&mut self) {
+        let n = self.controllers.len();
+        for l in &mut self.listeners {
+            l.clear();
+        }
+        for i in 0..n {
+            let needs = self.controllers[i].get().data_needs();
+            let mut add = |j: usize, f: &dyn Fn(&mut ListenMask)| {
+                let list = &mut self.listeners[j];
+                match list.iter_mut().find(|(r, _)| *r == i) {
+                    Some((_, m)) => f(m),
+                    None => {
+                        let mut m = ListenMask::default();
+                        f(&mut m);
+                        list.push((i, m));
+                    }
+                }
+            };
+            if needs.predecessor_beacon && i > 0 {
+                add(i - 1, &|m| m.predecessor = true);
+            }
+            if needs.leader_beacon {
+                if let Some(l) = self.ego_leaders[i] {
+                    add(l, &|m| m.leader = true);
+                }
+            }
+            if needs.follower_beacon && i + 1 < n {
+                add(i + 1, &|m| m.follower = true);
+            }
+        }
+    }
+
+    /// Initial state: everyone at v*, gaps at the configuration's steady state, GSBL gaps
+    /// solved from the rear (a GSBL car with a follower keeps its follower's gap).
+    fn place_at_equilibrium(&mut self) {
+        let n = self.controllers.len();
+        let v = self.setup.cruise_speed();
+        let mut gaps = vec![0.0; n];
+        for i in (1..n).rev() {
+            gaps[i] = match self.controllers[i].get().equilibrium_gap(v) {
+                EquilibriumGap::Gap(g) => g,
+                EquilibriumGap::SameAsFollower { alone } => {
+                    if i + 1 < n {
+                        gaps[i + 1]
+                    } else {
+                        alone
+                    }
+                }
+            };
+        }
+        let total: f64 = gaps.iter().sum::<f64>() + self.lengths.iter().sum::<f64>();
+        let mut x = total;
+        for (i, gap) in gaps.iter().enumerate() {
+            if i > 0 {
+                x -= self.lengths[i - 1] + gap;
+            }
+            self.states[i] = VehicleState {
+                position: x,
+                speed: v,
+                acceleration: 0.0,
+                command: 0.0,
+            };
+        }
+    }
+
+    fn gap(&self, i: usize) -> f64 {
+        self.states[i - 1].position - self.lengths[i - 1] - self.states[i].position
+    }
+
+    fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
+        // every event is scheduled at or after the current instant by construction
+        if let Err(e) = self.queue.schedule(time, phase, event) {
+            debug_assert!(false, "kernel scheduled into the past: {e}");
+        }
+    }
+
+    /// Runs to the end of the scenario (or the first collision).
+    pub fn run(mut self) -> RunOutcome {
+        let n = self.controllers.len();
+        let dt = self.dt;
+        let t0 = self.start;
+        // beacons: perfect = every step from t = 0; plexe = first at (interval + 1 + o)·dt
+        let (first_beacon, interval) = match self.setup.comm.mode {
+            CommMode::Perfect => (vec![SimTime::ZERO; n], dt),
+            CommMode::Plexe => {
+                let k = u64::from(self.setup.comm.interval_steps);
+                (
+                    self.offsets
+                        .iter()
+                        .map(|&o| SimTime::ZERO + dt * (k + 1 + u64::from(o)))
+                        .collect(),
+                    dt * k,
+                )
+            }
+        };
+        for (j, &t) in first_beacon.iter().enumerate() {
+            self.schedule(
+                t,
+                PHASE_BEACON_SEND,
+                Event::BeaconSend(VehicleId::from_index(j)),
+            );
+        }
+        self.schedule(SimTime::ZERO, PHASE_SAMPLE, Event::Sample);
+        self.schedule(SimTime::ZERO, PHASE_CONTROL_TICK, Event::ControlTick);
+        let (end_rule, stop_speed) = match self.setup.scenario {
+            Scenario::Sinusoidal(p) => {
+                if p.leader == SinusoidLeader::Cc {
+                    let update = SimDuration::from_secs_f64(p.cc_update_s).unwrap_or(dt);
+                    let amp = p.amplitude_kmh * KMH;
+                    let omega = 2.0 * std::f64::consts::PI * p.frequency_hz;
+                    let v0 = self.setup.cruise_speed();
+                    let mut t = t0;
+                    let end = t0 + SimDuration::from_secs_f64(p.duration_s).unwrap_or(dt);
+                    while t <= end {
+                        let elapsed = (t.as_nanos() - t0.as_nanos()) as f64 * 1e-9;
+                        let mode = LeaderMode::Cruise {
+                            desired_speed: v0 + amp * (omega * elapsed).sin(),
+                        };
+                        self.schedule(t, PHASE_LEADER_PROFILE, Event::LeaderProfile(mode));
+                        t += update;
+                    }
+                }
+                (EndRule::After(p.duration_s), 0.0)
+            }
+            Scenario::Braking(p) => {
+                self.schedule(
+                    t0,
+                    PHASE_LEADER_PROFILE,
+                    Event::LeaderProfile(LeaderMode::FixedAcceleration(-p.deceleration)),
+                );
+                (EndRule::Stopped(p.max_duration_s), p.stop_speed_kmh * KMH)
+            }
+        };
+
+        let mut window = MetricWindow::new(n);
+        let mut trace = self.setup.record_trace.then(Trace::default);
+        let mut collision = None;
+        let mut end_time = SimTime::ZERO;
+        let mut steps = 0u64;
+        let mut accelerations = vec![0.0; n];
+        let mut gaps = vec![f64::NAN; n];
+        let mut commands = vec![0.0; n];
+        let mut braking_started = false;
+
+        while let Some(item) = self.queue.pop() {
+            let now = item.time;
+            match item.event {
+                Event::Sample => {
+                    end_time = now;
+                    for i in 0..n {
+                        accelerations[i] = self.states[i].acceleration;
+                        if i > 0 {
+                            gaps[i] = self.gap(i);
+                        }
+                    }
+                    if let Some(tr) = trace.as_mut() {
+                        tr.time_s.push(now.as_secs_f64());
+                        tr.states.push(self.states.clone());
+                        tr.gaps.push(gaps.clone());
+                    }
+                    if now >= t0 {
+                        window.observe(&accelerations, &gaps);
+                        let elapsed = (now.as_nanos() - t0.as_nanos()) as f64 * 1e-9;
+                        let over = match end_rule {
+                            EndRule::After(d) => elapsed >= d - 1e-9,
+                            EndRule::Stopped(max) => {
+                                (braking_started
+                                    && self.states.iter().all(|s| s.speed < stop_speed))
+                                    || elapsed > max
+                            }
+                        };
+                        if over {
+                            break;
+                        }
+                        braking_started = true;
+                    }
+                    self.schedule(now + dt, PHASE_SAMPLE, Event::Sample);
+                }
+                Event::BeaconSend(sender) => {
+                    self.send_beacon(sender.index(), now);
+                    self.schedule(now + interval, PHASE_BEACON_SEND, Event::BeaconSend(sender));
+                }
+                Event::BeaconDelivery { receiver, beacon } => {
+                    self.deliver(receiver.index(), beacon);
+                }
+                Event::LeaderProfile(mode) => {
+                    if let VehicleController::Builtin(c) = &mut self.controllers[0] {
+                        if let Some(leader) = c.as_leader_mut() {
+                            leader.mode = mode;
+                        }
+                    }
+                }
+                Event::ControlTick => {
+                    self.control_tick(now, &mut commands);
+                    steps += 1;
+                    let next = now + dt;
+                    if let Some(c) = self.find_collision(next) {
+                        collision = Some(c);
+                        end_time = next;
+                        break;
+                    }
+                    self.schedule(next, PHASE_CONTROL_TICK, Event::ControlTick);
+                }
+            }
+        }
+
+        let summary = RunSummary {
+            scenario: self.setup.scenario.kind(),
+            config: self.config.clone(),
+            vehicles: window.vehicles().to_vec(),
+            max_total_gap: window.max_total_gap(),
+            collision,
+            end_time_s: end_time.as_secs_f64(),
+            steps,
+        };
+        RunOutcome {
+            summary,
+            beacons: self.counters,
+            beacon_offsets: self.offsets,
+            trace,
+        }
+    }
+
+    fn send_beacon(&mut self, j: usize, now: SimTime) {
+        let s = self.states[j];
+        let beacon = Beacon {
+            sender: VehicleId::from_index(j),
+            sent_at: now,
+            position: s.position,
+            speed: s.speed,
+            acceleration: s.acceleration,
+            command: s.command,
+            controller: self.controllers[j].get().letter(),
+            length: self.lengths[j],
+            platoon: 0,
+            platoon_index: j as u32,
+            sequence: self.sequence[j],
+        };
+        self.sequence[j] += 1;
+        self.counters[j].sent += 1;
+        for k in 0..self.listeners[j].len() {
+            let (receiver, _) = self.listeners[j][k];
+            let link = Link {
+                sender: beacon.sender,
+                receiver: VehicleId::from_index(receiver),
+                distance_m: (s.position - self.states[receiver].position).abs(),
+            };
+            match self.channel.transmit(&link, &beacon, &mut self.channel_rng) {
+                Delivery::Dropped => self.counters[receiver].lost += 1,
+                Delivery::Delivered { delay } if delay.is_zero() => self.deliver(receiver, beacon),
+                Delivery::Delivered { delay } => self.schedule(
+                    now + delay,
+                    PHASE_BEACON_DELIVERY,
+                    Event::BeaconDelivery {
+                        receiver: link.receiver,
+                        beacon,
+                    },
+                ),
+            }
+        }
+    }
+
+    fn deliver(&mut self, receiver: usize, beacon: Beacon) {
+        let j = beacon.sender.index();
+        let Some(&(_, mask)) = self.listeners[j].iter().find(|(r, _)| *r == receiver) else {
+            return;
+        };
+        self.counters[receiver].received += 1;
+        let slots = &mut self.inbox[receiver];
+        if mask.predecessor {
+            slots[0].offer(beacon);
+        }
+        if mask.leader {
+            slots[1].offer(beacon);
+        }
+        if mask.follower {
+            slots[2].offer(beacon);
+        }
+    }
+
+    fn control_tick(&mut self, now: SimTime, commands: &mut [f64]) {
+        let n = self.controllers.len();
+        let time_s = now.as_secs_f64();
+        let dt_s = self.setup.dt_s;
+        let range = self.setup.radar_range_m;
+        // Jacobi: every law reads the start-of-step state; commands are bounded (SPEC §2
+        // item 1) with the same state, and only then is anybody moved.
+        for (i, command) in commands.iter_mut().enumerate().take(n) {
+            let s = &self.states[i];
+            let radar = if i > 0 {
+                let gap = self.gap(i);
+                (gap <= range).then_some(RadarTarget {
+                    gap,
+                    speed: self.states[i - 1].speed,
+                })
+            } else {
+                None
+            };
+            let slots = &self.inbox[i];
+            let inputs = ControlInputs {
+                time_s,
+                dt_s,
+                ego: EgoState {
+                    position: s.position,
+                    speed: s.speed,
+                    acceleration: s.acceleration,
+                    command: s.command,
+                    length: self.lengths[i],
+                },
+                radar,
+                predecessor: slots[0].latest(),
+                leader: slots[1].latest(),
+                follower: slots[2].latest(),
+            };
+            let raw = self.controllers[i].desired_acceleration(&inputs);
+            *command = vehicles::powertrain::bound_command(
+                raw,
+                s.speed,
+                dt_s,
+                self.setup.powertrain.max_accel,
+                radar.is_some(),
+            );
+        }
+        for (state, &command) in self.states.iter_mut().zip(commands.iter()) {
+            *state = self.lag.advance(state, command, dt_s);
+        }
+    }
+
+    fn find_collision(&self, at: SimTime) -> Option<Collision> {
+        (1..self.states.len())
+            .find(|&i| self.gap(i) < 0.0)
+            .map(|i| Collision {
+                time_s: at.as_secs_f64(),
+                rear: VehicleId::from_index(i),
+                front: VehicleId::from_index(i - 1),
+                rear_speed: self.states[i].speed,
+                front_speed: self.states[i - 1].speed,
+            })
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum EndRule {
+    /// Sinusoidal: end `d` seconds after t0.
+    After(f64),
+    /// Braking: end when every vehicle is below the stop speed, or `max` s after t0.
+    Stopped(f64),
+}

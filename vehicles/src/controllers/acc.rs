@@ -1,0 +1,122 @@
+//! Cruise control and ACC (Rajamani, *Vehicle Dynamics and Control*, eq. 5.5 with K_i = 0
+//! and eq. 6.18; SUMO `MSCFModel_CC::_cc`, `_acc`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
+use crate::error::{non_negative, positive, ParamError};
+
+/// Cruise-control (speed keeping) parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CcParams {
+    /// Proportional gain k_p [1/s]. Default 1 (SUMO `ccKp`).
+    pub gain: f64,
+    /// Acceleration bound of the CC output [m/s²]. Default 1.5 (SUMO `ccAccel`).
+    pub max_accel: f64,
+    /// Deceleration bound of the CC output (positive) [m/s²]. Default 1.5 (SUMO `ccDecel`).
+    pub max_decel: f64,
+}
+
+impl Default for CcParams {
+    fn default() -> Self {
+        Self {
+            gain: 1.0,
+            max_accel: 1.5,
+            max_decel: 1.5,
+        }
+    }
+}
+
+impl CcParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        non_negative("cc.gain", self.gain)?;
+        non_negative("cc.max_accel", self.max_accel)?;
+        non_negative("cc.max_decel", self.max_decel)
+    }
+}
+
+/// CC output `clamp(−k_p(v − v_des), −b_cc, a_cc)`.
+pub fn cruise_control(params: &CcParams, speed: f64, desired_speed: f64) -> f64 {
+    (-params.gain * (speed - desired_speed))
+        .max(-params.max_decel)
+        .min(params.max_accel)
+}
+
+/// ACC parameters (constant time headway).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AccParams {
+    /// Time headway H [s]. Default 1.2.
+    pub headway_s: f64,
+    /// Gap-error gain λ [1/s]. Default 0.1.
+    pub lambda: f64,
+    /// Standstill distance s₀ [m]. Default 2 (SUMO's literal `+ 2`).
+    pub standstill_m: f64,
+    /// The CC inside the ACC.
+    pub cc: CcParams,
+}
+
+impl Default for AccParams {
+    fn default() -> Self {
+        Self {
+            headway_s: 1.2,
+            lambda: 0.1,
+            standstill_m: 2.0,
+            cc: CcParams::default(),
+        }
+    }
+}
+
+impl AccParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("acc.headway_s", self.headway_s)?;
+        non_negative("acc.lambda", self.lambda)?;
+        non_negative("acc.standstill_m", self.standstill_m)?;
+        self.cc.validate()
+    }
+
+    /// ACC term `−(1/H)[(v − v_p) + λ(H v + s₀ − g)]`.
+    pub fn spacing_law(&self, speed: f64, predecessor_speed: f64, gap: f64) -> f64 {
+        -((speed - predecessor_speed)
+            + self.lambda * (self.headway_s * speed + self.standstill_m - gap))
+            / self.headway_s
+    }
+}
+
+/// ACC vehicle: `min(u_cc, u_acc)` with a radar target, `u_cc` without. Radar only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Acc {
+    /// Parameters.
+    pub params: AccParams,
+    /// CC set point v_des [m/s].
+    pub desired_speed: f64,
+}
+
+impl Controller for Acc {
+    fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+        let v = inputs.ego.speed;
+        let cc = cruise_control(&self.params.cc, v, self.desired_speed);
+        match inputs.radar {
+            Some(target) => cc.min(self.params.spacing_law(v, target.speed, target.gap)),
+            None => cc,
+        }
+    }
+
+    fn data_needs(&self) -> DataNeeds {
+        DataNeeds {
+            radar: true,
+            ..DataNeeds::default()
+        }
+    }
+
+    fn equilibrium_gap(&self, speed: f64) -> EquilibriumGap {
+        EquilibriumGap::Gap(self.params.standstill_m + self.params.headway_s * speed)
+    }
+
+    fn letter(&self) -> char {
+        'A'
+    }
+}
