@@ -19,12 +19,10 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let outcome =
         run_single_platoon_example(ScenarioKind::Sinusoidal, "sinusoidal_4cars", &cli.args)?;
-    // the homogeneous platoons never collide in this scenario
-    for m in &outcome.result.configs {
-        let kinds = m.config.kinds();
-        if kinds[1..].iter().all(|k| *k == kinds[1]) {
-            anyhow::ensure!(!m.collided, "homogeneous {} collided", m.config);
-        }
-    }
+    let collided = outcome.result.collided_homogeneous();
+    anyhow::ensure!(
+        collided.is_empty(),
+        "homogeneous platoons collided: {collided:?}"
+    );
     Ok(())
 }

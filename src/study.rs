@@ -1,6 +1,6 @@
 //! A set of single-platoon runs of one (scenario, N) with their baselines.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use rayon::prelude::*;
 use vehicles::{Configuration, ControllerKind};
@@ -43,45 +43,148 @@ pub struct StudyResult {
     pub baselines: Baselines,
 }
 
+impl StudyResult {
+    /// Homogeneous configurations (`-XXX…`) of this study that collided.
+    pub fn collided_homogeneous(&self) -> Vec<&Configuration> {
+        self.configs
+            .iter()
+            .filter(|m| {
+                let kinds = m.config.kinds();
+                m.collided && kinds[1..].iter().all(|k| *k == kinds[1])
+            })
+            .map(|m| &m.config)
+            .collect()
+    }
+}
+
+/// The baseline runs of one (set-up, N), computed once, ready to score any number of
+/// configurations of that N against (shared by [`run_study`] and [`crate::sweep`]).
+#[derive(Debug, Clone)]
+pub struct Scorer {
+    setup: PlatoonSetup,
+    n: usize,
+    baselines: Baselines,
+    runs: Vec<RunSummary>,
+}
+
+/// One scored configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scored {
+    /// Its metrics.
+    pub metrics: ConfigMetrics,
+    /// Control steps simulated for it (`None`: the run of a baseline was reused).
+    pub simulated_steps: Option<u64>,
+}
+
+/// Follower controller kinds used by `configs`, sorted and deduplicated.
+pub fn follower_kinds<'a>(configs: impl IntoIterator<Item = &'a Configuration>) -> Vec<ControllerKind> {
+    let mut kinds: Vec<ControllerKind> = configs
+        .into_iter()
+        .flat_map(|c| c.kinds().iter().skip(1).copied())
+        .collect();
+    kinds.sort();
+    kinds.dedup();
+    kinds
+}
+
+impl Scorer {
+    /// Runs `-AAA…` and the homogeneous platoon of each of `kinds` for N = `n` (in
+    /// parallel on the current rayon pool).
+    pub fn new(setup: &PlatoonSetup, n: usize, kinds: &[ControllerKind]) -> Result<Self, StudyError> {
+        let required = Baselines::required(n, kinds);
+        let runs: Vec<RunSummary> = required
+            .par_iter()
+            .map(|c| Ok(PlatoonSimulation::new(setup, c)?.run().summary))
+            .collect::<Result<_, SetupError>>()?;
+        let baselines =
+            Baselines::from_runs(&runs).ok_or(MetricsError::MissingBaseline('A', n))?;
+        Ok(Self {
+            setup: setup.clone(),
+            n,
+            baselines,
+            runs,
+        })
+    }
+
+    /// The scorer for a list of configurations: checks they share one N and runs the
+    /// baselines of every follower controller they use.
+    pub fn for_configs(setup: &PlatoonSetup, configs: &[Configuration]) -> Result<Self, StudyError> {
+        let n = configs.first().ok_or(StudyError::Empty)?.len();
+        if let Some(c) = configs.iter().find(|c| c.len() != n) {
+            return Err(StudyError::MixedLengths(c.to_string(), c.len(), n));
+        }
+        Self::new(setup, n, &follower_kinds(configs))
+    }
+
+    /// N.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The set-up every run uses.
+    pub fn setup(&self) -> &PlatoonSetup {
+        &self.setup
+    }
+
+    /// The baselines.
+    pub fn baselines(&self) -> &Baselines {
+        &self.baselines
+    }
+
+    /// The baseline runs, `-AAA…` first.
+    pub fn baseline_runs(&self) -> &[RunSummary] {
+        &self.runs
+    }
+
+    /// Control steps simulated for the baselines.
+    pub fn baseline_steps(&self) -> u64 {
+        self.runs.iter().map(|r| r.steps).sum()
+    }
+
+    /// Simulates `config` (or reuses the baseline run if it is one) and computes its
+    /// metrics.
+    pub fn score(&self, config: &Configuration) -> Result<Scored, StudyError> {
+        if config.len() != self.n {
+            return Err(StudyError::MixedLengths(
+                config.to_string(),
+                config.len(),
+                self.n,
+            ));
+        }
+        let (metrics, simulated_steps) = match self.runs.iter().find(|r| &r.config == config) {
+            Some(run) => (config_metrics(run, &self.baselines)?, None),
+            None => {
+                let run = PlatoonSimulation::new(&self.setup, config)?.run().summary;
+                (config_metrics(&run, &self.baselines)?, Some(run.steps))
+            }
+        };
+        Ok(Scored {
+            metrics,
+            simulated_steps,
+        })
+    }
+}
+
 /// Runs `configs` (all of the same N) and the baselines they need, each distinct
 /// configuration once, on all cores; results do not depend on the thread count.
 pub fn run_study(
     setup: &PlatoonSetup,
     configs: &[Configuration],
 ) -> Result<StudyResult, StudyError> {
-    let n = configs.first().ok_or(StudyError::Empty)?.len();
-    if let Some(c) = configs.iter().find(|c| c.len() != n) {
-        return Err(StudyError::MixedLengths(c.to_string(), c.len(), n));
-    }
-    let mut kinds: Vec<ControllerKind> = configs
-        .iter()
-        .flat_map(|c| c.kinds().iter().skip(1).copied())
-        .collect();
-    kinds.sort();
-    kinds.dedup();
-    let mut distinct: Vec<Configuration> = Baselines::required(n, &kinds);
-    let baseline_count = distinct.len();
-    for c in configs {
-        if !distinct.contains(c) {
-            distinct.push(c.clone());
-        }
-    }
-    let summaries: Vec<RunSummary> = distinct
+    let scorer = Scorer::for_configs(setup, configs)?;
+    let mut seen = BTreeSet::new();
+    let distinct: Vec<&Configuration> = configs.iter().filter(|c| seen.insert(*c)).collect();
+    let scored: Vec<ConfigMetrics> = distinct
         .par_iter()
-        .map(|c| Ok(PlatoonSimulation::new(setup, c)?.run().summary))
-        .collect::<Result<_, SetupError>>()?;
-    let by_config: BTreeMap<&Configuration, &RunSummary> =
-        distinct.iter().zip(summaries.iter()).collect();
-    let baselines = Baselines::from_runs(&summaries[..baseline_count])
-        .ok_or(MetricsError::MissingBaseline('A', n))?;
-    let metrics = configs
-        .iter()
-        .map(|c| config_metrics(by_config[c], &baselines))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|c| scorer.score(c).map(|s| s.metrics))
+        .collect::<Result<_, _>>()?;
+    let by_config: BTreeMap<&Configuration, &ConfigMetrics> =
+        distinct.iter().copied().zip(scored.iter()).collect();
+    let metrics = configs.iter().map(|c| by_config[c].clone()).collect();
     Ok(StudyResult {
         scenario: setup.scenario.kind(),
-        n,
+        n: scorer.n,
         configs: metrics,
-        baselines,
+        baselines: scorer.baselines,
     })
 }

@@ -95,14 +95,22 @@ pub struct Acc {
     pub desired_speed: f64,
 }
 
-impl Controller for Acc {
-    fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+impl Acc {
+    /// The ACC output for `inputs` with set point `desired_speed`: `min(u_cc, u_acc)`
+    /// with a radar target, `u_cc` without (SUMO: CC when the gap exceeds the radar range).
+    pub fn command(params: &AccParams, desired_speed: f64, inputs: &ControlInputs<'_>) -> f64 {
         let v = inputs.ego.speed;
-        let cc = cruise_control(&self.params.cc, v, self.desired_speed);
+        let cc = cruise_control(&params.cc, v, desired_speed);
         match inputs.radar {
-            Some(target) => cc.min(self.params.spacing_law(v, target.speed, target.gap)),
+            Some(target) => cc.min(params.spacing_law(v, target.speed, target.gap)),
             None => cc,
         }
+    }
+}
+
+impl Controller for Acc {
+    fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+        Self::command(&self.params, self.desired_speed, inputs)
     }
 
     fn data_needs(&self) -> DataNeeds {

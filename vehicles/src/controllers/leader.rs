@@ -3,7 +3,7 @@
 //! bypasses the controller, SUMO's `ccfa`).
 
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
-use crate::controllers::acc::{cruise_control, AccParams};
+use crate::controllers::acc::{Acc, AccParams};
 
 /// What V0 is told to do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,13 +38,7 @@ pub struct LeaderDriver {
 impl Controller for LeaderDriver {
     fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
         match self.mode {
-            LeaderMode::Cruise { desired_speed } => {
-                let cc = cruise_control(&self.acc.cc, inputs.ego.speed, desired_speed);
-                match inputs.radar {
-                    Some(t) => cc.min(self.acc.spacing_law(inputs.ego.speed, t.speed, t.gap)),
-                    None => cc,
-                }
-            }
+            LeaderMode::Cruise { desired_speed } => Acc::command(&self.acc, desired_speed, inputs),
             LeaderMode::FixedAcceleration(a) => a,
             LeaderMode::Sinusoid {
                 start_s,
