@@ -37,8 +37,10 @@
 #![forbid(unsafe_code)]
 
 mod config;
+pub mod connectivity;
 mod controller;
 pub mod controllers;
+pub mod eidm;
 mod error;
 pub mod powertrain;
 pub mod topology;
@@ -49,5 +51,6 @@ pub use controllers::{
     Acc, AccParams, BuiltinController, CcParams, ControllerParams, Gsbl, GsblMode, GsblParams,
     LeaderDriver, LeaderMode, Path, PathParams, Ploeg, PloegParams, Role,
 };
+pub use eidm::{Eidm, EidmParams};
 pub use error::ParamError;
 pub use powertrain::{FirstOrderLag, PowertrainParams, VehicleState};

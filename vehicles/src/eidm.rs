@@ -1,0 +1,1076 @@
+//! Human drivers: the Extended Intelligent Driver Model (EIDM) of Salles, Kaufmann and
+//! Reuss (2020), "Extending the Intelligent Driver Model in SUMO and Verifying the Drive Off
+//! Trajectories with Aerial Measurements", as implemented in SUMO
+//! `src/microsim/cfmodels/MSCFModel_EIDM.cpp` (read at commit `01653d3`; SPEC §3).
+//!
+//! [`Eidm`] is a [`Controller`] (letter `H`, radar only) that returns, once per step, the
+//! acceleration a SUMO EIDM vehicle would realise in that step. It is stateful (reaction
+//! time, Wiener processes, drive-off timer), so call
+//! [`desired_acceleration`](Controller::desired_acceleration) exactly once per step.
+//!
+//! # The model, step by step
+//!
+//! Notation: own speed `v`, leader speed `v_l`, gap `s`, desired speed `v0`, parameters
+//! of [`EidmParams`] (`a`, `b`, `T`, `s0`, `δ`, ...).
+//!
+//! 1. **Gap convention.** SUMO hands the model the bumper gap minus `minGap` and adds back
+//!    `minGap − 0.25 m` (a tolerance for reaction time and estimation errors), so the model
+//!    gap is the radar bumper gap `− 0.25 m`; the desired gap adds `s0 + 0.05 m`
+//!    (`EIDM_POS_ACC_EPS`).
+//! 2. **Candidates.** The free road is a phantom leader 500 m ahead driving at `v0` (SUMO's
+//!    `freeSpeed` calls the core with gap 500 and the lane speed); the radar target, if any,
+//!    is the other candidate. The binding candidate is the one with the lower wanted
+//!    acceleration.
+//! 3. **Estimation errors** (Treiber, Kesting, Helbing 2006 "Delays, inaccuracies and
+//!    anticipation in microscopic traffic models"; SUMO `_v`, `finalizeSpeed`): the
+//!    perceived gap is `s·exp(σ_gap·w_gap)`, the perceived leader speed
+//!    `v_l − s·σ_leader·w_speed`; `w_gap`,
+//!    `w_speed` are Ornstein–Uhlenbeck ("Wiener") processes with correlation time
+//!    `t_PersEstimate` and innovation standard deviation 0.5, `w_error` (driving error)
+//!    with `t_PersDrive` and 1:
+//!    `w ← e^{−dt/τ}·w + √(2dt/τ)·σ_inc·N(0,1)`. They are advanced at the end of a step only
+//!    if the next speed exceeds 3 m/s (below, they keep their value, as in SUMO).
+//! 4. **Action points** (reaction time): every `t_reaction` the driver observes (own speed,
+//!    leader speed, gap of the binding candidate) and stores them; in between, the situation
+//!    is dead-reckoned from the stored values and the last accelerations of both vehicles:
+//!    `v̂ = v_AP + a_AP·k·dt`, `v̂_l = v_l,AP + a_l,AP·k·dt − s_AP·σ_leader·w_speed`,
+//!    `ŝ = s_AP·e^{σ_gap w_gap} − ((v_AP + v̂)/2 − (v_l,AP + v̂_l)/2)·k·dt`.
+//!    The next step is an action point at once when the running minimum (since the last
+//!    action point) of the acceleration the driver *would* want without reaction time
+//!    drops by more than `ε_acc` below the one wanted at the last action point, when it is
+//!    below `−emergency_decel`, or when the vehicle is slower than 3 m/s and slowing down.
+//! 5. **Core: IIDM** (Treiber & Kesting, *Traffic Flow Dynamics*, 2013, the improved IDM;
+//!    SUMO `_v`) with `s* = s0 + 0.05 + max(0, v̂T + v̂(v̂ − v̂_l)/(2√(ab)))`, `z = s*/ŝ`:
+//!    - `v̂ ≤ v0`: `a_free = a(1 − (v̂/v0)^δ)`; `a(1 − z²)` if `z ≥ 1`, else
+//!      `a_free(1 − z^{2a/a_free})`;
+//!    - `v̂ > v0`: `a_free = −b(1 − (v0/v̂)^{aδ/b})`; `a_free + a(1 − z²)` if `z ≥ 1`, else
+//!      `a_free`.
+//!
+//!    Close to a stopped leader (`ŝ < s0 + (10·dt + 1)·0.05`, `v̂ < 3 m/s`) `s*` is raised to
+//!    `ŝ·√(1 + 0.1/a)` so that the vehicle settles with a gentle −0.1 m/s² instead of
+//!    creeping (SUMO).
+//! 6. **Constant-acceleration heuristic** (Kesting, Treiber, Helbing 2010, "Enhanced
+//!    intelligent driver model to access the impact of driving strategies on traffic
+//!    capacity"; SUMO `_v`): with `ã_l = min(a_l, a)` (scaled by `1.5 s*/ŝ` when
+//!    `ŝ > 1.5 s*`),
+//!    `a_CAH = v̂²ã_l/(v̂_l² − 2ŝã_l)` if `v̂_l(v̂ − v̂_l) ≤ −2ŝã_l`, else
+//!    `ã_l − (v̂ − v̂_l)²Θ(v̂ − v̂_l)/(2ŝ)`; if `a_IIDM < a_CAH` the result is
+//!    `(1 − c)a_IIDM + c(a_CAH + b·tanh((a_IIDM − a_CAH)/b))`. Not applied during the
+//!    drive-off phase nor below 0.1 m/s.
+//!    The radar gives no leader acceleration: it is estimated, as a human would from the
+//!    optical flow, as the change of the radar leader speed between two calls divided by the
+//!    elapsed time. For a noise-free radar that is exactly the leader's realised
+//!    acceleration of the previous step, which is what SUMO reads
+//!    (`leader->getAcceleration()`). On the first reading of a target, after a missed
+//!    reading, or when the gap jumps by more than 1 m from what the two speeds predict (a
+//!    new target after a lane change) the estimate is unknown and SUMO's "no leader" value
+//!    `0.001 m/s²` is used.
+//! 7. **Bounds** (SUMO `finalizeSpeed`): the speed after the step lies in
+//!    `[v − b_emergency·dt, v + a·dt]` (and `≥ 0`); braking beyond `b` only when needed.
+//! 8. **Driving error** (SUMO `patchSpeedBeforeLCEIDM`): `σ_error·w_error·I·(2.75²·κ² + 1)`
+//!    is added, with intensity `I = min(a, max(v_max − a/2, 0))` (`v_max`: the bounded next
+//!    speed, SUMO's mix of units) and criticality `κ = clamp(s*_AP/s_AP − 0.5, −0.4, 0)`:
+//!    more error on a free road.
+//! 9. **Jerk limit** (SUMO `finalizeSpeed`): above 1 m/s and after the drive-off phase, an
+//!    increase of acceleration is limited to `jerk_max·dt` per step (`2·jerk_max·dt` while
+//!    still braking); when braking, only the part of a deceleration that comes from the
+//!    driving error is jerk-limited — safety braking is never delayed.
+//! 10. **Drive-off** (Salles et al. 2020; SUMO `slowToStartTerm`): starting below 0.5 m/s at
+//!     an action point (at most every 4 s, and only if not yet accelerating,
+//!     `a < min(a/4, 0.2)`), the speed gain of each step is multiplied for `t_accmax` seconds by
+//!     `(tanh(((t − t_off)·2/t_accmax − M_begin)·M_flatness) + 1)/2`.
+//!     The jerk limit is not active meanwhile (as in SUMO): the profile starts at
+//!     `(tanh(−M_begin·M_flatness) + 1)/2` (5.7 % with the defaults) of the wanted
+//!     acceleration and its slope reaches `a·M_flatness/t_accmax` (4.3 m/s³ with the
+//!     defaults, above `jerk_max`).
+//!
+//! # Differences from SUMO
+//!
+//! - **Acceleration form, one call per step.** SUMO computes next speeds from several calls
+//!   per step (`followSpeed` per leader, `freeSpeed` per lane ahead, `stopSpeed` per stop,
+//!   and lane-change queries) and keeps order-dependent bookkeeping (`minaccel`, `realacc`)
+//!   to find the call that set the speed. Here there are exactly two candidates (phantom
+//!   free-road leader, radar target); the one with the lower wanted acceleration binds and
+//!   its acceleration is the output. The result is `(v' − v)/dt`.
+//! - **No sub-stepping.** SUMO iterates the core `max(1, ⌊dt/0.25 + 0.5⌋)` times per step
+//!   (`idmStepping` 0.25 s); that is once for `dt < 0.375 s`, which is the only case
+//!   implemented.
+//! - **Leader acceleration** from successive radar speeds instead of read from the leader
+//!   (see item 6; identical for a continuously tracked target, unknown for one step after a
+//!   target change). SUMO looks the leader up within `ŝ + 25 m`; here the radar target
+//!   counts if its gap is within `ŝ + 25 m`.
+//! - **Driving error and jerk limit are always applied.** SUMO applies both only in its
+//!   semi-implicit Euler branch of `finalizeSpeed`; its ballistic branch (marked "not
+//!   done/checked" there) skips them. The model as published has them, so they are applied
+//!   whatever the integration scheme.
+//! - **No desired-speed adaptation, junctions, stops or speed-limit changes**
+//!   (`internalspeedlimit`, `tPreview`, turning speeds, `stopSpeed`, braking for a slower
+//!   lane ahead): `v0` is constant per vehicle; [`Eidm::set_desired_speed`] changes it at
+//!   once. No `startupDelay` (SUMO's default is 0). The vehicle type's `maxSpeed` does not
+//!   cap the next speed.
+//! - **Guards added**: the dead-reckoned gap is floored at 0.001 m (SUMO could divide by a
+//!   non-positive value); a non-positive or non-finite `dt` yields 0 without changing state.
+//! - **Random numbers**: standard normal variates by Box–Muller on the vehicle's
+//!   [`SimRng`] stream; SUMO uses Marsaglia's polar method on its own generator. Same
+//!   distribution, different sequences.
+//! - The value of SUMO's `SPEED_EPS` (floor of the leader speed in the CAH) is taken as
+//!   0.001 m/s (not verified against SUMO's headers).
+//! - [`Eidm::lane_change_acceleration`] is a stateless evaluation (SUMO's
+//!   `CalcReason::LANE_CHANGE`: current perception with estimation errors, no reaction
+//!   time, no CAH, driving error, jerk limit or drive-off).
+
+use serde::{Deserialize, Serialize};
+use sim_core::rand::RngExt;
+use sim_core::{RngStreams, SimRng};
+
+use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap, RadarTarget};
+use crate::error::{finite, non_negative, positive, ParamError};
+
+/// SUMO `NUMERICAL_EPS` [m, m/s or m/s² depending on use].
+const NUMERICAL_EPS: f64 = 0.001;
+/// Floor of the leader speed in the CAH (SUMO `SPEED_EPS`, value assumed) [m/s].
+const SPEED_EPS: f64 = 0.001;
+/// Below this speed estimation errors are not advanced and the driver reacts at once when
+/// slowing down (SUMO `EST_REAC_THRESHOLD`) [m/s].
+const EST_REAC_THRESHOLD: f64 = 3.0;
+/// Drive-off is activated only below this speed; jerk limit above twice it (SUMO
+/// `ClutchEngageSpeed`) [m/s].
+const CLUTCH_ENGAGE_SPEED: f64 = 0.5;
+/// Slack added to the desired gap (SUMO `EIDM_POS_ACC_EPS`) [m].
+const POS_ACC_EPS: f64 = 0.05;
+/// SUMO passes the model `minGap − 0.25 m` on top of the net gap: a tolerance [m].
+const GAP_TOLERANCE: f64 = 0.25;
+/// Gap of the phantom free-road leader (SUMO `freeSpeed`) [m].
+const FREE_ROAD_GAP: f64 = 500.0;
+/// Below this speed the CAH is not applied (SUMO `SUMO_const_haltingSpeed`) [m/s].
+const HALTING_SPEED: f64 = 0.1;
+/// Minimum time between two drive-off activations (SUMO literal) [s].
+const DRIVE_OFF_REARM_S: f64 = 4.0;
+/// Extra range beyond the perceived gap within which the leader's acceleration is used
+/// (SUMO `getLeader(estGap + 25)`) [m].
+const LEADER_LOOKUP_MARGIN: f64 = 25.0;
+/// Standard deviation of the innovations of the estimation-error processes (SUMO
+/// `randNorm(0, 0.5)`).
+const ESTIMATION_INNOVATION_SD: f64 = 0.5;
+/// Criticality weight of the driving error (SUMO literal 2.75).
+const CRITICALITY_WEIGHT: f64 = 2.75;
+/// A radar gap further than this from the prediction means a new target [m].
+const TARGET_SWITCH_TOLERANCE: f64 = 1.0;
+
+/// EIDM parameters (defaults: SUMO's, SPEC §3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EidmParams {
+    /// Maximum acceleration a [m/s²]. Default 2.6.
+    pub accel: f64,
+    /// Comfortable deceleration b (positive) [m/s²]. Default 4.5.
+    pub decel: f64,
+    /// Emergency deceleration (positive) [m/s²]. Default 9.
+    pub emergency_decel: f64,
+    /// Desired time headway T (SUMO `tau`) [s]. Default 1.0.
+    pub tau_s: f64,
+    /// Standstill gap s0 (SUMO `minGap`) [m]. Default 2.5.
+    pub min_gap: f64,
+    /// Free-acceleration exponent δ [-]. Default 4.
+    pub delta: f64,
+    /// Maximum reaction time: interval between action points (SUMO `treaction`) [s].
+    /// Default 0.5.
+    pub t_reaction_s: f64,
+    /// Coolness c of the CAH blend, in [0, 1] [-]. Default 0.99.
+    pub coolness: f64,
+    /// Magnitude of the leader-speed estimation error σ_leader [1/s]. Default 0.02.
+    pub sigma_leader: f64,
+    /// Magnitude of the gap estimation error σ_gap [-]. Default 0.1.
+    pub sigma_gap: f64,
+    /// Magnitude of the driving error σ_error [-]. Default 0.04.
+    pub sigma_error: f64,
+    /// Correlation time of the estimation errors (SUMO `tPersEstimate`) [s]. Default 10.
+    pub t_pers_estimate_s: f64,
+    /// Correlation time of the driving error (SUMO `tPersDrive`) [s]. Default 3.
+    pub t_pers_drive_s: f64,
+    /// Maximum jerk (SUMO `jerkmax`) [m/s³]. Default 3.
+    pub jerk_max: f64,
+    /// Drop of the wanted acceleration that triggers an immediate reaction (SUMO
+    /// `epsilonacc`) [m/s²]. Default 1.
+    pub epsilon_acc: f64,
+    /// Duration of the drive-off phase (SUMO `taccmax`) [s]. Default 1.2.
+    pub t_acc_max_s: f64,
+    /// Flatness of the drive-off profile (SUMO `Mflatness`) [-]. Default 2.
+    pub m_flatness: f64,
+    /// Shift of the drive-off profile (SUMO `Mbegin`) [-]. Default 0.7.
+    pub m_begin: f64,
+    /// Vehicle length [m]. Default 5.
+    pub length: f64,
+    /// Desired speed v0 [m/s]. Default 100 km/h (27.78 m/s); [`Eidm::new`] sets the
+    /// vehicle's own value.
+    pub desired_speed: f64,
+}
+
+impl Default for EidmParams {
+    fn default() -> Self {
+        // SUMO MSCFModel_EIDM constructor defaults and SUMO's passenger vType (SPEC §3)
+        Self {
+            accel: 2.6,
+            decel: 4.5,
+            emergency_decel: 9.0,
+            tau_s: 1.0,
+            min_gap: 2.5,
+            delta: 4.0,
+            t_reaction_s: 0.5,
+            coolness: 0.99,
+            sigma_leader: 0.02,
+            sigma_gap: 0.1,
+            sigma_error: 0.04,
+            t_pers_estimate_s: 10.0,
+            t_pers_drive_s: 3.0,
+            jerk_max: 3.0,
+            epsilon_acc: 1.0,
+            t_acc_max_s: 1.2,
+            m_flatness: 2.0,
+            m_begin: 0.7,
+            length: 5.0,
+            desired_speed: 100.0 / 3.6,
+        }
+    }
+}
+
+impl EidmParams {
+    /// The same parameters with every error source off (σ_leader = σ_gap = σ_error = 0):
+    /// a deterministic driver that still has reaction time, CAH, jerk limit and drive-off.
+    pub fn without_errors(self) -> Self {
+        Self {
+            sigma_leader: 0.0,
+            sigma_gap: 0.0,
+            sigma_error: 0.0,
+            ..self
+        }
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("eidm.accel", self.accel)?;
+        positive("eidm.decel", self.decel)?;
+        positive("eidm.emergency_decel", self.emergency_decel)?;
+        non_negative("eidm.tau_s", self.tau_s)?;
+        non_negative("eidm.min_gap", self.min_gap)?;
+        positive("eidm.delta", self.delta)?;
+        non_negative("eidm.t_reaction_s", self.t_reaction_s)?;
+        if !(0.0..=1.0).contains(&self.coolness) {
+            return Err(ParamError {
+                field: "eidm.coolness",
+                value: self.coolness,
+                expected: "must be in [0, 1]",
+            });
+        }
+        non_negative("eidm.sigma_leader", self.sigma_leader)?;
+        non_negative("eidm.sigma_gap", self.sigma_gap)?;
+        non_negative("eidm.sigma_error", self.sigma_error)?;
+        positive("eidm.t_pers_estimate_s", self.t_pers_estimate_s)?;
+        positive("eidm.t_pers_drive_s", self.t_pers_drive_s)?;
+        positive("eidm.jerk_max", self.jerk_max)?;
+        non_negative("eidm.epsilon_acc", self.epsilon_acc)?;
+        positive("eidm.t_acc_max_s", self.t_acc_max_s)?;
+        non_negative("eidm.m_flatness", self.m_flatness)?;
+        finite("eidm.m_begin", self.m_begin)?;
+        positive("eidm.length", self.length)?;
+        positive("eidm.desired_speed", self.desired_speed)
+    }
+
+    /// `2√(ab)` [m/s²].
+    fn two_sqrt_ab(&self) -> f64 {
+        2.0 * (self.accel * self.decel).sqrt()
+    }
+
+    /// The model gap for a bumper-to-bumper gap: SUMO's net gap (`gap − minGap`) plus
+    /// `max(ε, minGap − 0.25)` [m].
+    fn model_gap(&self, bumper_gap: f64) -> f64 {
+        (bumper_gap - self.min_gap + (self.min_gap - GAP_TOLERANCE).max(NUMERICAL_EPS))
+            .max(NUMERICAL_EPS)
+    }
+
+    /// The bumper gap for a model gap (inverse of [`Self::model_gap`] above ε) [m].
+    fn bumper_gap(&self, model_gap: f64) -> f64 {
+        model_gap + self.min_gap - (self.min_gap - GAP_TOLERANCE).max(NUMERICAL_EPS)
+    }
+
+    /// Desired gap s*(v, v_l) including `s0 + 0.05` [m].
+    fn desired_gap(&self, speed: f64, leader_speed: f64) -> f64 {
+        (speed * self.tau_s + speed * (speed - leader_speed) / self.two_sqrt_ab()).max(0.0)
+            + self.min_gap
+            + POS_ACC_EPS
+    }
+
+    /// IIDM acceleration for speed `v`, model gap `gap` and desired gap `s`
+    /// (Treiber & Kesting 2013, improved IDM).
+    fn iidm(&self, v: f64, gap: f64, s: f64, v0: f64) -> f64 {
+        let (a, b) = (self.accel, self.decel);
+        let z = s / gap;
+        if v <= v0 {
+            let a_free = a * (1.0 - (v / v0).powf(self.delta));
+            if z >= 1.0 {
+                a * (1.0 - z * z)
+            } else {
+                a_free * (1.0 - z.powf(2.0 * a / a_free))
+            }
+        } else {
+            let a_free = -b * (1.0 - (v0 / v).powf(a * self.delta / b));
+            if z >= 1.0 {
+                a_free + a * (1.0 - z * z)
+            } else {
+                a_free
+            }
+        }
+    }
+
+    /// IIDM with SUMO's raised desired gap close to a stopped leader (item 5 of the module
+    /// docs).
+    fn interaction(&self, p: &Perception, dt: f64, v0: f64) -> f64 {
+        let mut s = self.desired_gap(p.speed, p.leader_speed);
+        let floor = p.gap * (1.0 + 2.0 * POS_ACC_EPS / self.accel).sqrt();
+        if p.gap < self.min_gap + (dt * 10.0 + 1.0) * POS_ACC_EPS
+            && p.speed < EST_REAC_THRESHOLD
+            && s < floor
+        {
+            s = floor;
+        }
+        self.iidm(p.speed, p.gap, s, v0)
+    }
+
+    /// The CAH blend (Kesting, Treiber, Helbing 2010) of `acc` for perception `p` and leader
+    /// acceleration `a_leader`.
+    fn cah_blend(&self, acc: f64, p: &Perception, a_leader: f64) -> f64 {
+        let (v, s) = (p.speed, p.gap);
+        let v_l = p.leader_speed.max(SPEED_EPS);
+        let a_cah = if v_l * (v - v_l) <= -2.0 * s * a_leader {
+            v * v * a_leader / (v_l * v_l - 2.0 * s * a_leader)
+        } else if v >= v_l {
+            a_leader - (v - v_l) * (v - v_l) / (2.0 * s)
+        } else {
+            a_leader
+        };
+        if acc >= a_cah {
+            acc
+        } else {
+            let c = self.coolness;
+            (1.0 - c) * acc + c * (a_cah + self.decel * ((acc - a_cah) / self.decel).tanh())
+        }
+    }
+}
+
+/// What the driver believes: own speed, leader speed and model gap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Perception {
+    speed: f64,
+    leader_speed: f64,
+    gap: f64,
+}
+
+/// A candidate constraint: the (true) model gap and speed of a real or phantom leader.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Candidate {
+    gap: f64,
+    speed: f64,
+}
+
+/// The previous radar reading, for the leader-acceleration estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RadarMemory {
+    time_s: f64,
+    gap: f64,
+    leader_speed: f64,
+    ego_speed: f64,
+}
+
+/// A standard normal variate (Box–Muller).
+fn standard_normal(rng: &mut SimRng) -> f64 {
+    let u1 = 1.0 - rng.random::<f64>(); // (0, 1]
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// One EIDM driver with its own state (SUMO's `VehicleVariables`) and random stream.
+///
+/// ```
+/// use vehicles::{ControlInputs, Controller, EgoState, Eidm, EidmParams};
+///
+/// let mut driver = Eidm::new(EidmParams::default(), 120.0 / 3.6, 42)?;
+/// assert_eq!(driver.letter(), 'H');
+/// let inputs = ControlInputs {
+///     time_s: 0.0, dt_s: 0.01,
+///     ego: EgoState { speed: 0.0, ..EgoState::default() },
+///     radar: None, predecessor: None, leader: None, follower: None,
+/// };
+/// // from rest the drive-off profile starts gently: 5.7 % of a = 2.6 m/s²
+/// let u = driver.desired_acceleration(&inputs);
+/// assert!((u - 0.149).abs() < 1e-3);
+/// # Ok::<(), vehicles::ParamError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Eidm {
+    params: EidmParams,
+    rng: SimRng,
+    /// Wiener process of the gap estimation error (SUMO `myw_gap`).
+    w_gap: f64,
+    /// Wiener process of the leader-speed estimation error (SUMO `myw_speed`).
+    w_speed: f64,
+    /// Wiener process of the driving error (SUMO `myw_error`).
+    w_error: f64,
+    /// Steps since the last action point; 0 = this step is one (SUMO `myap_update`).
+    ap_counter: u32,
+    /// Situation stored at the last action point (SUMO `myv_est`, `myv_est_l`, `mys_est`).
+    stored: Perception,
+    /// Wanted acceleration at the last action point (SUMO `lastacc`) [m/s²].
+    last_wanted_acc: f64,
+    /// Running minimum since the last action point of the acceleration wanted without
+    /// reaction time (SUMO `wouldacc`) [m/s²].
+    min_would_acc: f64,
+    /// Output acceleration at the last action point (SUMO `lastrealacc`) [m/s²].
+    last_real_acc: f64,
+    /// Leader acceleration used at the last action point (SUMO `lastleaderacc`) [m/s²].
+    last_leader_acc: f64,
+    /// Start of the last drive-off (SUMO `t_off`) [s].
+    t_off: f64,
+    /// Previous radar reading.
+    radar_memory: Option<RadarMemory>,
+    /// Latest leader-acceleration estimate (`None`: unknown).
+    leader_acc_estimate: Option<f64>,
+}
+
+impl Eidm {
+    /// A driver with desired speed `desired_speed` [m/s] (overrides
+    /// `params.desired_speed`) whose random stream is `RngStreams::new(seed).stream("eidm")`.
+    pub fn new(params: EidmParams, desired_speed: f64, seed: u64) -> Result<Self, ParamError> {
+        Self::with_rng(
+            EidmParams {
+                desired_speed,
+                ..params
+            },
+            RngStreams::new(seed).stream("eidm"),
+        )
+    }
+
+    /// A driver with `params` (including its desired speed) drawing from `rng`.
+    pub fn with_rng(params: EidmParams, rng: SimRng) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            rng,
+            w_gap: 0.0,
+            w_speed: 0.0,
+            w_error: 0.0,
+            ap_counter: 0,
+            stored: Perception {
+                speed: 0.0,
+                leader_speed: 0.0,
+                gap: FREE_ROAD_GAP,
+            },
+            last_wanted_acc: 0.0,
+            min_would_acc: 0.0,
+            last_real_acc: 0.0,
+            last_leader_acc: 0.0,
+            t_off: -10.0,
+            radar_memory: None,
+            leader_acc_estimate: None,
+        })
+    }
+
+    /// The parameters (with this vehicle's desired speed).
+    pub fn params(&self) -> &EidmParams {
+        &self.params
+    }
+
+    /// Desired speed v0 [m/s].
+    pub fn desired_speed(&self) -> f64 {
+        self.params.desired_speed
+    }
+
+    /// Changes the desired speed at once (SUMO would ramp its internal v0 over `tPreview`).
+    pub fn set_desired_speed(&mut self, desired_speed: f64) -> Result<(), ParamError> {
+        positive("eidm.desired_speed", desired_speed)?;
+        self.params.desired_speed = desired_speed;
+        Ok(())
+    }
+
+    /// The latest estimate of the radar leader's acceleration [m/s²] (`None` until the
+    /// target has been tracked for two consecutive calls).
+    pub fn estimated_leader_acceleration(&self) -> Option<f64> {
+        self.leader_acc_estimate
+    }
+
+    /// Stateless acceleration the driver would want now for own `speed` [m/s] and a
+    /// hypothetical `leader` (SUMO's lane-change evaluation): IIDM with the current
+    /// estimation errors, minimum of the free road and the leader, at most `accel`. No
+    /// reaction time, CAH, driving error, jerk limit or drive-off; the state is unchanged.
+    pub fn lane_change_acceleration(&self, speed: f64, leader: Option<RadarTarget>) -> f64 {
+        let p = &self.params;
+        let v0 = p.desired_speed.max(NUMERICAL_EPS);
+        let speed = speed.max(0.0);
+        self.candidates(leader)
+            .into_iter()
+            .flatten()
+            .map(|c| {
+                let perceived = self.perceive(speed, &c);
+                p.iidm(
+                    speed,
+                    perceived.gap,
+                    p.desired_gap(speed, perceived.leader_speed),
+                    v0,
+                )
+            })
+            .fold(f64::INFINITY, f64::min)
+            .min(p.accel)
+    }
+
+    /// Free-road phantom and radar target as model-gap candidates.
+    fn candidates(&self, radar: Option<RadarTarget>) -> [Option<Candidate>; 2] {
+        let p = &self.params;
+        let free = Candidate {
+            gap: p.model_gap(FREE_ROAD_GAP + p.min_gap),
+            speed: p.desired_speed,
+        };
+        let target = radar.map(|r| Candidate {
+            gap: p.model_gap(r.gap),
+            speed: r.speed.max(0.0),
+        });
+        [Some(free), target]
+    }
+
+    /// Current perception of a candidate, with the estimation errors (SUMO
+    /// `current_est*`).
+    fn perceive(&self, speed: f64, c: &Candidate) -> Perception {
+        let p = &self.params;
+        Perception {
+            speed,
+            leader_speed: (c.speed - c.gap * p.sigma_leader * self.w_speed).max(0.0),
+            gap: c.gap * (p.sigma_gap * self.w_gap).exp(),
+        }
+    }
+
+    /// Updates the radar memory and the leader-acceleration estimate: the change of the
+    /// radar leader speed since the previous call, if that call (at most two steps ago)
+    /// saw the same target.
+    fn observe_leader(&mut self, time_s: f64, dt: f64, speed: f64, radar: Option<RadarTarget>) {
+        self.leader_acc_estimate = match (radar, self.radar_memory) {
+            (Some(r), Some(m)) => {
+                let elapsed = time_s - m.time_s;
+                let expected_gap = m.gap
+                    + elapsed * ((m.leader_speed + r.speed) / 2.0 - (m.ego_speed + speed) / 2.0);
+                (elapsed > 0.0
+                    && elapsed <= 2.0 * dt
+                    && (r.gap - expected_gap).abs() <= TARGET_SWITCH_TOLERANCE)
+                    .then(|| (r.speed - m.leader_speed) / elapsed)
+            }
+            _ => None,
+        };
+        self.radar_memory = radar.map(|r| RadarMemory {
+            time_s,
+            gap: r.gap,
+            leader_speed: r.speed,
+            ego_speed: speed,
+        });
+    }
+
+    /// Advances the three Wiener processes by `dt`.
+    fn advance_wiener(&mut self, dt: f64) {
+        let p = self.params;
+        let decay_est = (-dt / p.t_pers_estimate_s).exp();
+        let gain_est = (2.0 * dt / p.t_pers_estimate_s).sqrt() * ESTIMATION_INNOVATION_SD;
+        let decay_drive = (-dt / p.t_pers_drive_s).exp();
+        let gain_drive = (2.0 * dt / p.t_pers_drive_s).sqrt();
+        self.w_gap = decay_est * self.w_gap + gain_est * standard_normal(&mut self.rng);
+        self.w_speed = decay_est * self.w_speed + gain_est * standard_normal(&mut self.rng);
+        self.w_error = decay_drive * self.w_error + gain_drive * standard_normal(&mut self.rng);
+    }
+
+    /// One step of the model (see the module docs); returns the acceleration.
+    fn step(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+        let dt = inputs.dt_s;
+        if !(dt.is_finite() && dt > 0.0) {
+            return 0.0;
+        }
+        let t = inputs.time_s;
+        let v = inputs.ego.speed.max(0.0);
+        let a_prev = inputs.ego.acceleration;
+        self.observe_leader(t, dt, v, inputs.radar);
+        let p = self.params;
+        let v0 = p.desired_speed.max(NUMERICAL_EPS);
+        let candidates = self.candidates(inputs.radar);
+
+        // acceleration wanted without reaction time (SUMO `wouldacc`): current perception,
+        // plain desired gap, never a negative speed
+        let would_acc = candidates
+            .iter()
+            .flatten()
+            .map(|c| {
+                let q = self.perceive(v, c);
+                p.iidm(v, q.gap, p.desired_gap(v, q.leader_speed), v0)
+                    .max(-v / dt)
+            })
+            .fold(f64::INFINITY, f64::min);
+
+        // the perception the driver acts on, and the binding candidate's true values
+        let at_action_point = self.ap_counter == 0;
+        let (perceived, observed) = if at_action_point {
+            candidates
+                .iter()
+                .flatten()
+                .map(|c| (self.perceive(v, c), *c))
+                .min_by(|x, y| {
+                    let ax = p.interaction(&x.0, dt, v0).max(-x.0.speed / dt);
+                    let ay = p.interaction(&y.0, dt, v0).max(-y.0.speed / dt);
+                    ax.total_cmp(&ay)
+                })
+                .map(|(q, c)| (q, Some(c)))
+                .unwrap_or_else(|| unreachable!("the free road is always a candidate"))
+        } else {
+            let elapsed = f64::from(self.ap_counter) * dt;
+            let s = self.stored;
+            let speed = (s.speed + self.last_real_acc * elapsed).max(0.0);
+            let leader_speed = (s.leader_speed + self.last_leader_acc * elapsed
+                - s.gap * p.sigma_leader * self.w_speed)
+                .max(0.0);
+            let gap = (s.gap * (p.sigma_gap * self.w_gap).exp()
+                - ((s.speed + speed) / 2.0 - (s.leader_speed + leader_speed) / 2.0) * elapsed)
+                .max(NUMERICAL_EPS);
+            (
+                Perception {
+                    speed,
+                    leader_speed,
+                    gap,
+                },
+                None,
+            )
+        };
+
+        let iidm = p.interaction(&perceived, dt, v0);
+        let wanted_acc = iidm.max(-perceived.speed / dt);
+
+        // leader acceleration for the CAH: the radar target if within ŝ + 25 m
+        let mut a_leader = NUMERICAL_EPS;
+        if let Some(r) = inputs.radar {
+            if perceived.leader_speed >= SPEED_EPS && r.gap <= perceived.gap + LEADER_LOOKUP_MARGIN
+            {
+                let s_star = p.desired_gap(perceived.speed, perceived.leader_speed);
+                a_leader = self
+                    .leader_acc_estimate
+                    .unwrap_or(NUMERICAL_EPS)
+                    .min(p.accel);
+                if perceived.gap > 1.5 * s_star {
+                    a_leader *= 1.5 * s_star / perceived.gap;
+                }
+            }
+        }
+        let mut acc = iidm;
+        if self.t_off + p.t_acc_max_s + NUMERICAL_EPS < t && v > HALTING_SPEED {
+            acc = p.cah_blend(acc, &perceived, a_leader);
+        }
+        // applied to the true speed, never negative, at most `accel`
+        let model_acc = (((v + acc * dt).max(0.0)).min(v + p.accel * dt) - v) / dt;
+
+        if let Some(c) = observed {
+            self.stored = Perception {
+                speed: v,
+                leader_speed: c.speed,
+                gap: c.gap,
+            };
+        }
+
+        // bounds (SUMO finalizeSpeed): normal and emergency deceleration, acceleration
+        let v_pos = v + model_acc * dt;
+        let v_min_emergency = (v - p.emergency_decel * dt).max(0.0);
+        let v_min = (v - p.decel * dt).max(0.0).min(v_pos.max(v_min_emergency));
+        let v_max = v_min.max((v + p.accel * dt).min(v_pos));
+
+        // driving error, stronger when the stored situation is uncritical
+        let s = self.stored;
+        let s_star = p.desired_gap(s.speed, s.leader_speed);
+        let intensity = p.accel.min((v_max - 0.5 * p.accel).max(0.0));
+        let criticality = (s_star / s.gap - 0.5).clamp(-0.4, 0.0);
+        let driving_error = p.sigma_error
+            * self.w_error
+            * intensity
+            * (CRITICALITY_WEIGHT * CRITICALITY_WEIGHT * criticality * criticality + 1.0);
+        let mut v_next = v_min.max(v_max + driving_error * dt);
+
+        // jerk limit
+        let drive_off_over = self.t_off + p.t_acc_max_s + NUMERICAL_EPS < t;
+        if v_next > v && v > 2.0 * CLUTCH_ENGAGE_SPEED && drive_off_over {
+            let jerk = if p.jerk_max * dt + a_prev < 0.0 {
+                2.0 * p.jerk_max
+            } else {
+                p.jerk_max
+            };
+            v_next = (v + (v_next - v).min((jerk * dt + a_prev) * dt)).max(0.0);
+        } else if v_next <= v && v_next < v_max - NUMERICAL_EPS && v > 2.0 * CLUTCH_ENGAGE_SPEED {
+            let floor = (a_prev - p.jerk_max * dt) * dt;
+            v_next = (v + (v_max - v).min((v_next - v).max(floor))).max(0.0);
+        }
+
+        // drive-off profile
+        if v_next > 0.0 && v_next > v {
+            if v < CLUTCH_ENGAGE_SPEED
+                && self.t_off + DRIVE_OFF_REARM_S - NUMERICAL_EPS < t
+                && at_action_point
+                && a_prev < (p.accel / 4.0).min(0.2)
+            {
+                self.t_off = t;
+            }
+            if self.t_off + p.t_acc_max_s + NUMERICAL_EPS > t {
+                let phase = ((t - self.t_off) * 2.0 / p.t_acc_max_s - p.m_begin) * p.m_flatness;
+                v_next = v + (v_next - v) * (phase.tanh() + 1.0) / 2.0;
+            }
+        }
+
+        if v_next > EST_REAC_THRESHOLD {
+            self.advance_wiener(dt);
+        }
+
+        // action-point bookkeeping
+        self.min_would_acc = self.min_would_acc.min(would_acc);
+        if at_action_point {
+            self.last_wanted_acc = wanted_acc;
+            self.min_would_acc = wanted_acc;
+            self.last_real_acc = model_acc;
+            self.last_leader_acc = a_leader;
+        }
+        if f64::from(self.ap_counter) >= p.t_reaction_s / dt - 1.0 - NUMERICAL_EPS {
+            self.ap_counter = 0;
+        } else {
+            self.ap_counter += 1;
+        }
+        if self.min_would_acc - self.last_wanted_acc < -p.epsilon_acc
+            || self.min_would_acc < -p.emergency_decel
+            || (v < EST_REAC_THRESHOLD && v_next < v)
+        {
+            self.ap_counter = 0;
+        }
+
+        (v_next - v) / dt
+    }
+}
+
+impl Controller for Eidm {
+    fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+        self.step(inputs)
+    }
+
+    fn data_needs(&self) -> DataNeeds {
+        DataNeeds {
+            radar: true,
+            ..DataNeeds::default()
+        }
+    }
+
+    /// The IIDM equilibrium bumper gap behind a leader at the same constant speed `v`:
+    /// `0.25 + s*(v, v)` with `s* = s0 + 0.05 + vT` (SUMO's 0.25 m tolerance and 0.05 m
+    /// slack, module docs item 1). For `v ≤ v0` the IIDM has zero acceleration exactly
+    /// there (unlike the IDM's `s*/√(1 − (v/v0)^δ)`). Above `v0` the IIDM has no
+    /// equilibrium (it always decelerates towards `v0`); the same gap is returned, the one
+    /// beyond which the driver behaves as on a free road.
+    fn equilibrium_gap(&self, speed: f64) -> EquilibriumGap {
+        let p = &self.params;
+        let v = speed.max(0.0);
+        EquilibriumGap::Gap(p.bumper_gap(p.desired_gap(v, v)))
+    }
+
+    fn letter(&self) -> char {
+        'H'
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::EgoState;
+    use crate::powertrain::integrate_ballistic;
+
+    const DT: f64 = 0.01;
+
+    /// Simple closed loop: ego behind an optional leader moving with a given acceleration
+    /// profile; ballistic integration of the clamped EIDM output.
+    struct Run {
+        eidm: Eidm,
+        ego: (f64, f64, f64),       // position, speed, realised acceleration
+        leader: Option<(f64, f64)>, // rear position, speed
+        t: f64,
+    }
+
+    impl Run {
+        fn new(eidm: Eidm, ego_speed: f64, leader: Option<(f64, f64)>) -> Self {
+            Self {
+                eidm,
+                ego: (0.0, ego_speed, 0.0),
+                leader,
+                t: 0.0,
+            }
+        }
+
+        /// One step; returns (command, gap after the step).
+        fn step(&mut self, leader_accel: f64) -> (f64, Option<f64>) {
+            let radar = self.leader.map(|(x, v)| RadarTarget {
+                gap: x - self.ego.0,
+                speed: v,
+            });
+            let inputs = ControlInputs {
+                time_s: self.t,
+                dt_s: DT,
+                ego: EgoState {
+                    position: self.ego.0,
+                    speed: self.ego.1,
+                    acceleration: self.ego.2,
+                    command: 0.0,
+                    length: 5.0,
+                },
+                radar,
+                predecessor: None,
+                leader: None,
+                follower: None,
+            };
+            let u = self.eidm.desired_acceleration(&inputs);
+            assert!(u.is_finite());
+            let a = u.clamp(-9.0, 2.6);
+            self.ego = integrate_ballistic(self.ego.0, self.ego.1, a, DT);
+            if let Some((x, v)) = self.leader {
+                let (x, v, _) = integrate_ballistic(x, v, leader_accel, DT);
+                self.leader = Some((x, v));
+            }
+            self.t += DT;
+            (u, self.leader.map(|(x, _)| x - self.ego.0))
+        }
+    }
+
+    fn quiet() -> EidmParams {
+        EidmParams::default().without_errors()
+    }
+
+    #[test]
+    fn defaults_are_sumo_and_validate() {
+        let p = EidmParams::default();
+        assert_eq!((p.accel, p.decel, p.emergency_decel), (2.6, 4.5, 9.0));
+        assert_eq!((p.tau_s, p.min_gap, p.delta), (1.0, 2.5, 4.0));
+        assert_eq!((p.t_reaction_s, p.coolness), (0.5, 0.99));
+        assert_eq!(
+            (p.sigma_leader, p.sigma_gap, p.sigma_error),
+            (0.02, 0.1, 0.04)
+        );
+        assert_eq!((p.t_pers_estimate_s, p.t_pers_drive_s), (10.0, 3.0));
+        assert_eq!((p.jerk_max, p.epsilon_acc, p.t_acc_max_s), (3.0, 1.0, 1.2));
+        assert_eq!((p.m_flatness, p.m_begin, p.length), (2.0, 0.7, 5.0));
+        p.validate().unwrap();
+        let bad = EidmParams { coolness: 1.5, ..p };
+        assert_eq!(bad.validate().unwrap_err().field, "eidm.coolness");
+        let bad = EidmParams { decel: 0.0, ..p };
+        assert_eq!(bad.validate().unwrap_err().field, "eidm.decel");
+        assert!(Eidm::new(p, -1.0, 1).is_err());
+    }
+
+    #[test]
+    fn free_road_from_rest_reaches_v0_without_overshoot() {
+        let v0 = 30.0;
+        let mut run = Run::new(Eidm::new(quiet(), v0, 7).unwrap(), 0.0, None);
+        let mut v_max: f64 = 0.0;
+        for _ in 0..(150.0 / DT) as usize {
+            run.step(0.0);
+            v_max = v_max.max(run.ego.1);
+        }
+        assert!(run.ego.1 > 0.99 * v0, "v = {}", run.ego.1);
+        assert!(v_max <= v0 + 0.01, "v_max = {v_max}");
+    }
+
+    #[test]
+    fn settles_at_iidm_equilibrium_behind_constant_speed_leader() {
+        let (v0, v_l) = (30.0, 20.0);
+        // independent: s* = s0 + 0.05 (SUMO slack) + v T, plus SUMO's 0.25 m tolerance
+        let expected = 0.25 + 2.5 + 0.05 + v_l * 1.0;
+        let eidm = Eidm::new(quiet(), v0, 3).unwrap();
+        assert_eq!(eidm.equilibrium_gap(v_l), EquilibriumGap::Gap(expected));
+        let mut run = Run::new(eidm, v_l, Some((60.0, v_l)));
+        let mut gap = 0.0;
+        for _ in 0..(300.0 / DT) as usize {
+            gap = run.step(0.0).1.unwrap();
+        }
+        assert!((gap - expected).abs() < 0.05, "gap {gap} vs {expected}");
+        assert!((run.ego.1 - v_l).abs() < 0.01, "v = {}", run.ego.1);
+    }
+
+    #[test]
+    fn iidm_has_no_equilibrium_above_v0() {
+        let eidm = Eidm::new(quiet(), 20.0, 1).unwrap();
+        let p = eidm.params();
+        let v = 22.0;
+        let EquilibriumGap::Gap(g) = eidm.equilibrium_gap(v) else {
+            panic!("EIDM equilibrium is a gap")
+        };
+        assert!((g - (0.25 + 2.55 + v)).abs() < 1e-12);
+        // the free-road deceleration −b(1 − (v0/v)^(aδ/b)) at and beyond that gap
+        let a_free = -4.5 * (1.0 - (20.0f64 / v).powf(2.6 * 4.0 / 4.5));
+        let s = p.desired_gap(v, v);
+        for gap in [g - 0.25, 2.0 * g, 100.0 * g] {
+            assert!((p.iidm(v, gap, s, 20.0) - a_free).abs() < 1e-12);
+        }
+        assert!(a_free < 0.0);
+    }
+
+    #[test]
+    fn drive_off_and_jerk_limit_from_standstill() {
+        let p = quiet();
+        let mut run = Run::new(Eidm::new(p, 30.0, 11).unwrap(), 0.0, None);
+        let mut prev = 0.0;
+        let mut first = true;
+        // analytic maximum slope of the drive-off profile: a·M_flatness/t_accmax
+        let drive_off_jerk = p.accel * p.m_flatness / p.t_acc_max_s;
+        for k in 0..(40.0 / DT) as usize {
+            let t = k as f64 * DT;
+            let (u, _) = run.step(0.0);
+            let jerk = (u - prev) / DT;
+            if first {
+                // the profile starts at (tanh(−M_begin·M_flatness) + 1)/2 of the IIDM value
+                let start = ((-p.m_begin * p.m_flatness).tanh() + 1.0) / 2.0;
+                assert!((u - start * p.accel).abs() < 1e-3, "first u = {u}");
+                first = false;
+            } else if t <= p.t_acc_max_s + 1e-9 {
+                assert!(jerk <= drive_off_jerk + 1e-6, "t = {t}: jerk {jerk}");
+            } else {
+                assert!(jerk <= p.jerk_max + 1e-6, "t = {t}: jerk {jerk}");
+            }
+            prev = u;
+        }
+    }
+
+    fn trace(seed: u64) -> Vec<f64> {
+        let mut run = Run::new(
+            Eidm::new(EidmParams::default(), 33.0, seed).unwrap(),
+            25.0,
+            Some((50.0, 25.0)),
+        );
+        (0..3000)
+            .map(|k| {
+                run.step(if (1000..1500).contains(&k) { -1.0 } else { 0.0 })
+                    .0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn same_seed_same_sequence_different_seed_different() {
+        let a = trace(5);
+        assert_eq!(a, trace(5));
+        assert_ne!(a, trace(6));
+    }
+
+    #[test]
+    fn emergency_stop_behind_stopped_car_without_collision() {
+        let cases = [
+            (quiet(), 0),
+            (EidmParams::default(), 1),
+            (EidmParams::default(), 2),
+            (EidmParams::default(), 3),
+        ];
+        for (params, seed) in cases {
+            let mut run = Run::new(
+                Eidm::new(params, 30.0, seed).unwrap(),
+                20.0,
+                Some((60.0, 0.0)),
+            );
+            let mut min_gap = f64::INFINITY;
+            for _ in 0..(60.0 / DT) as usize {
+                let gap = run.step(0.0).1.unwrap();
+                min_gap = min_gap.min(gap);
+            }
+            assert!(min_gap > 0.0, "seed {seed}: min gap {min_gap}");
+            assert!(
+                run.ego.1 < 0.05,
+                "seed {seed}: still moving at {}",
+                run.ego.1
+            );
+        }
+    }
+
+    #[test]
+    fn leader_acceleration_is_estimated_from_radar_speed() {
+        let mut run = Run::new(
+            Eidm::new(quiet(), 30.0, 1).unwrap(),
+            20.0,
+            Some((40.0, 20.0)),
+        );
+        run.step(-2.0);
+        assert_eq!(run.eidm.estimated_leader_acceleration(), None);
+        run.step(-2.0);
+        let a = run.eidm.estimated_leader_acceleration().unwrap();
+        assert!((a + 2.0).abs() < 1e-9, "a_l = {a}");
+        // a new target far from the predicted gap: unknown again
+        run.leader = Some((run.leader.unwrap().0 + 10.0, 20.0));
+        run.step(0.0);
+        assert_eq!(run.eidm.estimated_leader_acceleration(), None);
+    }
+
+    #[test]
+    fn trait_surface_and_lane_change_evaluation() {
+        let eidm = Eidm::new(EidmParams::default(), 30.0, 1).unwrap();
+        assert_eq!(eidm.letter(), 'H');
+        assert_eq!(
+            eidm.data_needs(),
+            DataNeeds {
+                radar: true,
+                ..DataNeeds::default()
+            }
+        );
+        // far leader: close to free acceleration; close slow leader: braking
+        let free = eidm.lane_change_acceleration(20.0, None);
+        assert!((free - 2.6 * (1.0 - (20.0f64 / 30.0).powi(4))).abs() < 0.05);
+        let close = eidm.lane_change_acceleration(
+            20.0,
+            Some(RadarTarget {
+                gap: 10.0,
+                speed: 15.0,
+            }),
+        );
+        assert!(close < -2.0);
+    }
+
+    #[test]
+    fn survives_leader_emergency_braking_from_equilibrium() {
+        for seed in 0..6u64 {
+            let params = if seed == 0 {
+                quiet()
+            } else {
+                EidmParams::default()
+            };
+            let eidm = Eidm::new(params, 30.0, seed).unwrap();
+            let EquilibriumGap::Gap(g0) = eidm.equilibrium_gap(25.0) else {
+                panic!("EIDM equilibrium is a gap")
+            };
+            let mut run = Run::new(eidm, 25.0, Some((g0, 25.0)));
+            let mut min_gap = f64::INFINITY;
+            for k in 0..3000 {
+                let (_, gap) = run.step(if k >= 1000 { -9.0 } else { 0.0 });
+                min_gap = min_gap.min(gap.unwrap());
+            }
+            assert!(min_gap > 1.0, "seed {seed}: min gap {min_gap}");
+        }
+    }
+
+    #[test]
+    fn reacts_before_the_next_action_point_when_the_situation_worsens() {
+        // reaction time 2 s: action points at 0, 2, 4, ... s; the leader brakes at 10.3 s
+        let params = EidmParams {
+            t_reaction_s: 2.0,
+            ..quiet()
+        };
+        let eidm = Eidm::new(params, 30.0, 1).unwrap();
+        let EquilibriumGap::Gap(g0) = eidm.equilibrium_gap(25.0) else {
+            panic!("EIDM equilibrium is a gap")
+        };
+        let mut run = Run::new(eidm, 25.0, Some((g0, 25.0)));
+        let start = 1030;
+        let mut reacted_at = None;
+        for k in 0..1200 {
+            let (u, _) = run.step(if k >= start { -9.0 } else { 0.0 });
+            if k >= start && u < -1.0 && reacted_at.is_none() {
+                reacted_at = Some(k);
+            }
+        }
+        let delay = (reacted_at.expect("the follower brakes") - start) as f64 * DT;
+        assert!(delay < 0.5, "reaction after {delay} s");
+    }
+}
