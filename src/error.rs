@@ -1,5 +1,6 @@
 //! Errors of the facade.
 
+use net_models::ChannelError;
 use vehicles::{ConfigError, ParamError};
 
 /// A set-up that cannot run. The simulation never started; nothing was written.
@@ -19,6 +20,9 @@ pub enum SetupError {
     /// A controller parameter outside its range.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// A beacon-channel parameter outside its range (`channel`).
+    #[error("`channel`: {0}")]
+    Channel(#[from] ChannelError),
     /// A bad configuration string.
     #[error(transparent)]
     Config(#[from] ConfigError),

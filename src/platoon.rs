@@ -15,7 +15,9 @@
 //! So a beacon sent at t is used by the control tick at t (SPEC §6), and every vehicle is
 //! updated from the same start-of-step state (Jacobi, like SUMO's planMove/executeMove).
 
-use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, IdealChannel, Link, LinkCounters};
+use net_models::{
+    AgeMeter, AgeStats, Beacon, BeaconSlot, ChannelModel, Delivery, Link, LinkCounters,
+};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
 use vehicles::{
@@ -101,6 +103,10 @@ pub struct RunOutcome {
     pub summary: RunSummary,
     /// Beacon counters per vehicle, V0 first.
     pub beacons: Vec<LinkCounters>,
+    /// Age of the beacon data each vehicle uses, V0 first: sampled at every control
+    /// tick, once per distinct sender it holds a beacon of (age = now − send time).
+    /// Counted by [`AgeMeter`] in exact nanoseconds.
+    pub data_age: Vec<AgeStats>,
     /// First-beacon offsets used, V0 first (steps).
     pub beacon_offsets: Vec<u32>,
     /// The per-step trace, if requested.
@@ -132,6 +138,7 @@ pub struct PlatoonSimulation {
     listeners: Vec<Vec<(usize, ListenMask)>>,
     ego_leaders: Vec<Option<usize>>,
     counters: Vec<LinkCounters>,
+    ages: Vec<AgeMeter>,
     sequence: Vec<u64>,
     offsets: Vec<u32>,
     queue: EventQueue<Event>,
@@ -219,13 +226,14 @@ impl PlatoonSimulation {
             listeners: vec![Vec::new(); n],
             ego_leaders: config.ego_leaders(setup.election),
             counters: vec![LinkCounters::default(); n],
+            ages: vec![AgeMeter::default(); n],
             sequence: vec![0; n],
             offsets,
             queue: EventQueue::with_capacity(4 * n + 8),
             controllers,
             config: config.clone(),
             lag,
-            channel: Box::new(IdealChannel::default()),
+            channel: setup.channel.build()?,
             channel_rng,
             dt,
             start,
@@ -253,7 +261,8 @@ impl PlatoonSimulation {
         Ok(())
     }
 
-    /// Uses another beacon channel model (default: ideal, zero delay).
+    /// Uses another beacon channel model (default: the one built from `setup.channel`,
+    /// ideal unless configured). It draws from the run's `"channel"` random stream.
     pub fn set_channel(&mut self, channel: Box<dyn ChannelModel + Send>) {
         self.channel = channel;
     }
@@ -486,6 +495,7 @@ impl PlatoonSimulation {
         RunOutcome {
             summary,
             beacons: self.counters,
+            data_age: self.ages.iter().map(AgeMeter::stats).collect(),
             beacon_offsets: self.offsets,
             trace,
         }
@@ -567,6 +577,15 @@ impl PlatoonSimulation {
                 None
             };
             let slots = &self.inbox[i];
+            // data age of each distinct sender used (the predecessor can also be the
+            // egoLeader, e.g. V0 for V1; the follower is neither)
+            let ages = &mut self.ages[i];
+            ages.record_slot(&slots[0], now);
+            let same = slots[0].latest().map(|b| b.sender);
+            if slots[1].latest().is_some_and(|b| Some(b.sender) != same) {
+                ages.record_slot(&slots[1], now);
+            }
+            ages.record_slot(&slots[2], now);
             let inputs = ControlInputs {
                 time_s,
                 dt_s,

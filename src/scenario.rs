@@ -3,6 +3,7 @@
 
 use std::fmt;
 
+use net_models::ChannelSpec;
 use serde::{Deserialize, Serialize};
 use vehicles::{ControllerParams, PowertrainParams};
 
@@ -183,6 +184,9 @@ pub struct PlatoonSetup {
     pub election: bool,
     /// Beacon timing.
     pub comm: CommSettings,
+    /// Beacon channel (loss and delay models, SPEC §6). Default: ideal (no loss, zero
+    /// delay), which draws no random numbers.
+    pub channel: ChannelSpec,
     /// Master seed (beacon phases unless `comm.offsets` is given). Default 1.
     pub seed: u64,
     /// Keep a per-step trace of every vehicle. Default false.
@@ -202,6 +206,7 @@ impl Default for PlatoonSetup {
             controllers: ControllerParams::default(),
             election: true,
             comm: CommSettings::default(),
+            channel: ChannelSpec::default(),
             seed: 1,
             record_trace: false,
         }
@@ -263,6 +268,7 @@ impl PlatoonSetup {
                 non_negative("scenario.follower_margin_mps", p.follower_margin_mps)?;
             }
         }
+        self.channel.validate()?;
         if self.comm.interval_steps == 0 {
             return Err(SetupError::Invalid {
                 field: "comm.interval_steps",

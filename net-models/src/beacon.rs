@@ -1,7 +1,7 @@
 //! Beacon content and receiver-side sample-and-hold storage.
 
 use serde::{Deserialize, Serialize};
-use sim_core::{SimTime, VehicleId};
+use sim_core::{SimDuration, SimTime, VehicleId};
 
 /// One cooperative-awareness message, as broadcast by a vehicle (SPEC §6).
 ///
@@ -13,7 +13,7 @@ pub struct Beacon {
     pub sender: VehicleId,
     /// Send instant (time stamp `t~` used for ageing and prediction).
     pub sent_at: SimTime,
-    /// Front-bumper position along the road [m].
+    /// Front-bumper position along the road \[m\].
     pub position: f64,
     /// Speed [m/s].
     pub speed: f64,
@@ -23,7 +23,7 @@ pub struct Beacon {
     pub command: f64,
     /// Letter of the sender's controller (SPEC §1: `-`, `A`, `L`, `P`, `G`; `H` for humans).
     pub controller: char,
-    /// Vehicle length [m].
+    /// Vehicle length \[m\].
     pub length: f64,
     /// Platoon the sender belongs to.
     pub platoon: u32,
@@ -76,7 +76,7 @@ impl BeaconSlot {
         self.latest.as_ref()
     }
 
-    /// Age of the held data at `now` [s] (`None`: no packet yet).
+    /// Age of the held data at `now` \[s\] (`None`: no packet yet).
     pub fn age_s(&self, now: SimTime) -> Option<f64> {
         self.latest
             .as_ref()
@@ -98,6 +98,62 @@ pub struct LinkCounters {
     pub received: u64,
     /// Beacons addressed to this vehicle that the channel dropped.
     pub lost: u64,
+}
+
+/// Mean and maximum age of the beacon data a vehicle uses (SPEC §6 "data age").
+///
+/// Sampled at every control tick, once per distinct sender whose beacon the vehicle
+/// holds: age = now − send time of the held beacon. Ticks before a sender's first
+/// beacon arrives add no sample. With no sample at all (e.g. V0, which listens to
+/// nobody) `mean_s` and `max_s` are 0.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct AgeStats {
+    /// Number of (tick, sender) samples.
+    pub samples: u64,
+    /// Mean age \[s\].
+    pub mean_s: f64,
+    /// Largest age \[s\].
+    pub max_s: f64,
+}
+
+/// Running accumulator behind [`AgeStats`] (exact: integer nanoseconds).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct AgeMeter {
+    samples: u64,
+    sum_ns: u128,
+    max_ns: u64,
+}
+
+impl AgeMeter {
+    /// Adds one age sample.
+    #[inline]
+    pub fn record(&mut self, age: SimDuration) {
+        let ns = age.as_nanos();
+        self.samples += 1;
+        self.sum_ns += u128::from(ns);
+        self.max_ns = self.max_ns.max(ns);
+    }
+
+    /// Adds the age at `now` of the beacon held in `slot`, if any.
+    #[inline]
+    pub fn record_slot(&mut self, slot: &BeaconSlot, now: SimTime) {
+        if let Some(b) = &slot.latest {
+            self.record(now.saturating_duration_since(b.sent_at));
+        }
+    }
+
+    /// The statistics so far.
+    pub fn stats(&self) -> AgeStats {
+        AgeStats {
+            samples: self.samples,
+            mean_s: if self.samples == 0 {
+                0.0
+            } else {
+                self.sum_ns as f64 * 1e-9 / self.samples as f64
+            },
+            max_s: SimDuration::from_nanos(self.max_ns).as_secs_f64(),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -123,6 +179,26 @@ mod tests {
         assert_eq!(slot.latest().map(|b| b.speed), Some(2.0));
         assert!(slot.offer(beacon_at(300, 3, 3.0)));
         assert_eq!(slot.latest().map(|b| b.sequence), Some(3));
+    }
+
+    #[test]
+    fn age_meter_mean_and_max() {
+        let mut m = AgeMeter::default();
+        assert_eq!(m.stats(), AgeStats::default());
+        for ms in [0, 50, 100] {
+            m.record(SimDuration::from_millis(ms));
+        }
+        let s = m.stats();
+        assert_eq!(s.samples, 3);
+        assert!((s.mean_s - 0.05).abs() < 1e-15);
+        assert_eq!(s.max_s, 0.1);
+        let mut slot = BeaconSlot::default();
+        m.record_slot(&slot, SimTime::from_nanos(1));
+        assert_eq!(m.stats().samples, 3);
+        slot.offer(beacon_at(200, 0, 0.0));
+        m.record_slot(&slot, SimTime::from_nanos(500_000_000));
+        assert_eq!(m.stats().samples, 4);
+        assert!((m.stats().max_s - 0.3).abs() < 1e-15);
     }
 
     #[test]

@@ -10,7 +10,7 @@ pub struct Link {
     pub sender: VehicleId,
     /// Receiving vehicle.
     pub receiver: VehicleId,
-    /// Sender–receiver distance at send time [m] (front bumper to front bumper).
+    /// Sender–receiver distance at send time \[m\] (front bumper to front bumper).
     pub distance_m: f64,
 }
 

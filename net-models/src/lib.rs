@@ -11,7 +11,20 @@
 //! - [`IdealChannel`]: every beacon delivered after a fixed delay (default 0);
 //! - [`BeaconSlot`]: sample-and-hold storage on the receiver side that keeps the newest
 //!   beacon by send time (a late, reordered packet never replaces newer data), and
-//!   [`LinkCounters`] for sent / received / lost bookkeeping.
+//!   [`LinkCounters`] for sent / received / lost bookkeeping, [`AgeStats`] for data age;
+//! - lossy, delaying channels ([`ComposedChannel`] = a [`LossModel`] + a [`DelayModel`]),
+//!   each seeded and stateful per link, drawing only from the `rng` handed to
+//!   [`ChannelModel::transmit`]:
+//!   - loss ([`loss`]): none, Bernoulli ([`BernoulliParams`]), Gilbert–Elliott bursts
+//!     with one two-state chain per directed link ([`GilbertElliottParams`], with
+//!     closed-form stationary loss and mean burst length), distance-dependent logistic
+//!     PDR ([`DistancePdrParams::pdr`]);
+//!   - delay ([`delay`]): constant or uniform jitter (jitter reorders packets; the
+//!     receiver's [`BeaconSlot`] never goes back to older data);
+//! - [`ChannelSpec`]: the same as plain serde data for scenario files (unknown fields
+//!   rejected), validated into a `Box<dyn ChannelModel + Send>` by [`ChannelSpec::build`];
+//!   its default is the ideal channel. Every `…Params` struct documents unit and default
+//!   of each field and has a `validate()` whose [`ChannelError`] names the field.
 //!
 //! ```
 //! use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, IdealChannel, Link};
@@ -42,6 +55,17 @@
 
 mod beacon;
 mod channel;
+mod composed;
+pub mod delay;
+mod error;
+pub mod loss;
 
-pub use beacon::{Beacon, BeaconSlot, LinkCounters};
+pub use beacon::{AgeMeter, AgeStats, Beacon, BeaconSlot, LinkCounters};
 pub use channel::{ChannelModel, Delivery, IdealChannel, Link};
+pub use composed::{ChannelSpec, ComposedChannel, DelaySpec, LossSpec};
+pub use delay::{ConstantDelayParams, DelayModel, UniformJitterParams};
+pub use error::ChannelError;
+pub use loss::{
+    Bernoulli, BernoulliParams, DistancePdr, DistancePdrParams, GeState, GilbertElliott,
+    GilbertElliottParams, LossModel,
+};
