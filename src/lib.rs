@@ -12,6 +12,8 @@
 //!   [`Baselines`](metrics::Baselines) of the same (scenario, N).
 //! - [`study`] runs a list of configurations with their baselines; [`report`] prints the
 //!   table and writes `configs.csv`, `vehicles.csv` and the SVG figure atomically.
+//! - [`sweep`] runs large campaigns (many (scenario, N) groups) in resumable, shardable
+//!   chunks.
 //!
 //! ```
 //! use mixplat::{metrics, PlatoonSetup, PlatoonSimulation, ScenarioKind};
@@ -36,6 +38,7 @@ pub mod platoon;
 pub mod report;
 pub mod scenario;
 pub mod study;
+pub mod sweep;
 
 pub use error::SetupError;
 pub use net_models;

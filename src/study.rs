@@ -77,7 +77,9 @@ pub struct Scored {
 }
 
 /// Follower controller kinds used by `configs`, sorted and deduplicated.
-pub fn follower_kinds<'a>(configs: impl IntoIterator<Item = &'a Configuration>) -> Vec<ControllerKind> {
+pub fn follower_kinds<'a>(
+    configs: impl IntoIterator<Item = &'a Configuration>,
+) -> Vec<ControllerKind> {
     let mut kinds: Vec<ControllerKind> = configs
         .into_iter()
         .flat_map(|c| c.kinds().iter().skip(1).copied())
@@ -90,14 +92,17 @@ pub fn follower_kinds<'a>(configs: impl IntoIterator<Item = &'a Configuration>) 
 impl Scorer {
     /// Runs `-AAA…` and the homogeneous platoon of each of `kinds` for N = `n` (in
     /// parallel on the current rayon pool).
-    pub fn new(setup: &PlatoonSetup, n: usize, kinds: &[ControllerKind]) -> Result<Self, StudyError> {
+    pub fn new(
+        setup: &PlatoonSetup,
+        n: usize,
+        kinds: &[ControllerKind],
+    ) -> Result<Self, StudyError> {
         let required = Baselines::required(n, kinds);
         let runs: Vec<RunSummary> = required
             .par_iter()
             .map(|c| Ok(PlatoonSimulation::new(setup, c)?.run().summary))
             .collect::<Result<_, SetupError>>()?;
-        let baselines =
-            Baselines::from_runs(&runs).ok_or(MetricsError::MissingBaseline('A', n))?;
+        let baselines = Baselines::from_runs(&runs).ok_or(MetricsError::MissingBaseline('A', n))?;
         Ok(Self {
             setup: setup.clone(),
             n,
@@ -108,7 +113,10 @@ impl Scorer {
 
     /// The scorer for a list of configurations: checks they share one N and runs the
     /// baselines of every follower controller they use.
-    pub fn for_configs(setup: &PlatoonSetup, configs: &[Configuration]) -> Result<Self, StudyError> {
+    pub fn for_configs(
+        setup: &PlatoonSetup,
+        configs: &[Configuration],
+    ) -> Result<Self, StudyError> {
         let n = configs.first().ok_or(StudyError::Empty)?.len();
         if let Some(c) = configs.iter().find(|c| c.len() != n) {
             return Err(StudyError::MixedLengths(c.to_string(), c.len(), n));

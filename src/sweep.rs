@@ -1,0 +1,1057 @@
+//! The sweep engine: large single-platoon campaigns, resumable and shardable.
+//!
+//! A [`Sweep`] is an ordered list of jobs (one configuration under one [`PlatoonSetup`]),
+//! grouped by (set-up, N). [`run_sweep`] computes each group's
+//! [`Baselines`](crate::metrics::Baselines) once (through [`Scorer`]), runs the jobs on
+//! all cores of the current rayon pool and writes the results in **chunks** of
+//! [`Sweep::chunk_size`] consecutive jobs:
+//!
+//! ```text
+//! DIR/sweep.json                        manifest: the whole job list and its hash
+//! DIR/chunks/chunk-000000.csv           configs.csv rows of jobs 0..64 (with header)
+//! DIR/chunks/chunk-000000-vehicles.csv  vehicles.csv rows of the same jobs
+//! DIR/chunks/…
+//! DIR/shard-2-of-4.done                 (sharded runs) every chunk of shard 2/4 is present
+//! DIR/configs.csv, DIR/vehicles.csv     assembled from the chunks in order, once all exist
+//! ```
+//!
+//! - **Deterministic**: rows come out in job order, byte for byte the same on any number
+//!   of threads (every run is seeded by the set-up alone).
+//! - **Resumable**: every file is written with [`report::write_atomic`], so a killed run
+//!   (even `kill -9`) loses at most the chunks in flight and never leaves a corrupt file.
+//!   A rerun into the same folder reuses every chunk that parses back to exactly its own
+//!   bytes with the expected configurations (a corrupt or partial chunk is recomputed).
+//!   Temporary files a killed run left behind are removed by the next unsharded run.
+//!   A rerun with a *different* job list into the same folder is an error
+//!   ([`SweepError::DifferentJobs`]), never a silent mix.
+//! - **Shardable**: with [`SweepOptions::shard`] = `K/M` (1-based K, see [`Shard`]) a run
+//!   computes only the chunks c with `c mod M = K − 1`; [`merge`] combines the shard
+//!   folders (or one folder the shards shared), checks that no chunk is missing or
+//!   duplicated and writes the final CSVs.
+//! - A progress bar (rate, ETA) is drawn on stderr only when stderr is a terminal.
+//!
+//! ```no_run
+//! use mixplat::sweep::{run_sweep, Sweep, SweepGroup, SweepOptions, DEFAULT_CHUNK_SIZE};
+//! use mixplat::{PlatoonSetup, ScenarioKind};
+//! use vehicles::topology::{parse_alphabet, AllConfigurations};
+//!
+//! let plg = parse_alphabet("PLG")?;
+//! let setup = PlatoonSetup::new(ScenarioKind::Braking);
+//! let groups = [4, 8]
+//!     .map(|n| SweepGroup::new(setup.clone(), AllConfigurations::new(n, &plg).collect()));
+//! let sweep = Sweep::new(groups.to_vec(), DEFAULT_CHUNK_SIZE)?;
+//! // on a cluster: each task runs `shard: Some("K/M".parse()?)` into its own folder,
+//! // then `mixplat::sweep::merge(&folders, out)` assembles the final files
+//! let outcome = run_sweep(&sweep, "results/sweep".as_ref(), &SweepOptions::default())?;
+//! assert_eq!(outcome.rows.map(|r| r.len()), Some(27 + 2187));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::collections::BTreeSet;
+use std::fmt;
+use std::fs;
+use std::io::IsTerminal as _;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use vehicles::{Configuration, ControllerKind};
+
+use crate::metrics::{ConfigMetrics, VehicleMetrics};
+use crate::report::{self, OutputError};
+use crate::scenario::{PlatoonSetup, ScenarioKind};
+use crate::study::{follower_kinds, Scorer, StudyError};
+
+/// Jobs per chunk unless told otherwise.
+pub const DEFAULT_CHUNK_SIZE: usize = 64;
+
+/// Format tag of `sweep.json`.
+const MANIFEST_FORMAT: &str = "mixplat-sweep/1";
+/// Name of the manifest.
+const MANIFEST_FILE: &str = "sweep.json";
+/// Folder of the chunk files.
+const CHUNKS_DIR: &str = "chunks";
+
+/// Why a sweep or a merge failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// A run could not be set up or scored (bad set-up, mixed N in a group…).
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    /// Writing an output failed (including a NaN that must not be written).
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// Reading a file or folder failed.
+    #[error("cannot read `{path}`: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A sweep without jobs.
+    #[error("a sweep needs at least one job")]
+    Empty,
+    /// A group without configurations.
+    #[error("sweep group {0} has no configurations")]
+    EmptyGroup(usize),
+    /// `chunk_size` must be at least 1.
+    #[error("chunk size must be at least 1")]
+    ZeroChunkSize,
+    /// A `--shard` value that is not `K/M` with 1 ≤ K ≤ M.
+    #[error("invalid shard `{given}`: {reason}")]
+    InvalidShard {
+        /// What was given.
+        given: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The output folder holds a sweep of another job list.
+    #[error(
+        "`{dir}` holds results of a different job list (hash {found}, this sweep is {expected}); \
+         use another output folder or delete it"
+    )]
+    DifferentJobs {
+        /// The output folder.
+        dir: PathBuf,
+        /// Hash recorded in its manifest.
+        found: String,
+        /// Hash of the sweep being run.
+        expected: String,
+    },
+    /// A manifest that cannot be parsed.
+    #[error("corrupt sweep manifest `{path}`: {message}")]
+    CorruptManifest {
+        /// The manifest.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Merge: no input folders.
+    #[error("merge needs at least one input folder")]
+    NoInputs,
+    /// Merge: the same folder given twice.
+    #[error("input folder `{0}` given twice")]
+    DuplicateFolder(PathBuf),
+    /// Merge: two input folders hold different sweeps.
+    #[error("`{first}` and `{second}` hold different sweeps (job hashes {first_hash} and {second_hash})")]
+    MergeMismatch {
+        /// One folder.
+        first: PathBuf,
+        /// Its job hash.
+        first_hash: String,
+        /// Another folder.
+        second: PathBuf,
+        /// Its job hash.
+        second_hash: String,
+    },
+    /// Merge: a chunk is present in two input folders.
+    #[error(
+        "chunk-{chunk:06} (jobs {}..{}) is present in both `{first}` and `{second}`: \
+         was a shard given twice?", jobs.start, jobs.end
+    )]
+    DuplicateChunk {
+        /// The chunk index.
+        chunk: usize,
+        /// Its jobs.
+        jobs: Range<usize>,
+        /// One folder holding it.
+        first: PathBuf,
+        /// Another folder holding it.
+        second: PathBuf,
+    },
+    /// Merge: a chunk file that does not match its jobs.
+    #[error("corrupt chunk `{path}`: {reason} (rerun that shard to recompute it)")]
+    CorruptChunk {
+        /// The chunk file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Merge: chunks present in no input folder.
+    #[error("{} of {total} chunks missing from every input folder: {}{hint}", missing.len(), list_chunks(missing))]
+    MissingChunks {
+        /// The missing chunk indices.
+        missing: Vec<usize>,
+        /// Number of chunks of the sweep.
+        total: usize,
+        /// Which shards they belong to, when the shard count is known.
+        hint: String,
+    },
+}
+
+fn list_chunks(chunks: &[usize]) -> String {
+    let mut s: Vec<String> = chunks
+        .iter()
+        .take(5)
+        .map(|c| format!("chunk-{c:06}"))
+        .collect();
+    if chunks.len() > 5 {
+        s.push(format!("… ({} more)", chunks.len() - 5));
+    }
+    s.join(", ")
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
+    move |source| SweepError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// One part of a sharded sweep: shard `index` (1-based) of `count`.
+///
+/// Parsed from `"K/M"` with **1 ≤ K ≤ M** (as `sbatch --array=1-M` numbers its tasks: pass
+/// `$SLURM_ARRAY_TASK_ID/M`; with a 0-based array use `$((SLURM_ARRAY_TASK_ID + 1))/M`).
+/// Chunk c belongs to shard `c mod M + 1`.
+///
+/// ```
+/// use mixplat::sweep::Shard;
+/// let s: Shard = "2/4".parse()?;
+/// assert_eq!((s.index, s.count), (2, 4));
+/// assert!(s.owns(1) && s.owns(5) && !s.owns(2));
+/// assert!("0/4".parse::<Shard>().unwrap_err().to_string().contains("1-based"));
+/// # Ok::<(), mixplat::sweep::SweepError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Shard {
+    /// K, 1-based.
+    pub index: usize,
+    /// M ≥ 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Shard K of M; errors unless 1 ≤ K ≤ M.
+    pub fn new(index: usize, count: usize) -> Result<Self, SweepError> {
+        let given = format!("{index}/{count}");
+        if count == 0 {
+            return Err(SweepError::InvalidShard {
+                given,
+                reason: "the shard count M must be at least 1".into(),
+            });
+        }
+        if index == 0 || index > count {
+            return Err(SweepError::InvalidShard {
+                given,
+                reason: format!(
+                    "K is 1-based and must be in 1..={count} (for a 0-based SLURM array pass \
+                     $((SLURM_ARRAY_TASK_ID + 1))/{count})"
+                ),
+            });
+        }
+        Ok(Self { index, count })
+    }
+
+    /// Whether chunk `chunk` belongs to this shard (`chunk mod M = K − 1`).
+    pub fn owns(&self, chunk: usize) -> bool {
+        chunk % self.count == self.index - 1
+    }
+
+    /// The shard owning `chunk` in an M-way split.
+    fn of_chunk(chunk: usize, count: usize) -> usize {
+        chunk % count + 1
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = SweepError;
+
+    fn from_str(s: &str) -> Result<Self, SweepError> {
+        let bad = |reason: &str| SweepError::InvalidShard {
+            given: s.to_owned(),
+            reason: reason.to_owned(),
+        };
+        let (k, m) = s
+            .trim()
+            .split_once('/')
+            .ok_or_else(|| bad("expected K/M, e.g. 1/4"))?;
+        let k: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| bad("K is not a non-negative integer"))?;
+        let m: usize = m
+            .trim()
+            .parse()
+            .map_err(|_| bad("M is not a non-negative integer"))?;
+        Shard::new(k, m).map_err(|e| match e {
+            SweepError::InvalidShard { reason, .. } => bad(&reason),
+            other => other,
+        })
+    }
+}
+
+/// Configurations of one N run under one set-up (one baseline set).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepGroup {
+    /// The set-up of every run of the group.
+    pub setup: PlatoonSetup,
+    /// The configurations, all of the same N, in output order.
+    pub configs: Vec<Configuration>,
+}
+
+impl SweepGroup {
+    /// A group.
+    pub fn new(setup: PlatoonSetup, configs: Vec<Configuration>) -> Self {
+        Self { setup, configs }
+    }
+
+    /// N (0 for an empty group).
+    pub fn n(&self) -> usize {
+        self.configs.first().map_or(0, Configuration::len)
+    }
+}
+
+/// The job list as recorded in `sweep.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct ManifestGroup {
+    scenario: ScenarioKind,
+    n: usize,
+    setup: PlatoonSetup,
+    configs: Vec<String>,
+}
+
+/// What hashing covers: the chunking and every job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct JobList {
+    chunk_size: usize,
+    groups: Vec<ManifestGroup>,
+}
+
+/// `sweep.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Manifest {
+    format: String,
+    jobs_hash: String,
+    job_count: usize,
+    chunk_count: usize,
+    #[serde(flatten)]
+    jobs: JobList,
+}
+
+/// FNV-1a, 64 bits: a hash that is stable across Rust versions and platforms.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// An ordered, validated job list cut into chunks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    groups: Vec<SweepGroup>,
+    /// `starts[g]` = index of group g's first job; `starts[len]` = job count.
+    starts: Vec<usize>,
+    chunk_size: usize,
+    hash: String,
+}
+
+impl Sweep {
+    /// Validates the groups (non-empty, one N per group, valid set-ups) and cuts the
+    /// concatenated job list into chunks of `chunk_size` jobs.
+    pub fn new(groups: Vec<SweepGroup>, chunk_size: usize) -> Result<Self, SweepError> {
+        if chunk_size == 0 {
+            return Err(SweepError::ZeroChunkSize);
+        }
+        if groups.is_empty() {
+            return Err(SweepError::Empty);
+        }
+        let mut starts = Vec::with_capacity(groups.len() + 1);
+        let mut total = 0;
+        for (g, group) in groups.iter().enumerate() {
+            let n = group.n();
+            if n == 0 {
+                return Err(SweepError::EmptyGroup(g));
+            }
+            if let Some(c) = group.configs.iter().find(|c| c.len() != n) {
+                return Err(StudyError::MixedLengths(c.to_string(), c.len(), n).into());
+            }
+            group.setup.validate().map_err(StudyError::from)?;
+            starts.push(total);
+            total += group.configs.len();
+        }
+        starts.push(total);
+        let jobs = JobList {
+            chunk_size,
+            groups: groups.iter().map(manifest_group).collect(),
+        };
+        let hash = hash_jobs(&jobs);
+        Ok(Self {
+            groups,
+            starts,
+            chunk_size,
+            hash,
+        })
+    }
+
+    /// The groups, in order.
+    pub fn groups(&self) -> &[SweepGroup] {
+        &self.groups
+    }
+
+    /// Number of jobs.
+    pub fn job_count(&self) -> usize {
+        self.starts[self.groups.len()]
+    }
+
+    /// Jobs per chunk.
+    pub fn chunk_size(&self) -> usize {
+        self.chunk_size
+    }
+
+    /// Number of chunks.
+    pub fn chunk_count(&self) -> usize {
+        self.job_count().div_ceil(self.chunk_size)
+    }
+
+    /// The jobs of chunk `chunk`.
+    pub fn chunk_jobs(&self, chunk: usize) -> Range<usize> {
+        let start = (chunk * self.chunk_size).min(self.job_count());
+        start..(start + self.chunk_size).min(self.job_count())
+    }
+
+    /// Job `job`: its group index and configuration.
+    pub fn job(&self, job: usize) -> (usize, &Configuration) {
+        let g = self.starts.partition_point(|&s| s <= job) - 1;
+        (g, &self.groups[g].configs[job - self.starts[g]])
+    }
+
+    /// Hash (FNV-1a 64, hex) of the chunk size, every set-up and every configuration.
+    pub fn jobs_hash(&self) -> &str {
+        &self.hash
+    }
+
+    fn manifest(&self) -> Manifest {
+        Manifest {
+            format: MANIFEST_FORMAT.into(),
+            jobs_hash: self.hash.clone(),
+            job_count: self.job_count(),
+            chunk_count: self.chunk_count(),
+            jobs: JobList {
+                chunk_size: self.chunk_size,
+                groups: self.groups.iter().map(manifest_group).collect(),
+            },
+        }
+    }
+
+    /// Rebuilds the sweep a manifest describes.
+    fn from_manifest(path: &Path, m: Manifest) -> Result<Self, SweepError> {
+        let corrupt = |message: String| SweepError::CorruptManifest {
+            path: path.to_path_buf(),
+            message,
+        };
+        if m.format != MANIFEST_FORMAT {
+            return Err(corrupt(format!(
+                "format `{}`, expected `{MANIFEST_FORMAT}`",
+                m.format
+            )));
+        }
+        let mut groups = Vec::with_capacity(m.jobs.groups.len());
+        for g in &m.jobs.groups {
+            let configs = g
+                .configs
+                .iter()
+                .map(|c| c.parse::<Configuration>())
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| corrupt(e.to_string()))?;
+            groups.push(SweepGroup::new(g.setup.clone(), configs));
+        }
+        let sweep = Sweep::new(groups, m.jobs.chunk_size)?;
+        if sweep.hash != m.jobs_hash {
+            return Err(corrupt(format!(
+                "recorded hash {} does not match its job list ({})",
+                m.jobs_hash, sweep.hash
+            )));
+        }
+        Ok(sweep)
+    }
+}
+
+fn manifest_group(g: &SweepGroup) -> ManifestGroup {
+    ManifestGroup {
+        scenario: g.setup.scenario.kind(),
+        n: g.n(),
+        setup: g.setup.clone(),
+        configs: g.configs.iter().map(ToString::to_string).collect(),
+    }
+}
+
+fn hash_jobs(jobs: &JobList) -> String {
+    // serde_json output of plain data is deterministic (fields in declaration order)
+    let text = serde_json::to_string(jobs).unwrap_or_default();
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// How to run a sweep.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepOptions {
+    /// Compute only this shard's chunks (default: all).
+    pub shard: Option<Shard>,
+    /// Compute at most this many new chunks in this call, then stop (time-boxing; tests
+    /// use it to simulate an interrupted run). Default: no limit.
+    pub max_new_chunks: Option<usize>,
+    /// Draw a progress bar on stderr when it is a terminal. Default true.
+    pub progress: bool,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        Self {
+            shard: None,
+            max_new_chunks: None,
+            progress: true,
+        }
+    }
+}
+
+/// What a sweep (or a merge) did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOutcome {
+    /// Chunks of the whole sweep.
+    pub chunks_total: usize,
+    /// Chunks computed by this call.
+    pub chunks_computed: usize,
+    /// Chunks found valid in the folder(s) and reused.
+    pub chunks_reused: usize,
+    /// Simulations run by this call (baselines included).
+    pub simulations: u64,
+    /// Control steps simulated by this call (Σ `RunSummary::steps`).
+    pub steps: u64,
+    /// Vehicle updates simulated by this call (Σ steps × N).
+    pub vehicle_updates: u64,
+    /// Every row in job order, when all chunks are present (`None` for an unfinished
+    /// shard or a run stopped by `max_new_chunks`).
+    pub rows: Option<Vec<ConfigMetrics>>,
+    /// `configs.csv` and `vehicles.csv`, when written.
+    pub files: Vec<PathBuf>,
+}
+
+impl SweepOutcome {
+    /// Whether every chunk is present and the final CSVs were written.
+    pub fn is_complete(&self) -> bool {
+        self.rows.is_some()
+    }
+}
+
+fn chunk_paths(dir: &Path, chunk: usize) -> (PathBuf, PathBuf) {
+    let d = dir.join(CHUNKS_DIR);
+    (
+        d.join(format!("chunk-{chunk:06}.csv")),
+        d.join(format!("chunk-{chunk:06}-vehicles.csv")),
+    )
+}
+
+/// A chunk as found on disk.
+enum ChunkState {
+    Missing,
+    Corrupt(PathBuf, String),
+    Valid(Vec<ConfigMetrics>),
+}
+
+fn field<T: FromStr>(record: &csv::StringRecord, i: usize, name: &str) -> Result<T, String> {
+    let text = record
+        .get(i)
+        .ok_or_else(|| format!("missing column `{name}`"))?;
+    text.parse()
+        .map_err(|_| format!("bad `{name}` value `{text}`"))
+}
+
+/// Parses the rows of a chunk back (exact: CSV numbers are shortest round-trip) and
+/// checks them against the chunk's jobs; the file must re-serialise to its own bytes.
+fn parse_chunk(
+    sweep: &Sweep,
+    chunk: usize,
+    configs_text: &str,
+    vehicles_text: &str,
+) -> Result<Vec<ConfigMetrics>, String> {
+    let jobs = sweep.chunk_jobs(chunk);
+    let mut rows = Vec::with_capacity(jobs.len());
+    let mut reader = csv::Reader::from_reader(configs_text.as_bytes());
+    let mut records = reader.records();
+    for job in jobs.clone() {
+        let (g, config) = sweep.job(job);
+        let scenario = sweep.groups[g].setup.scenario.kind();
+        let r = records
+            .next()
+            .ok_or_else(|| format!("{} rows, expected {}", job - jobs.start, jobs.len()))?
+            .map_err(|e| e.to_string())?;
+        let expect = [
+            scenario.to_string(),
+            config.len().to_string(),
+            config.to_string(),
+        ];
+        if (0..3).any(|i| r.get(i) != Some(expect[i].as_str())) {
+            return Err(format!(
+                "row {} is `{}`, expected job {job} ({})",
+                job - jobs.start + 1,
+                r.iter().take(3).collect::<Vec<_>>().join(","),
+                expect.join(",")
+            ));
+        }
+        rows.push(ConfigMetrics {
+            scenario,
+            config: config.clone(),
+            delta_a: field(&r, 3, "delta_a")?,
+            delta_a_vehicle: field(&r, 4, "delta_a_vehicle")?,
+            delta_a_peak: field(&r, 5, "delta_a_peak")?,
+            delta_a_peak_vehicle: field(&r, 6, "delta_a_peak_vehicle")?,
+            delta_d: field(&r, 7, "delta_d")?,
+            delta_d_vehicle: field(&r, 8, "delta_d_vehicle")?,
+            eta: field(&r, 9, "eta")?,
+            collided: field(&r, 10, "collided")?,
+            vehicles: Vec::with_capacity(config.len() - 1),
+        });
+    }
+    if records.next().is_some() {
+        return Err(format!("more than {} rows", jobs.len()));
+    }
+    let mut reader = csv::Reader::from_reader(vehicles_text.as_bytes());
+    let mut records = reader.records();
+    for row in &mut rows {
+        for i in 1..row.config.len() {
+            let r = records
+                .next()
+                .ok_or("vehicles file has too few rows")?
+                .map_err(|e| e.to_string())?;
+            if r.get(2) != Some(row.config.to_string().as_str())
+                || r.get(3) != Some(i.to_string().as_str())
+            {
+                return Err(format!(
+                    "vehicles row for {} V{i} not where expected",
+                    row.config
+                ));
+            }
+            let letter: char = field(&r, 4, "controller")?;
+            let controller = ControllerKind::from_letter(letter)
+                .ok_or_else(|| format!("bad controller `{letter}`"))?;
+            row.vehicles.push(VehicleMetrics {
+                vehicle: i,
+                controller,
+                delta_a: field(&r, 5, "delta_a")?,
+                delta_a_peak: field(&r, 6, "delta_a_peak")?,
+                delta_d: field(&r, 7, "delta_d")?,
+                max_abs_acc: field(&r, 8, "max_abs_acc")?,
+                min_gap: field(&r, 9, "min_gap")?,
+            });
+        }
+    }
+    if records.next().is_some() {
+        return Err("vehicles file has too many rows".into());
+    }
+    // exact round trip: header, quoting, numbers, line endings
+    if report::configs_csv(&rows).map_err(|e| e.to_string())? != configs_text {
+        return Err("configs rows do not re-serialise to the file's bytes".into());
+    }
+    if report::vehicles_csv(&rows).map_err(|e| e.to_string())? != vehicles_text {
+        return Err("vehicles rows do not re-serialise to the file's bytes".into());
+    }
+    Ok(rows)
+}
+
+fn read_chunk(sweep: &Sweep, dir: &Path, chunk: usize) -> ChunkState {
+    let (cp, vp) = chunk_paths(dir, chunk);
+    let read = |p: &Path| match fs::read(p) {
+        Ok(bytes) => Ok(Some(bytes)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e.to_string()),
+    };
+    let (c, v) = match (read(&cp), read(&vp)) {
+        (Ok(None), Ok(None)) => return ChunkState::Missing,
+        (Err(e), _) | (Ok(None), Err(e)) => return ChunkState::Corrupt(cp, e),
+        (_, Err(e)) => return ChunkState::Corrupt(vp, e),
+        (Ok(None), Ok(Some(_))) => return ChunkState::Corrupt(cp, "missing".into()),
+        (Ok(Some(_)), Ok(None)) => return ChunkState::Corrupt(vp, "missing".into()),
+        (Ok(Some(c)), Ok(Some(v))) => (c, v),
+    };
+    let (Ok(c), Ok(v)) = (String::from_utf8(c), String::from_utf8(v)) else {
+        return ChunkState::Corrupt(cp, "not UTF-8".into());
+    };
+    match parse_chunk(sweep, chunk, &c, &v) {
+        Ok(rows) => ChunkState::Valid(rows),
+        Err(reason) => ChunkState::Corrupt(cp, reason),
+    }
+}
+
+/// Reads `DIR/sweep.json` if present.
+fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> {
+    let path = dir.join(MANIFEST_FILE);
+    let text = match fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io_err(&path)(e)),
+    };
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| SweepError::CorruptManifest {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    Ok(Some((path, m)))
+}
+
+fn write_manifest(dir: &Path, sweep: &Sweep) -> Result<(), SweepError> {
+    let path = dir.join(MANIFEST_FILE);
+    let mut text = serde_json::to_string_pretty(&sweep.manifest()).map_err(|e| {
+        SweepError::CorruptManifest {
+            path: path.clone(),
+            message: e.to_string(),
+        }
+    })?;
+    text.push('\n');
+    report::write_atomic(&path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Writes `configs.csv` and `vehicles.csv` of all rows into `dir`.
+fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, SweepError> {
+    let configs = report::configs_csv(rows)?;
+    let vehicles = report::vehicles_csv(rows)?;
+    let mut files = Vec::with_capacity(2);
+    for (name, text) in [("configs.csv", configs), ("vehicles.csv", vehicles)] {
+        let path = dir.join(name);
+        report::write_atomic(&path, text.as_bytes())?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
+/// Removes the temporary files (`.<name>.<pid>.<k>.tmp`) a killed run may have left in
+/// `dir` and `dir/chunks`. Only done by unsharded runs, which own their folder (shards
+/// may share one and be writing right now).
+fn remove_stale_temporaries(dir: &Path) {
+    for d in [dir.to_path_buf(), dir.join(CHUNKS_DIR)] {
+        let Ok(entries) = fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name.ends_with(".tmp") {
+                let _ = fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+fn progress_bar(enabled: bool, jobs: usize) -> ProgressBar {
+    if !(enabled && std::io::stderr().is_terminal()) || jobs == 0 {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(jobs as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} {wide_bar} {pos}/{len} jobs, {per_sec}, ETA {eta}",
+    ) {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Runs (or resumes) `sweep` into `dir` (see the module docs): reuses valid chunks,
+/// computes the missing ones of this shard in parallel on the current rayon pool, and
+/// once every chunk is present assembles `configs.csv` and `vehicles.csv`.
+///
+/// Errors if `dir` holds a sweep of another job list.
+pub fn run_sweep(
+    sweep: &Sweep,
+    dir: &Path,
+    options: &SweepOptions,
+) -> Result<SweepOutcome, SweepError> {
+    fs::create_dir_all(dir).map_err(io_err(dir))?;
+    if let Some((_, m)) = read_manifest(dir)? {
+        if m.jobs_hash != sweep.hash {
+            return Err(SweepError::DifferentJobs {
+                dir: dir.to_path_buf(),
+                found: m.jobs_hash,
+                expected: sweep.hash.clone(),
+            });
+        }
+    } else {
+        write_manifest(dir, sweep)?;
+    }
+    if options.shard.is_none() {
+        remove_stale_temporaries(dir);
+    }
+    let total = sweep.chunk_count();
+    let mut rows: Vec<Option<Vec<ConfigMetrics>>> = (0..total)
+        .into_par_iter()
+        .map(|c| match read_chunk(sweep, dir, c) {
+            ChunkState::Valid(r) => Some(r),
+            _ => None,
+        })
+        .collect();
+    let chunks_reused = rows.iter().filter(|r| r.is_some()).count();
+    let mine = |c: usize| options.shard.is_none_or(|s| s.owns(c));
+    let mut pending: Vec<usize> = (0..total)
+        .filter(|&c| rows[c].is_none() && mine(c))
+        .collect();
+    if let Some(limit) = options.max_new_chunks {
+        pending.truncate(limit);
+    }
+
+    // baselines of every group a pending chunk touches, each once
+    let mut needed = BTreeSet::new();
+    for &c in &pending {
+        for job in sweep.chunk_jobs(c) {
+            needed.insert(sweep.job(job).0);
+        }
+    }
+    let needed: Vec<usize> = needed.into_iter().collect();
+    let built: Vec<Scorer> = needed
+        .par_iter()
+        .map(|&g| {
+            let group = &sweep.groups[g];
+            Scorer::new(&group.setup, group.n(), &follower_kinds(&group.configs))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut scorers: Vec<Option<&Scorer>> = vec![None; sweep.groups.len()];
+    for (&g, s) in needed.iter().zip(&built) {
+        scorers[g] = Some(s);
+    }
+    let simulations = AtomicU64::new(0);
+    let steps = AtomicU64::new(0);
+    let vehicle_updates = AtomicU64::new(0);
+    for s in &built {
+        simulations.fetch_add(s.baseline_runs().len() as u64, Ordering::Relaxed);
+        steps.fetch_add(s.baseline_steps(), Ordering::Relaxed);
+        vehicle_updates.fetch_add(s.baseline_steps() * s.n() as u64, Ordering::Relaxed);
+    }
+
+    let bar = progress_bar(
+        options.progress,
+        pending.iter().map(|&c| sweep.chunk_jobs(c).len()).sum(),
+    );
+    let computed = Mutex::new(Vec::with_capacity(pending.len()));
+    let result = pending
+        .par_iter()
+        .try_for_each(|&c| -> Result<(), SweepError> {
+            let chunk_rows: Vec<ConfigMetrics> = sweep
+                .chunk_jobs(c)
+                .into_par_iter()
+                .map(|job| {
+                    let (g, config) = sweep.job(job);
+                    let scorer = scorers[g].expect("scorer built for every pending group");
+                    let scored = scorer.score(config)?;
+                    if let Some(s) = scored.simulated_steps {
+                        simulations.fetch_add(1, Ordering::Relaxed);
+                        steps.fetch_add(s, Ordering::Relaxed);
+                        vehicle_updates.fetch_add(s * config.len() as u64, Ordering::Relaxed);
+                    }
+                    bar.inc(1);
+                    Ok(scored.metrics)
+                })
+                .collect::<Result<_, StudyError>>()?;
+            let (cp, vp) = chunk_paths(dir, c);
+            // vehicles first: a configs chunk never exists without its vehicles
+            report::write_atomic(&vp, report::vehicles_csv(&chunk_rows)?.as_bytes())?;
+            report::write_atomic(&cp, report::configs_csv(&chunk_rows)?.as_bytes())?;
+            if let Ok(mut done) = computed.lock() {
+                done.push((c, chunk_rows));
+            }
+            Ok(())
+        });
+    bar.finish_and_clear();
+    result?;
+    let computed = computed.into_inner().unwrap_or_default();
+    let chunks_computed = computed.len();
+    for (c, r) in computed {
+        rows[c] = Some(r);
+    }
+    // chunks of other shards may have appeared meanwhile (shards sharing one folder)
+    for (c, slot) in rows.iter_mut().enumerate() {
+        if slot.is_none() && !mine(c) {
+            if let ChunkState::Valid(r) = read_chunk(sweep, dir, c) {
+                *slot = Some(r);
+            }
+        }
+    }
+    if let Some(shard) = options.shard {
+        if (0..total)
+            .filter(|&c| shard.owns(c))
+            .all(|c| rows[c].is_some())
+        {
+            let marker = dir.join(format!("shard-{}-of-{}.done", shard.index, shard.count));
+            report::write_atomic(&marker, format!("{}\n", sweep.hash).as_bytes())?;
+        }
+    }
+    let (rows, files) = if rows.iter().all(Option::is_some) {
+        let all: Vec<ConfigMetrics> = rows.into_iter().flatten().flatten().collect();
+        let files = write_final(dir, &all)?;
+        (Some(all), files)
+    } else {
+        (None, Vec::new())
+    };
+    Ok(SweepOutcome {
+        chunks_total: total,
+        chunks_computed,
+        chunks_reused,
+        simulations: simulations.into_inner(),
+        steps: steps.into_inner(),
+        vehicle_updates: vehicle_updates.into_inner(),
+        rows,
+        files,
+    })
+}
+
+/// Shard counts M recorded by `shard-K-of-M.done` markers in `dir`.
+fn shard_markers(dir: &Path) -> Vec<(usize, usize)> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    entries
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().to_string_lossy().into_owned();
+            let rest = name.strip_prefix("shard-")?.strip_suffix(".done")?;
+            let (k, m) = rest.split_once("-of-")?;
+            Some((k.parse().ok()?, m.parse().ok()?))
+        })
+        .collect()
+}
+
+/// The input folder (index) holding a chunk and the chunk's rows.
+type Holder = Option<(usize, Vec<ConfigMetrics>)>;
+
+/// Combines the folders of a sharded sweep (or one folder the shards shared) into `out`:
+/// checks that they hold the same sweep, that every chunk is present in exactly one of
+/// them and intact, then copies the chunks and the manifest into `out` (which becomes a
+/// complete, resumable sweep folder) and writes `configs.csv` and `vehicles.csv`.
+///
+/// Errors name the duplicate folder or chunk, the corrupt chunk file, or the missing
+/// chunks (and, when the shards left `shard-K-of-M.done` markers, the missing shards).
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
+    if dirs.is_empty() {
+        return Err(SweepError::NoInputs);
+    }
+    let mut canonical = Vec::with_capacity(dirs.len());
+    for d in dirs {
+        let c = fs::canonicalize(d).map_err(io_err(d))?;
+        if canonical.contains(&c) {
+            return Err(SweepError::DuplicateFolder(d.clone()));
+        }
+        canonical.push(c);
+    }
+    let mut manifests = Vec::with_capacity(dirs.len());
+    for d in dirs {
+        let (path, m) = read_manifest(d)?.ok_or_else(|| SweepError::Io {
+            path: d.join(MANIFEST_FILE),
+            source: std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "no sweep manifest (not a sweep output folder?)",
+            ),
+        })?;
+        manifests.push((path, m));
+    }
+    let (first_path, first) = &manifests[0];
+    for (d, (_, m)) in dirs.iter().zip(&manifests).skip(1) {
+        if m.jobs_hash != first.jobs_hash {
+            return Err(SweepError::MergeMismatch {
+                first: dirs[0].clone(),
+                first_hash: first.jobs_hash.clone(),
+                second: d.clone(),
+                second_hash: m.jobs_hash.clone(),
+            });
+        }
+    }
+    let sweep = Sweep::from_manifest(first_path, first.clone())?;
+    let total = sweep.chunk_count();
+    let found: Vec<Result<Holder, SweepError>> = (0..total)
+        .into_par_iter()
+        .map(|c| {
+            let mut holder: Holder = None;
+            for (k, d) in dirs.iter().enumerate() {
+                match read_chunk(&sweep, d, c) {
+                    ChunkState::Missing => {}
+                    ChunkState::Corrupt(path, reason) => {
+                        return Err(SweepError::CorruptChunk { path, reason })
+                    }
+                    ChunkState::Valid(rows) => {
+                        if let Some((j, _)) = holder {
+                            return Err(SweepError::DuplicateChunk {
+                                chunk: c,
+                                jobs: sweep.chunk_jobs(c),
+                                first: dirs[j].clone(),
+                                second: d.clone(),
+                            });
+                        }
+                        holder = Some((k, rows));
+                    }
+                }
+            }
+            Ok(holder)
+        })
+        .collect();
+    let mut chunks = Vec::with_capacity(total);
+    let mut missing = Vec::new();
+    for (c, f) in found.into_iter().enumerate() {
+        match f? {
+            Some(h) => chunks.push(h),
+            None => missing.push(c),
+        }
+    }
+    if !missing.is_empty() {
+        let markers: Vec<(usize, usize)> = dirs.iter().flat_map(|d| shard_markers(d)).collect();
+        let counts: BTreeSet<usize> = markers.iter().map(|&(_, m)| m).collect();
+        let hint = match counts.iter().next() {
+            Some(&m) if counts.len() == 1 => {
+                let shards: BTreeSet<usize> =
+                    missing.iter().map(|&c| Shard::of_chunk(c, m)).collect();
+                let names: Vec<String> = shards.iter().map(|k| format!("{k}/{m}")).collect();
+                format!(" (shard {} missing or unfinished)", names.join(", "))
+            }
+            _ => String::new(),
+        };
+        return Err(SweepError::MissingChunks {
+            missing,
+            total,
+            hint,
+        });
+    }
+    fs::create_dir_all(out).map_err(io_err(out))?;
+    if let Some((_, m)) = read_manifest(out)? {
+        if m.jobs_hash != sweep.hash {
+            return Err(SweepError::DifferentJobs {
+                dir: out.to_path_buf(),
+                found: m.jobs_hash,
+                expected: sweep.hash.clone(),
+            });
+        }
+    } else {
+        write_manifest(out, &sweep)?;
+    }
+    let out_canonical = fs::canonicalize(out).map_err(io_err(out))?;
+    for (c, (k, _)) in chunks.iter().enumerate() {
+        if canonical[*k] == out_canonical {
+            continue;
+        }
+        let (from_c, from_v) = chunk_paths(&dirs[*k], c);
+        let (to_c, to_v) = chunk_paths(out, c);
+        for (from, to) in [(from_v, to_v), (from_c, to_c)] {
+            let bytes = fs::read(&from).map_err(io_err(&from))?;
+            report::write_atomic(&to, &bytes)?;
+        }
+    }
+    let rows: Vec<ConfigMetrics> = chunks.into_iter().flat_map(|(_, r)| r).collect();
+    let files = write_final(out, &rows)?;
+    Ok(SweepOutcome {
+        chunks_total: total,
+        chunks_computed: 0,
+        chunks_reused: total,
+        simulations: 0,
+        steps: 0,
+        vehicle_updates: 0,
+        rows: Some(rows),
+        files,
+    })
+}

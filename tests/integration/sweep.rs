@@ -1,0 +1,268 @@
+//! The sweep engine: thread-count independence, resume, shards and merge.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
+
+use mixplat::report::{configs_csv, vehicles_csv};
+use mixplat::study::run_study;
+use mixplat::sweep::{merge, run_sweep, Shard, Sweep, SweepError, SweepGroup, SweepOptions};
+use mixplat::{PlatoonSetup, ScenarioKind};
+use vehicles::topology::{parse_alphabet, AllConfigurations};
+
+/// A fresh folder under the system temp dir, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let dir = std::env::temp_dir().join(format!(
+            "mixplat-sweep-{tag}-{}-{}",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = fs::remove_dir_all(&dir);
+        Self(dir)
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Braking, N = 3 over {P, L, G} (9) and N = 4 over {P, L} (8), in chunks of 4 jobs:
+/// 17 jobs, 5 chunks, the third one spanning both groups.
+fn sweep() -> Sweep {
+    let setup = PlatoonSetup::new(ScenarioKind::Braking);
+    let groups = vec![
+        SweepGroup::new(
+            setup.clone(),
+            AllConfigurations::new(3, &parse_alphabet("PLG").unwrap()).collect(),
+        ),
+        SweepGroup::new(
+            setup,
+            AllConfigurations::new(4, &parse_alphabet("PL").unwrap()).collect(),
+        ),
+    ];
+    Sweep::new(groups, 4).unwrap()
+}
+
+fn quiet() -> SweepOptions {
+    SweepOptions {
+        progress: false,
+        ..SweepOptions::default()
+    }
+}
+
+/// `configs.csv` and `vehicles.csv` of a folder.
+fn outputs(dir: &Path) -> (String, String) {
+    (
+        fs::read_to_string(dir.join("configs.csv")).unwrap(),
+        fs::read_to_string(dir.join("vehicles.csv")).unwrap(),
+    )
+}
+
+/// The uninterrupted 2-thread run's outputs, shared by the tests.
+fn reference() -> &'static (String, String) {
+    static REFERENCE: OnceLock<(String, String)> = OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let dir = TempDir::new("reference");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let outcome = pool
+            .install(|| run_sweep(&sweep(), dir.path(), &quiet()))
+            .unwrap();
+        assert!(outcome.is_complete());
+        assert_eq!(outcome.chunks_total, 5);
+        assert_eq!(outcome.chunks_computed, 5);
+        // 17 jobs + -AAA, -PPP, -LLL, -GGG (N = 3) + -AAA, -PPP, -LLL (N = 4), minus the
+        // 5 jobs that are baselines themselves
+        assert_eq!(outcome.simulations, 17 + 7 - 5);
+        assert!(outcome.vehicle_updates > 3 * outcome.steps);
+        outputs(dir.path())
+    })
+}
+
+#[test]
+fn one_thread_equals_two_threads_and_the_study() {
+    let (configs, vehicles) = reference();
+    let dir = TempDir::new("one-thread");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let outcome = pool
+        .install(|| run_sweep(&sweep(), dir.path(), &quiet()))
+        .unwrap();
+    let (c1, v1) = outputs(dir.path());
+    assert_eq!(&c1, configs);
+    assert_eq!(&v1, vehicles);
+    assert_eq!(c1.lines().count(), 1 + 17);
+    assert_eq!(v1.lines().count(), 1 + 9 * 2 + 8 * 3);
+    // the in-memory rows are the files' rows
+    let rows = outcome.rows.unwrap();
+    assert_eq!(configs_csv(&rows).unwrap(), c1);
+    // and the same numbers as the study of each group
+    let s = sweep();
+    let mut study_rows = Vec::new();
+    for g in s.groups() {
+        study_rows.extend(run_study(&g.setup, &g.configs).unwrap().configs);
+    }
+    assert_eq!(configs_csv(&study_rows).unwrap(), c1);
+    assert_eq!(vehicles_csv(&study_rows).unwrap(), v1);
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_to_the_same_files() {
+    let dir = TempDir::new("resume");
+    let stopped = SweepOptions {
+        max_new_chunks: Some(1),
+        ..quiet()
+    };
+    let first = run_sweep(&sweep(), dir.path(), &stopped).unwrap();
+    assert!(!first.is_complete());
+    assert_eq!((first.chunks_computed, first.chunks_reused), (1, 0));
+    assert!(!dir.path().join("configs.csv").exists());
+    assert!(dir.path().join("chunks/chunk-000000.csv").exists());
+    assert!(!dir.path().join("chunks/chunk-000001.csv").exists());
+
+    // what a kill -9 in the middle of `write_atomic` leaves behind
+    let stale = dir.path().join("chunks/.chunk-000001.csv.4242.0.tmp");
+    fs::write(&stale, "braking,3,-P").unwrap();
+    let second = run_sweep(&sweep(), dir.path(), &quiet()).unwrap();
+    assert!(!stale.exists());
+    assert!(second.is_complete());
+    assert_eq!((second.chunks_computed, second.chunks_reused), (4, 1));
+    assert_eq!(&outputs(dir.path()), reference());
+
+    // a corrupt (truncated) chunk and a chunk without its vehicles file are recomputed
+    let (c2, _) = (
+        dir.path().join("chunks/chunk-000002.csv"),
+        dir.path().join("chunks/chunk-000002-vehicles.csv"),
+    );
+    let text = fs::read_to_string(&c2).unwrap();
+    fs::write(&c2, &text[..text.len() - 7]).unwrap();
+    fs::remove_file(dir.path().join("chunks/chunk-000004-vehicles.csv")).unwrap();
+    let third = run_sweep(&sweep(), dir.path(), &quiet()).unwrap();
+    assert_eq!((third.chunks_computed, third.chunks_reused), (2, 3));
+    assert_eq!(&outputs(dir.path()), reference());
+    assert_eq!(fs::read_to_string(&c2).unwrap(), text);
+
+    // a different job list into the same folder is an error, not a mix
+    let other = Sweep::new(
+        vec![SweepGroup::new(
+            PlatoonSetup::new(ScenarioKind::Braking),
+            AllConfigurations::new(3, &parse_alphabet("PL").unwrap()).collect(),
+        )],
+        4,
+    )
+    .unwrap();
+    let err = run_sweep(&other, dir.path(), &quiet()).unwrap_err();
+    assert!(matches!(err, SweepError::DifferentJobs { .. }), "{err:?}");
+    assert!(err.to_string().contains("different job list"), "{err}");
+    // nothing temporary is left behind
+    for entry in fs::read_dir(dir.path().join("chunks")).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.ends_with(".tmp"), "{name}");
+    }
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_run() {
+    let (s1, s2, s3) = (
+        TempDir::new("shard1"),
+        TempDir::new("shard2"),
+        TempDir::new("shard1-again"),
+    );
+    let shard = |k: usize| SweepOptions {
+        shard: Some(Shard::new(k, 2).unwrap()),
+        ..quiet()
+    };
+    let a = run_sweep(&sweep(), s1.path(), &shard(1)).unwrap();
+    assert!(!a.is_complete());
+    assert_eq!(a.chunks_computed, 3); // chunks 0, 2, 4
+    assert!(s1.path().join("shard-1-of-2.done").exists());
+    let b = run_sweep(&sweep(), s2.path(), &shard(2)).unwrap();
+    assert_eq!(b.chunks_computed, 2); // chunks 1, 3
+
+    // a missing shard is named
+    let out = TempDir::new("merged");
+    let err = merge(&[s1.path().to_path_buf()], out.path()).unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, SweepError::MissingChunks { ref missing, .. } if missing == &[1, 3]));
+    assert!(
+        msg.contains("chunk-000001") && msg.contains("chunk-000003") && msg.contains("shard 2/2"),
+        "{msg}"
+    );
+    // the same folder twice, or the same shard in two folders, is rejected
+    let err = merge(
+        &[s1.path().into(), s2.path().into(), s1.path().into()],
+        out.path(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, SweepError::DuplicateFolder(_)), "{err:?}");
+    run_sweep(&sweep(), s3.path(), &shard(1)).unwrap();
+    let err = merge(
+        &[s1.path().into(), s2.path().into(), s3.path().into()],
+        out.path(),
+    )
+    .unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(err, SweepError::DuplicateChunk { chunk: 0, .. }),
+        "{err:?}"
+    );
+    assert!(
+        msg.contains("chunk-000000") && msg.contains("given twice"),
+        "{msg}"
+    );
+    assert!(!out.path().join("configs.csv").exists());
+
+    // the merge of both shards is the unsharded output
+    let merged = merge(&[s1.path().into(), s2.path().into()], out.path()).unwrap();
+    assert_eq!(merged.rows.map(|r| r.len()), Some(17));
+    assert_eq!(&outputs(out.path()), reference());
+    // and the merged folder is a complete sweep folder: a rerun computes nothing
+    let again = run_sweep(&sweep(), out.path(), &quiet()).unwrap();
+    assert_eq!((again.chunks_computed, again.chunks_reused), (0, 5));
+    assert_eq!(&outputs(out.path()), reference());
+
+    // shards sharing one folder complete it themselves
+    let shared = TempDir::new("shared");
+    run_sweep(&sweep(), shared.path(), &shard(2)).unwrap();
+    let last = run_sweep(&sweep(), shared.path(), &shard(1)).unwrap();
+    assert!(last.is_complete());
+    assert_eq!(&outputs(shared.path()), reference());
+}
+
+#[test]
+fn shard_strings_are_checked() {
+    let s: Shard = "3/4".parse().unwrap();
+    assert_eq!(s, Shard { index: 3, count: 4 });
+    assert_eq!(s.to_string(), "3/4");
+    assert!(s.owns(2) && s.owns(6) && !s.owns(3));
+    for (bad, needle) in [
+        ("0/4", "1-based"),
+        ("5/4", "1..=4"),
+        ("1/0", "at least 1"),
+        ("2", "K/M"),
+        ("a/4", "K is not"),
+    ] {
+        let err = bad.parse::<Shard>().unwrap_err().to_string();
+        assert!(err.contains(needle) && err.contains(bad), "{bad}: {err}");
+    }
+    assert!(matches!(Sweep::new(Vec::new(), 4), Err(SweepError::Empty)));
+    assert!(matches!(
+        Sweep::new(vec![SweepGroup::new(PlatoonSetup::default(), vec![])], 4),
+        Err(SweepError::EmptyGroup(0))
+    ));
+}
