@@ -4,6 +4,11 @@
 //! metric window, the largest total platoon length); metrics of a configuration compare
 //! its summary with the [`Baselines`] of the same (scenario, N): the all-ACC string for
 //! Δa and η, and for Δd the homogeneous platoon of each vehicle's own controller.
+//!
+//! Each run also carries, per vehicle, what the beacon channel did to it
+//! ([`CommSummary`]: beacons lost, largest data age, GSBL's communication disturbance δ_i
+//! as RMS and max |δ_i|, SPEC §3 and §6); [`config_metrics`] passes it through to
+//! [`VehicleMetrics::comm`] and so to the last four columns of `vehicles.csv`.
 
 use std::collections::BTreeMap;
 
@@ -38,6 +43,83 @@ pub struct VehicleSummary {
     pub min_gap: f64,
 }
 
+/// Statistics of the GSBL communication disturbance δ_i of one vehicle (SPEC §3): at every
+/// control tick of the metric window, δ_i = u(received data) − u(true current state).
+///
+/// With no sample (a vehicle that is not a built-in GSBL controller, for which δ is not
+/// defined) `rms` and `max_abs` are 0 and `samples` is 0, never NaN.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DeltaStats {
+    /// Number of control ticks sampled.
+    pub samples: u64,
+    /// Root mean square of δ_i [m/s²].
+    pub rms: f64,
+    /// max |δ_i| [m/s²].
+    pub max_abs: f64,
+}
+
+/// Running accumulator behind [`DeltaStats`].
+///
+/// ```
+/// use mixplat::metrics::DeltaMeter;
+/// let mut m = DeltaMeter::default();
+/// assert_eq!(m.stats().rms, 0.0);
+/// for d in [3.0, -4.0] {
+///     m.record(d);
+/// }
+/// let s = m.stats();
+/// assert_eq!((s.samples, s.max_abs), (2, 4.0));
+/// assert!((s.rms - 12.5_f64.sqrt()).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DeltaMeter {
+    samples: u64,
+    sum_sq: f64,
+    max_abs: f64,
+}
+
+impl DeltaMeter {
+    /// Adds one δ sample [m/s²].
+    #[inline]
+    pub fn record(&mut self, delta: f64) {
+        self.samples += 1;
+        self.sum_sq += delta * delta;
+        self.max_abs = self.max_abs.max(delta.abs());
+    }
+
+    /// The statistics so far.
+    pub fn stats(&self) -> DeltaStats {
+        DeltaStats {
+            samples: self.samples,
+            rms: if self.samples == 0 {
+                0.0
+            } else {
+                (self.sum_sq / self.samples as f64).sqrt()
+            },
+            max_abs: self.max_abs,
+        }
+    }
+}
+
+/// What the beacon channel did to one vehicle in one run (SPEC §6), as reported in the
+/// last four columns of `vehicles.csv`.
+///
+/// All zeros (the [`Default`]) for a vehicle that uses no beacons; the δ fields are 0 for
+/// vehicles that do not run the built-in GSBL law.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CommSummary {
+    /// Beacons addressed to the vehicle that the channel dropped, over the whole run
+    /// (`RunOutcome::beacons[i].lost`).
+    pub beacons_lost: u64,
+    /// Largest age of the beacon data it used, over the whole run \[s\]
+    /// (`RunOutcome::data_age[i].max_s`).
+    pub max_age_s: f64,
+    /// RMS of GSBL's δ_i over the metric window [m/s²] ([`DeltaStats::rms`]).
+    pub delta_rms: f64,
+    /// max |δ_i| over the metric window [m/s²] ([`DeltaStats::max_abs`]).
+    pub delta_max: f64,
+}
+
 /// One run reduced to what the metrics need.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
@@ -55,6 +137,9 @@ pub struct RunSummary {
     pub end_time_s: f64,
     /// Control steps simulated.
     pub steps: u64,
+    /// Per-vehicle communication summary, V0 first (empty in hand-made summaries: then
+    /// every vehicle's [`VehicleMetrics::comm`] is zero).
+    pub comm: Vec<CommSummary>,
 }
 
 /// Metrics of one follower of a configuration.
@@ -74,6 +159,8 @@ pub struct VehicleMetrics {
     pub max_abs_acc: f64,
     /// min g_i^c [m].
     pub min_gap: f64,
+    /// What the channel did to V_i in this run (beacons lost, max data age, δ_i).
+    pub comm: CommSummary,
 }
 
 /// Metrics of one configuration (one row of `configs.csv`).
@@ -207,6 +294,7 @@ pub fn config_metrics(
             delta_d: own.min_gap - star.vehicles[i].min_gap,
             max_abs_acc: own.max_abs_acc,
             min_gap: own.min_gap,
+            comm: run.comm.get(i).copied().unwrap_or_default(),
         });
     }
     let argmin = |f: fn(&VehicleMetrics) -> f64| {
@@ -314,6 +402,7 @@ mod tests {
             collision: None,
             end_time_s: 0.02,
             steps: 2,
+            comm: Vec::new(),
         }
     }
 
@@ -355,6 +444,22 @@ mod tests {
         assert_eq!((m.delta_d, m.delta_d_vehicle), (-3.0, 2));
         // L_max^c = max(20, 18.5, 16) = 20 → η = 61/20
         assert_eq!(m.eta, 61.0 / 20.0);
+        // hand-made summaries carry no communication data: zeros, not NaN
+        assert!(m.vehicles.iter().all(|v| v.comm == CommSummary::default()));
+        // a run's per-vehicle communication summary reaches its vehicle's metrics
+        let comm = |i: u64| CommSummary {
+            beacons_lost: i,
+            max_age_s: 0.1 * i as f64,
+            delta_rms: 0.5 * i as f64,
+            delta_max: i as f64,
+        };
+        let c = RunSummary {
+            comm: (0..3).map(comm).collect(),
+            ..c
+        };
+        let m = config_metrics(&c, &b).unwrap();
+        assert_eq!(m.vehicles[0].comm, comm(1));
+        assert_eq!(m.vehicles[1].comm, comm(2));
     }
 
     #[test]

@@ -14,6 +14,26 @@
 //!
 //! So a beacon sent at t is used by the control tick at t (SPEC §6), and every vehicle is
 //! updated from the same start-of-step state (Jacobi, like SUMO's planMove/executeMove).
+//!
+//! # Channel randomness
+//! Every directed link sender j → receiver i draws from its own random stream,
+//! `RngStreams::substream("channel", (j << 32) | i)` of the run's seed. So the k-th
+//! beacon on a link meets the same random numbers whatever the other vehicles run:
+//! changing one vehicle's controller (and so who listens to whom) does not change which
+//! beacons the other links lose (common random numbers across configurations). The
+//! ideal channel draws nothing.
+//!
+//! # GSBL's communication disturbance δ_i (SPEC §3)
+//! At every control tick, for every vehicle running the built-in GSBL law, the kernel
+//! computes u on the received beacons (the value applied) and, on a clone of the
+//! controller taken before that call (so the real controller's override state is not
+//! disturbed), u on the *true* inputs: beacons synthesised from the neighbours' current
+//! states, stamped now (age 0). δ_i = u(received) − u(true), both the law's raw output
+//! before SUMO's bounds (§2 item 1); with the optional synthetic disturbance
+//! ([`vehicles::GsblParams::synthetic_delta_max`]) the applied u, and so δ_i, includes
+//! the synthetic draw. δ_i is summarised over the control ticks of the metric window
+//! ([`RunOutcome::delta`]) and, with `record_trace`, kept per step ([`Trace::delta`]).
+//! Other vehicles (including user-written controllers) cost nothing and report 0.
 
 use net_models::{
     AgeMeter, AgeStats, Beacon, BeaconSlot, ChannelModel, Delivery, Link, LinkCounters,
@@ -26,7 +46,7 @@ use vehicles::{
 };
 
 use crate::error::SetupError;
-use crate::metrics::{Collision, MetricWindow, RunSummary};
+use crate::metrics::{Collision, CommSummary, DeltaMeter, DeltaStats, MetricWindow, RunSummary};
 use crate::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
 
 const PHASE_SAMPLE: Phase = Phase(0);
@@ -94,6 +114,11 @@ pub struct Trace {
     pub states: Vec<Vec<VehicleState>>,
     /// `gaps[k][i]`: gap of vehicle i to its predecessor at `time_s[k]` (NaN for V0).
     pub gaps: Vec<Vec<f64>>,
+    /// `delta[k][i]`: GSBL's communication disturbance δ_i [m/s²] at the control tick at
+    /// `time_s[k]` (0 for vehicles that are not built-in GSBL). A run that ends on its end
+    /// rule has no tick at its last sample, so `delta` is then one entry shorter than
+    /// `time_s`.
+    pub delta: Vec<Vec<f64>>,
 }
 
 /// What a run produced.
@@ -107,6 +132,10 @@ pub struct RunOutcome {
     /// tick, once per distinct sender it holds a beacon of (age = now − send time).
     /// Counted by [`AgeMeter`] in exact nanoseconds.
     pub data_age: Vec<AgeStats>,
+    /// GSBL's communication disturbance δ_i per vehicle, V0 first, over the control ticks
+    /// of the metric window (t ≥ t0); zero samples (and 0, not NaN) for vehicles that are
+    /// not built-in GSBL. See the module documentation.
+    pub delta: Vec<DeltaStats>,
     /// First-beacon offsets used, V0 first (steps).
     pub beacon_offsets: Vec<u32>,
     /// The per-step trace, if requested.
@@ -127,9 +156,24 @@ pub struct PlatoonSimulation {
     setup: PlatoonSetup,
     config: Configuration,
     controllers: Vec<VehicleController>,
+    /// `letters[j]`: the controller letter V_j's beacons carry.
+    letters: Vec<char>,
     lag: FirstOrderLag,
     channel: Box<dyn ChannelModel + Send>,
-    channel_rng: SimRng,
+    /// `link_rngs[j * n + i]`: random stream of the directed link j → i.
+    link_rngs: Vec<SimRng>,
+    /// `sources[i]` = senders of the (predecessor, leader, follower) slots of vehicle i.
+    sources: Vec<[Option<usize>; 3]>,
+    /// Senders whose true current state some built-in GSBL vehicle needs for δ_i.
+    truth_senders: Vec<usize>,
+    /// `truth[j]`: beacon of V_j's current state (age 0), refreshed at each control tick
+    /// for the `truth_senders`.
+    truth: Vec<Beacon>,
+    /// Synthetic bounded δ per vehicle: its random stream and bound (GSBL with δ̄ > 0).
+    synthetic_delta: Vec<Option<(SimRng, f64)>>,
+    delta: Vec<DeltaMeter>,
+    /// Compute GSBL's δ_i (default true; see [`PlatoonSimulation::set_delta_recording`]).
+    record_delta: bool,
     states: Vec<VehicleState>,
     lengths: Vec<f64>,
     /// `inbox[i]` = (predecessor, leader, follower) slots of vehicle i.
@@ -165,7 +209,7 @@ impl PlatoonSimulation {
             Scenario::Braking(p) => v0 + p.follower_margin_mps,
         };
         let roles = config.roles(setup.election);
-        let controllers = (0..n)
+        let controllers: Vec<VehicleController> = (0..n)
             .map(|i| {
                 let desired = if i == 0 { v0 } else { follower_speed };
                 let mut c = BuiltinController::for_kind(
@@ -218,7 +262,17 @@ impl PlatoonSimulation {
                     .collect()
             }
         };
-        let channel_rng = RngStreams::new(setup.seed).stream("channel");
+        let streams = RngStreams::new(setup.seed);
+        let link_rngs = (0..n * n)
+            .map(|k| streams.substream("channel", (((k / n) as u64) << 32) | (k % n) as u64))
+            .collect();
+        let delta_bound = setup.controllers.gsbl.synthetic_delta_max;
+        let synthetic_delta = (0..n)
+            .map(|i| {
+                (delta_bound > 0.0 && config.kind(i) == ControllerKind::Gsbl)
+                    .then(|| (streams.substream("gsbl-delta", i as u64), delta_bound))
+            })
+            .collect();
         let mut sim = Self {
             lengths: vec![setup.length_m; n],
             states: vec![VehicleState::default(); n],
@@ -230,11 +284,18 @@ impl PlatoonSimulation {
             sequence: vec![0; n],
             offsets,
             queue: EventQueue::with_capacity(4 * n + 8),
+            letters: controllers.iter().map(|c| c.get().letter()).collect(),
             controllers,
             config: config.clone(),
             lag,
             channel: setup.channel.build()?,
-            channel_rng,
+            link_rngs,
+            sources: vec![[None; 3]; n],
+            truth_senders: Vec::new(),
+            truth: vec![Beacon::default(); n],
+            synthetic_delta,
+            delta: vec![DeltaMeter::default(); n],
+            record_delta: true,
             dt,
             start,
             setup,
@@ -255,6 +316,7 @@ impl PlatoonSimulation {
         if vehicle == 0 || vehicle >= self.controllers.len() {
             return Err(SetupError::NoSuchFollower(vehicle));
         }
+        self.letters[vehicle] = controller.letter();
         self.controllers[vehicle] = VehicleController::Custom(controller);
         self.rebuild_listeners();
         self.place_at_equilibrium();
@@ -262,9 +324,20 @@ impl PlatoonSimulation {
     }
 
     /// Uses another beacon channel model (default: the one built from `setup.channel`,
-    /// ideal unless configured). It draws from the run's `"channel"` random stream.
+    /// ideal unless configured). It draws from the run's per-link `"channel"` random
+    /// streams (module documentation).
     pub fn set_channel(&mut self, channel: Box<dyn ChannelModel + Send>) {
         self.channel = channel;
+    }
+
+    /// Switches the computation of GSBL's δ_i on (default) or off. It costs one extra
+    /// evaluation of the GSBL law per GSBL vehicle and control tick of the metric window
+    /// (about +10 % run time for a mixed N = 16 platoon, up to +50 % for an all-GSBL one);
+    /// campaigns that do not need δ may switch it off: then [`RunOutcome::delta`] has no
+    /// samples and the δ columns of `vehicles.csv` read 0. Nothing else changes (δ is
+    /// only observed, never fed back; the synthetic δ̄ is still applied).
+    pub fn set_delta_recording(&mut self, on: bool) {
+        self.record_delta = on;
     }
 
     /// The configuration being run.
@@ -282,6 +355,9 @@ impl PlatoonSimulation {
         for l in &mut self.listeners {
             l.clear();
         }
+        for s in &mut self.sources {
+            *s = [None; 3];
+        }
         for i in 0..n {
             let needs = self.controllers[i].get().data_needs();
             let mut add = |j: usize, f: &dyn Fn(&mut ListenMask)| {
@@ -297,16 +373,31 @@ impl PlatoonSimulation {
             };
             if needs.predecessor_beacon && i > 0 {
                 add(i - 1, &|m| m.predecessor = true);
+                self.sources[i][0] = Some(i - 1);
             }
             if needs.leader_beacon {
                 if let Some(l) = self.ego_leaders[i] {
                     add(l, &|m| m.leader = true);
+                    self.sources[i][1] = Some(l);
                 }
             }
             if needs.follower_beacon && i + 1 < n {
                 add(i + 1, &|m| m.follower = true);
+                self.sources[i][2] = Some(i + 1);
             }
         }
+        let mut senders: Vec<usize> = (0..n)
+            .filter(|&i| {
+                matches!(
+                    self.controllers[i],
+                    VehicleController::Builtin(BuiltinController::Gsbl(_))
+                )
+            })
+            .flat_map(|i| self.sources[i].into_iter().flatten())
+            .collect();
+        senders.sort_unstable();
+        senders.dedup();
+        self.truth_senders = senders;
     }
 
     /// Initial state: everyone at v*, gaps at the configuration's steady state, GSBL gaps
@@ -419,6 +510,7 @@ impl PlatoonSimulation {
         let mut accelerations = vec![0.0; n];
         let mut gaps = vec![f64::NAN; n];
         let mut commands = vec![0.0; n];
+        let mut deltas = vec![0.0; n];
         let mut braking_started = false;
 
         while let Some(item) = self.queue.pop() {
@@ -470,7 +562,10 @@ impl PlatoonSimulation {
                     }
                 }
                 Event::ControlTick => {
-                    self.control_tick(now, &mut commands);
+                    self.control_tick(now, now >= t0, &mut commands, &mut deltas);
+                    if let Some(tr) = trace.as_mut() {
+                        tr.delta.push(deltas.clone());
+                    }
                     steps += 1;
                     let next = now + dt;
                     if let Some(c) = self.find_collision(next) {
@@ -491,31 +586,51 @@ impl PlatoonSimulation {
             collision,
             end_time_s: end_time.as_secs_f64(),
             steps,
+            comm: Vec::new(),
         };
+        let data_age: Vec<AgeStats> = self.ages.iter().map(AgeMeter::stats).collect();
+        let delta: Vec<DeltaStats> = self.delta.iter().map(DeltaMeter::stats).collect();
+        let comm = (0..n)
+            .map(|i| CommSummary {
+                beacons_lost: self.counters[i].lost,
+                max_age_s: data_age[i].max_s,
+                delta_rms: delta[i].rms,
+                delta_max: delta[i].max_abs,
+            })
+            .collect();
         RunOutcome {
-            summary,
+            summary: RunSummary { comm, ..summary },
             beacons: self.counters,
-            data_age: self.ages.iter().map(AgeMeter::stats).collect(),
+            data_age,
+            delta,
             beacon_offsets: self.offsets,
             trace,
         }
     }
 
-    fn send_beacon(&mut self, j: usize, now: SimTime) {
+    /// The beacon V_j would broadcast at `now` (its current state, next sequence number).
+    #[inline]
+    fn beacon_of(&self, j: usize, now: SimTime) -> Beacon {
         let s = self.states[j];
-        let beacon = Beacon {
+        Beacon {
             sender: VehicleId::from_index(j),
             sent_at: now,
             position: s.position,
             speed: s.speed,
             acceleration: s.acceleration,
             command: s.command,
-            controller: self.controllers[j].get().letter(),
+            controller: self.letters[j],
             length: self.lengths[j],
             platoon: 0,
             platoon_index: j as u32,
             sequence: self.sequence[j],
-        };
+        }
+    }
+
+    fn send_beacon(&mut self, j: usize, now: SimTime) {
+        let n = self.controllers.len();
+        let s = self.states[j];
+        let beacon = self.beacon_of(j, now);
         self.sequence[j] += 1;
         self.counters[j].sent += 1;
         for k in 0..self.listeners[j].len() {
@@ -525,7 +640,8 @@ impl PlatoonSimulation {
                 receiver: VehicleId::from_index(receiver),
                 distance_m: (s.position - self.states[receiver].position).abs(),
             };
-            match self.channel.transmit(&link, &beacon, &mut self.channel_rng) {
+            let rng = &mut self.link_rngs[j * n + receiver];
+            match self.channel.transmit(&link, &beacon, rng) {
                 Delivery::Dropped => self.counters[receiver].lost += 1,
                 Delivery::Delivered { delay } if delay.is_zero() => self.deliver(receiver, beacon),
                 Delivery::Delivered { delay } => self.schedule(
@@ -558,11 +674,31 @@ impl PlatoonSimulation {
         }
     }
 
-    fn control_tick(&mut self, now: SimTime, commands: &mut [f64]) {
+    /// One control step of every vehicle; `deltas[i]` gets GSBL's δ_i (0 for others),
+    /// which is recorded into the δ statistics when `in_window`. Outside the window δ_i
+    /// is computed only for the trace (otherwise `deltas` is left alone).
+    fn control_tick(
+        &mut self,
+        now: SimTime,
+        in_window: bool,
+        commands: &mut [f64],
+        deltas: &mut [f64],
+    ) {
         let n = self.controllers.len();
         let time_s = now.as_secs_f64();
         let dt_s = self.setup.dt_s;
         let range = self.setup.radar_range_m;
+        // true neighbour data for GSBL's δ_i: beacons of their current state, age 0
+        let want_delta = self.record_delta && (in_window || self.setup.record_trace);
+        let truth_senders = if want_delta {
+            self.truth_senders.len()
+        } else {
+            0
+        };
+        for k in 0..truth_senders {
+            let j = self.truth_senders[k];
+            self.truth[j] = self.beacon_of(j, now);
+        }
         // Jacobi: every law reads the start-of-step state; commands are bounded (SPEC §2
         // item 1) with the same state, and only then is anybody moved.
         for (i, command) in commands.iter_mut().enumerate().take(n) {
@@ -601,7 +737,33 @@ impl PlatoonSimulation {
                 leader: slots[1].latest(),
                 follower: slots[2].latest(),
             };
-            let raw = self.controllers[i].desired_acceleration(&inputs);
+            let raw = match &mut self.controllers[i] {
+                VehicleController::Builtin(BuiltinController::Gsbl(law)) => {
+                    // the clone is taken before the real call updates the override state
+                    let shadow = want_delta.then(|| law.clone());
+                    let mut u = law.desired_acceleration(&inputs);
+                    if let Some((rng, bound)) = &mut self.synthetic_delta[i] {
+                        u += rng.random_range(-*bound..=*bound);
+                    }
+                    if let Some(mut shadow) = shadow {
+                        let [p, l, f] = self.sources[i];
+                        let truth = &self.truth;
+                        let true_inputs = ControlInputs {
+                            predecessor: p.map(|j| &truth[j]),
+                            leader: l.map(|j| &truth[j]),
+                            follower: f.map(|j| &truth[j]),
+                            ..inputs
+                        };
+                        let delta = u - shadow.desired_acceleration(&true_inputs);
+                        deltas[i] = delta;
+                        if in_window {
+                            self.delta[i].record(delta);
+                        }
+                    }
+                    u
+                }
+                other => other.desired_acceleration(&inputs),
+            };
             *command = vehicles::powertrain::bound_command(
                 raw,
                 s.speed,

@@ -27,7 +27,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::metrics::{ConfigMetrics, VehicleMetrics};
+use crate::metrics::{CommSummary, ConfigMetrics, VehicleMetrics};
 use crate::study::StudyResult;
 
 /// Name of the per-configuration CSV file.
@@ -50,8 +50,8 @@ const CONFIGS_HEADER: [&str; 11] = [
     "collided",
 ];
 
-/// Header of `vehicles.csv` (SPEC §8).
-const VEHICLES_HEADER: [&str; 10] = [
+/// Header of `vehicles.csv` (SPEC §8, then the communication columns of issue 4).
+const VEHICLES_HEADER: [&str; 14] = [
     "scenario",
     "n",
     "config",
@@ -62,6 +62,10 @@ const VEHICLES_HEADER: [&str; 10] = [
     "delta_d",
     "max_abs_acc",
     "min_gap",
+    "beacons_lost",
+    "max_age_s",
+    "delta_rms",
+    "delta_max",
 ];
 
 /// Errors writing outputs.
@@ -240,10 +244,13 @@ pub fn configs_csv(rows: &[ConfigMetrics]) -> Result<String, OutputError> {
 }
 
 /// `vehicles.csv` content, one row per (configuration, follower i ≥ 1), header exactly
-/// `scenario,n,config,vehicle,controller,delta_a,delta_a_peak,delta_d,max_abs_acc,min_gap`.
+/// `scenario,n,config,vehicle,controller,delta_a,delta_a_peak,delta_d,max_abs_acc,min_gap,beacons_lost,max_age_s,delta_rms,delta_max`
+/// (SPEC §8's ten columns, then [`crate::metrics::CommSummary`]: beacons addressed to
+/// V_i that were lost, the largest age of the beacon data it used \[s\], and the RMS and
+/// max |·| of GSBL's δ_i [m/s²], 0 for non-GSBL vehicles).
 ///
 /// `controller` is the configuration letter (`P`, `L`, `G`, `A`). A NaN or infinite value
-/// is an error naming the column.
+/// is an error naming the column. `parse_vehicles_record` (crate-internal) reads a row back exactly.
 pub fn vehicles_csv(rows: &[ConfigMetrics]) -> Result<String, OutputError> {
     let f = VEHICLES_FILE;
     let mut records = Vec::with_capacity(1 + rows.iter().map(|m| m.vehicles.len()).sum::<usize>());
@@ -261,10 +268,66 @@ pub fn vehicles_csv(rows: &[ConfigMetrics]) -> Result<String, OutputError> {
                 number(f, "delta_d", m, v.delta_d)?,
                 number(f, "max_abs_acc", m, v.max_abs_acc)?,
                 number(f, "min_gap", m, v.min_gap)?,
+                v.comm.beacons_lost.to_string(),
+                number(f, "max_age_s", m, v.comm.max_age_s)?,
+                number(f, "delta_rms", m, v.comm.delta_rms)?,
+                number(f, "delta_max", m, v.comm.delta_max)?,
             ]);
         }
     }
     csv_text(f, &records)
+}
+
+/// Column `i` (named `name`) of a CSV record, parsed.
+fn field<T: std::str::FromStr>(
+    record: &csv::StringRecord,
+    i: usize,
+    name: &str,
+) -> Result<T, String> {
+    let text = record
+        .get(i)
+        .ok_or_else(|| format!("missing column `{name}`"))?;
+    text.parse()
+        .map_err(|_| format!("bad `{name}` value `{text}`"))
+}
+
+/// Parses one data row of [`vehicles_csv`] back into the metrics of follower `vehicle`
+/// (exact: numbers are written shortest round-trip). Scenario, N and configuration
+/// (columns 0–2) are the caller's to check; column 3 must be `vehicle`. Errors name the
+/// column. Used by [`crate::sweep`] to reread its chunk files.
+pub(crate) fn parse_vehicles_record(
+    r: &csv::StringRecord,
+    vehicle: usize,
+) -> Result<VehicleMetrics, String> {
+    if r.len() != VEHICLES_HEADER.len() {
+        return Err(format!(
+            "{} columns, expected {}",
+            r.len(),
+            VEHICLES_HEADER.len()
+        ));
+    }
+    let found: usize = field(r, 3, "vehicle")?;
+    if found != vehicle {
+        return Err(format!("row of V{found}, expected V{vehicle}"));
+    }
+    let letter: char = field(r, 4, "controller")?;
+    let controller = vehicles::ControllerKind::from_letter(letter)
+        .ok_or_else(|| format!("bad controller `{letter}`"))?;
+    Ok(VehicleMetrics {
+        vehicle,
+        controller,
+        delta_a: field(r, 5, "delta_a")?,
+        delta_a_peak: field(r, 6, "delta_a_peak")?,
+        delta_d: field(r, 7, "delta_d")?,
+        max_abs_acc: field(r, 8, "max_abs_acc")?,
+        min_gap: field(r, 9, "min_gap")?,
+        comm: CommSummary {
+            beacons_lost: field(r, 10, "beacons_lost")?,
+            max_age_s: field(r, 11, "max_age_s")?,
+            delta_rms: field(r, 12, "delta_rms")?,
+            delta_max: field(r, 13, "delta_max")?,
+        },
+    })
 }
 
 /// Index of the row with the extreme value of `key` (NaN ignored; ties to the first).
@@ -747,6 +810,20 @@ mod tests {
                 delta_d: dd[i - 1],
                 max_abs_acc: 2.5,
                 min_gap: 10.0 + i as f64,
+                comm: CommSummary {
+                    beacons_lost: 3 * i as u64,
+                    max_age_s: 0.09,
+                    delta_rms: if config.kind(i) == vehicles::ControllerKind::Gsbl {
+                        0.125
+                    } else {
+                        0.0
+                    },
+                    delta_max: if config.kind(i) == vehicles::ControllerKind::Gsbl {
+                        1.5
+                    } else {
+                        0.0
+                    },
+                },
             })
             .collect();
         ConfigMetrics {
@@ -780,6 +857,7 @@ mod tests {
             collision: None,
             end_time_s: 10.0,
             steps: 1000,
+            comm: Vec::new(),
         }
     }
 
@@ -833,15 +911,48 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(
             lines[0],
-            "scenario,n,config,vehicle,controller,delta_a,delta_a_peak,delta_d,max_abs_acc,min_gap"
+            "scenario,n,config,vehicle,controller,delta_a,delta_a_peak,delta_d,max_abs_acc,min_gap,beacons_lost,max_age_s,delta_rms,delta_max"
         );
         // N - 1 = 2 rows for each of the 3 configurations
         assert_eq!(lines.len(), 1 + 3 * 2);
-        assert_eq!(lines[1], "braking,3,-PL,1,P,0.5,-0.5,-1,2.5,11");
-        assert_eq!(lines[2], "braking,3,-PL,2,L,1,-1,-3,2.5,12");
-        assert_eq!(lines[3], "braking,3,-LP,1,L,-0.25,0.25,2,2.5,11");
-        assert!(lines[5].starts_with("braking,3,-GG,1,G,"));
+        assert_eq!(lines[1], "braking,3,-PL,1,P,0.5,-0.5,-1,2.5,11,3,0.09,0,0");
+        assert_eq!(lines[2], "braking,3,-PL,2,L,1,-1,-3,2.5,12,6,0.09,0,0");
+        assert_eq!(lines[3], "braking,3,-LP,1,L,-0.25,0.25,2,2.5,11,3,0.09,0,0");
+        assert_eq!(
+            lines[5],
+            "braking,3,-GG,1,G,0,-0,-7.5,2.5,11,3,0.09,0.125,1.5"
+        );
         assert!(lines[6].starts_with("braking,3,-GG,2,G,"));
+    }
+
+    #[test]
+    fn vehicles_rows_parse_back_exactly() {
+        let rows = study().configs;
+        let text = vehicles_csv(&rows).unwrap();
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let parsed: Vec<VehicleMetrics> = reader
+            .records()
+            .zip(rows.iter().flat_map(|m| m.vehicles.iter()))
+            .map(|(r, v)| parse_vehicles_record(&r.unwrap(), v.vehicle).unwrap())
+            .collect();
+        let expected: Vec<VehicleMetrics> = rows.iter().flat_map(|m| m.vehicles.clone()).collect();
+        assert_eq!(parsed, expected);
+        // wrong vehicle, short rows and bad numbers are errors naming the problem
+        let record =
+            csv::StringRecord::from(text.lines().nth(1).unwrap().split(',').collect::<Vec<_>>());
+        assert!(parse_vehicles_record(&record, 2)
+            .unwrap_err()
+            .contains("V1"));
+        let short = csv::StringRecord::from(vec!["braking", "3", "-PL", "1"]);
+        assert!(parse_vehicles_record(&short, 1)
+            .unwrap_err()
+            .contains("columns"));
+        let mut fields: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        fields[12] = "x";
+        let bad = csv::StringRecord::from(fields);
+        assert!(parse_vehicles_record(&bad, 1)
+            .unwrap_err()
+            .contains("delta_rms"));
     }
 
     #[test]
@@ -872,6 +983,15 @@ mod tests {
         match vehicles_csv(&rows) {
             Err(OutputError::NotANumber { file, column, .. }) => {
                 assert_eq!((file, column), ("vehicles.csv", "min_gap"));
+            }
+            other => panic!("expected NotANumber, got {other:?}"),
+        }
+
+        let mut rows = study().configs;
+        rows[2].vehicles[0].comm.delta_rms = f64::NAN;
+        match vehicles_csv(&rows) {
+            Err(OutputError::NotANumber { column, config, .. }) => {
+                assert_eq!((column, config.as_str()), ("delta_rms", "-GG"));
             }
             other => panic!("expected NotANumber, got {other:?}"),
         }

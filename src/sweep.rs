@@ -60,9 +60,9 @@ use std::sync::Mutex;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use vehicles::{Configuration, ControllerKind};
+use vehicles::Configuration;
 
-use crate::metrics::{ConfigMetrics, VehicleMetrics};
+use crate::metrics::ConfigMetrics;
 use crate::report::{self, OutputError};
 use crate::scenario::{PlatoonSetup, ScenarioKind};
 use crate::study::{follower_kinds, Scorer, StudyError};
@@ -637,18 +637,7 @@ fn parse_chunk(
                     row.config
                 ));
             }
-            let letter: char = field(&r, 4, "controller")?;
-            let controller = ControllerKind::from_letter(letter)
-                .ok_or_else(|| format!("bad controller `{letter}`"))?;
-            row.vehicles.push(VehicleMetrics {
-                vehicle: i,
-                controller,
-                delta_a: field(&r, 5, "delta_a")?,
-                delta_a_peak: field(&r, 6, "delta_a_peak")?,
-                delta_d: field(&r, 7, "delta_d")?,
-                max_abs_acc: field(&r, 8, "max_abs_acc")?,
-                min_gap: field(&r, 9, "min_gap")?,
-            });
+            row.vehicles.push(report::parse_vehicles_record(&r, i)?);
         }
     }
     if records.next().is_some() {

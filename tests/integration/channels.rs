@@ -32,8 +32,8 @@ fn bernoulli(loss: f64) -> ChannelSpec {
 /// Loss 0.5 on `-PPP`: of the beacons addressed to the followers (received + lost, zero
 /// delay so none is in flight at the end), about half are lost: within 3σ of a
 /// binomial(n, 0.5), σ = sqrt(n·0.25), the draws being independent of the dynamics.
-/// Braking (the short run: with this seed V1 ends up hitting V0 at 6.55 s on stale
-/// leader data, after 320 addressed beacons) and the 60 s sinusoid (~3900).
+/// Braking (the short run: with this seed V1 ends up hitting V0 at 6.53 s on stale
+/// leader data, after 320 addressed beacons) and the 60 s sinusoid (~3200).
 #[test]
 fn bernoulli_half_loses_half_of_the_addressed_beacons() {
     for (kind, min_n) in [
@@ -204,4 +204,261 @@ fn distance_pdr_uses_the_link_distance() {
             "V{i}"
         );
     }
+}
+
+/// A sinusoidal run of `config` with the given beacon timing and channel.
+fn run_comm(
+    kind: ScenarioKind,
+    comm: mixplat::CommSettings,
+    channel: ChannelSpec,
+    config: &str,
+    trace: bool,
+) -> RunOutcome {
+    let setup = PlatoonSetup {
+        comm,
+        channel,
+        record_trace: trace,
+        ..PlatoonSetup::new(kind)
+    };
+    PlatoonSimulation::new(&setup, &config.parse().unwrap())
+        .unwrap()
+        .run()
+}
+
+fn plexe_every(steps: u32) -> mixplat::CommSettings {
+    mixplat::CommSettings {
+        interval_steps: steps,
+        ..mixplat::CommSettings::default()
+    }
+}
+
+/// Indices of the GSBL vehicles of a configuration.
+fn gsbl_vehicles(config: &str) -> Vec<usize> {
+    config
+        .char_indices()
+        .filter(|&(_, c)| c == 'G')
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// With a beacon from everyone at every control step and no delay, GSBL's received data
+/// is its neighbours' true current state, so δ_i (control on received data minus control
+/// on true data) vanishes at every step of the run, in both scenarios. Non-GSBL vehicles
+/// report 0 with no samples.
+#[test]
+fn delta_is_zero_with_a_beacon_every_step() {
+    let perfect = mixplat::CommSettings {
+        mode: mixplat::CommMode::Perfect,
+        ..mixplat::CommSettings::default()
+    };
+    for kind in [ScenarioKind::Sinusoidal, ScenarioKind::Braking] {
+        for config in ["-GGGG", "-PGGL"] {
+            let out = run_comm(kind, perfect.clone(), ChannelSpec::default(), config, true);
+            let trace = out.trace.as_ref().unwrap();
+            assert!(trace.delta.len() + 1 >= trace.time_s.len());
+            let worst = trace
+                .delta
+                .iter()
+                .flatten()
+                .fold(0.0_f64, |m, d| m.max(d.abs()));
+            assert!(worst < 1e-9, "{kind} {config}: max |δ| = {worst}");
+            for i in gsbl_vehicles(config) {
+                let d = out.delta[i];
+                assert!(d.samples > 300, "{kind} {config} V{i}: {d:?}");
+                assert!(
+                    d.rms < 1e-9 && d.max_abs < 1e-9,
+                    "{kind} {config} V{i}: {d:?}"
+                );
+            }
+            for (i, c) in config.char_indices().filter(|&(_, c)| c != 'G') {
+                assert_eq!(out.delta[i].samples, 0, "{config} V{i} ({c})");
+                assert_eq!(out.delta[i].rms, 0.0);
+            }
+        }
+    }
+}
+
+/// Plexe-style beacons with prediction, zero delay: the older the held data, the larger
+/// the disturbance. RMS δ of every GSBL vehicle of `-GGGG` and `-PGGL` (sinusoidal) is
+/// ~0 with a beacon every step (0.01 s), and strictly grows at 0.1 s and 0.5 s.
+#[test]
+fn delta_grows_with_the_beacon_interval() {
+    for config in ["-GGGG", "-PGGL"] {
+        let rms: Vec<Vec<f64>> = [1, 10, 50]
+            .iter()
+            .map(|&k| {
+                let out = run_comm(
+                    ScenarioKind::Sinusoidal,
+                    plexe_every(k),
+                    ChannelSpec::default(),
+                    config,
+                    false,
+                );
+                assert!(out.summary.collision.is_none(), "{config} every {k}");
+                gsbl_vehicles(config)
+                    .into_iter()
+                    .map(|i| out.delta[i].rms)
+                    .collect()
+            })
+            .collect();
+        for (v, i) in gsbl_vehicles(config).into_iter().enumerate() {
+            assert!(rms[0][v] < 1e-9, "{config} V{i}: {rms:?}");
+            assert!(
+                rms[0][v] < rms[1][v] && rms[1][v] < rms[2][v],
+                "{config} V{i}: RMS δ at 0.01, 0.1, 0.5 s = {:?}",
+                [rms[0][v], rms[1][v], rms[2][v]]
+            );
+        }
+    }
+}
+
+/// Bernoulli loss 0, 0.3, 0.6 on 10 Hz beacons (sinusoidal): RMS δ of every GSBL vehicle,
+/// averaged over seeds 1–4, strictly grows with the loss, and so do its lost beacons and
+/// its largest data age. (A single run is not always monotone: V1 of `-GGGG` sits about
+/// 5 m behind V0, where the override heuristic's close-gap rule switches it in and out
+/// of Override on stale leader data, and whether that happens at a given loss depends on
+/// the seed; averaging removes that noise.)
+#[test]
+fn delta_grows_with_loss() {
+    for config in ["-GGGG", "-PGGL"] {
+        let outs: Vec<Vec<RunOutcome>> = [0.0, 0.3, 0.6]
+            .iter()
+            .map(|&p| {
+                (1..=4)
+                    .map(|seed| {
+                        let setup = PlatoonSetup {
+                            channel: bernoulli(p),
+                            seed,
+                            ..PlatoonSetup::new(ScenarioKind::Sinusoidal)
+                        };
+                        PlatoonSimulation::new(&setup, &config.parse().unwrap())
+                            .unwrap()
+                            .run()
+                    })
+                    .collect()
+            })
+            .collect();
+        for i in gsbl_vehicles(config) {
+            let mean = |runs: &[RunOutcome], f: &dyn Fn(&RunOutcome) -> f64| {
+                runs.iter().map(f).sum::<f64>() / runs.len() as f64
+            };
+            let rms: Vec<f64> = outs.iter().map(|r| mean(r, &|o| o.delta[i].rms)).collect();
+            assert!(
+                rms[0] < rms[1] && rms[1] < rms[2],
+                "{config} V{i}: mean RMS δ at loss 0, 0.3, 0.6 = {rms:?}"
+            );
+            let lost: Vec<f64> = outs
+                .iter()
+                .map(|r| mean(r, &|o| o.summary.comm[i].beacons_lost as f64))
+                .collect();
+            assert!(
+                lost[0] == 0.0 && lost[1] < lost[2],
+                "{config} V{i}: {lost:?}"
+            );
+            let age: Vec<f64> = outs
+                .iter()
+                .map(|r| mean(r, &|o| o.summary.comm[i].max_age_s))
+                .collect();
+            assert!(age[0] < age[1] && age[1] < age[2], "{config} V{i}: {age:?}");
+        }
+    }
+}
+
+/// The run summary carries each vehicle's lost beacons, max data age and δ statistics
+/// (what `vehicles.csv` reports), consistent with the outcome's own counters.
+#[test]
+fn run_summary_carries_the_communication_columns() {
+    let out = run_kind(ScenarioKind::Sinusoidal, bernoulli(0.3), "-PLGP");
+    let comm = &out.summary.comm;
+    assert_eq!(comm.len(), 5);
+    for (i, c) in comm.iter().enumerate() {
+        assert_eq!(c.beacons_lost, out.beacons[i].lost, "V{i}");
+        assert_eq!(c.max_age_s, out.data_age[i].max_s, "V{i}");
+        assert_eq!(c.delta_rms, out.delta[i].rms, "V{i}");
+        assert_eq!(c.delta_max, out.delta[i].max_abs, "V{i}");
+    }
+    assert!(comm[3].delta_rms > 0.0 && comm[3].delta_max >= comm[3].delta_rms);
+    assert!(comm[1].beacons_lost > 0 && comm[4].beacons_lost > 0);
+    assert_eq!((comm[1].delta_rms, comm[2].delta_max), (0.0, 0.0));
+}
+
+/// Synthetic bounded δ (GSBL only, off by default): with perfect communication δ_i is
+/// exactly the synthetic draw, uniform on [−δ̄, δ̄] (RMS ≈ δ̄/√3 over ~6000 steps:
+/// σ of the mean square ≈ δ̄²·0.30/√6000, a 2 % band on the RMS is > 5σ), seeded and
+/// reproducible; other vehicles are untouched.
+#[test]
+fn synthetic_delta_is_bounded_and_seeded() {
+    let with = |bound: f64, seed: u64| {
+        let mut setup = PlatoonSetup {
+            comm: mixplat::CommSettings {
+                mode: mixplat::CommMode::Perfect,
+                ..mixplat::CommSettings::default()
+            },
+            seed,
+            record_trace: true,
+            ..PlatoonSetup::new(ScenarioKind::Sinusoidal)
+        };
+        setup.controllers.gsbl.synthetic_delta_max = bound;
+        PlatoonSimulation::new(&setup, &"-PGGL".parse().unwrap())
+            .unwrap()
+            .run()
+    };
+    let off = with(0.0, 1);
+    let on = with(0.2, 1);
+    let again = with(0.2, 1);
+    assert_eq!((&on.summary, &on.delta), (&again.summary, &again.delta));
+    assert_ne!(on.delta, with(0.2, 2).delta);
+    for i in [2, 3] {
+        assert!(off.delta[i].max_abs < 1e-9);
+        let d = on.delta[i];
+        assert!(d.max_abs <= 0.2 && d.max_abs > 0.19, "V{i}: {d:?}");
+        let expected = 0.2 / 3.0_f64.sqrt();
+        assert!((d.rms / expected - 1.0).abs() < 0.02, "V{i}: {d:?}");
+    }
+    let trace = on.trace.unwrap();
+    assert!(trace.delta.iter().all(|d| d[1] == 0.0 && d[4] == 0.0));
+    // a bad bound is a set-up error naming the field
+    let mut setup = PlatoonSetup::default();
+    setup.controllers.gsbl.synthetic_delta_max = -1.0;
+    let err = setup.validate().unwrap_err().to_string();
+    assert!(err.contains("gsbl.synthetic_delta_max"), "{err}");
+}
+
+/// Each directed link has its own random stream: the links V0 → V1 and V0, V1 → V2 lose
+/// the same beacons whatever V3 runs (common random numbers across configurations).
+#[test]
+fn links_lose_the_same_beacons_whatever_the_other_vehicles_run() {
+    let runs: Vec<RunOutcome> = ["-PPPP", "-PPPL", "-PPPG"]
+        .iter()
+        .map(|c| run_kind(ScenarioKind::Sinusoidal, bernoulli(0.3), c))
+        .collect();
+    for r in &runs {
+        assert!(r.summary.collision.is_none());
+    }
+    for i in [1, 2] {
+        let lost: Vec<u64> = runs.iter().map(|r| r.beacons[i].lost).collect();
+        assert!(
+            lost[0] > 0 && lost.iter().all(|&l| l == lost[0]),
+            "V{i}: {lost:?}"
+        );
+    }
+}
+
+/// Switching δ off changes nothing but the δ statistics (δ is observed, not fed back).
+#[test]
+fn delta_recording_can_be_switched_off() {
+    let setup = PlatoonSetup {
+        channel: bernoulli(0.3),
+        ..PlatoonSetup::new(ScenarioKind::Braking)
+    };
+    let config = "-PGGL".parse().unwrap();
+    let on = PlatoonSimulation::new(&setup, &config).unwrap().run();
+    let mut sim = PlatoonSimulation::new(&setup, &config).unwrap();
+    sim.set_delta_recording(false);
+    let off = sim.run();
+    assert!(on.delta[2].samples > 0 && on.delta[2].rms > 0.0);
+    assert!(off.delta.iter().all(|d| d.samples == 0 && d.rms == 0.0));
+    assert_eq!(on.summary.vehicles, off.summary.vehicles);
+    assert_eq!(on.summary.collision, off.summary.collision);
+    assert_eq!((on.beacons, on.data_age), (off.beacons, off.data_age));
 }

@@ -42,6 +42,12 @@ pub struct GsblParams {
     /// Closing speed v_i − v_{i−1} above which a close gap triggers the override [m/s].
     /// Default 0.1.
     pub closing_speed: f64,
+    /// Bound δ̄ of an optional synthetic disturbance added to u [m/s²] (SPEC §3: "an
+    /// optional bounded synthetic δ (|δ| ≤ δ̄, seeded)" for robustness studies). When
+    /// positive, the single-platoon kernel adds a fresh uniform draw from [−δ̄, δ̄] to every
+    /// GSBL vehicle's output at every control step, from the vehicle's own random
+    /// substream `("gsbl-delta", i)`. Default 0: off, and no random numbers are drawn.
+    pub synthetic_delta_max: f64,
 }
 
 impl Default for GsblParams {
@@ -59,6 +65,7 @@ impl Default for GsblParams {
             r_max: 8.0,
             close_gap_m: 4.0,
             closing_speed: 0.1,
+            synthetic_delta_max: 0.0,
         }
     }
 }
@@ -82,7 +89,8 @@ impl GsblParams {
             });
         }
         non_negative("gsbl.close_gap_m", self.close_gap_m)?;
-        non_negative("gsbl.closing_speed", self.closing_speed)
+        non_negative("gsbl.closing_speed", self.closing_speed)?;
+        non_negative("gsbl.synthetic_delta_max", self.synthetic_delta_max)
     }
 }
 
@@ -121,6 +129,11 @@ impl Gsbl {
             override_speed: reference_speed,
             last_leader_beacon: None,
         }
+    }
+
+    /// The parameters it runs with.
+    pub fn params(&self) -> &GsblParams {
+        &self.params
     }
 
     /// Current heuristic state.
