@@ -1,0 +1,77 @@
+//! The full ring campaign (SPEC §7): 10 densities × (eidm, acc, 4 follower mixes × 3 N
+//! × 3 R) = 380 experiments × 10 seeds, or any subset by the shared flags; parallel,
+//! deterministic, resumable (rerun the same command), shardable (`--shard K/M`, then
+//! `--merge DIR1,DIR2,…`). Writes `runs.csv` and `volatility.csv` into `--out`
+//! (default `results/ring_campaign/`).
+//!
+//! ```text
+//! cargo run --release --example ring_campaign -- --densities 20 --seeds 1..2
+//! ```
+
+use clap::Parser;
+use mixplat::ring::campaign::{merge, run_campaign};
+use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::ring::RingSetup;
+
+#[derive(Parser)]
+#[command(about = "The 380-experiment ring campaign")]
+struct Cli {
+    #[command(flatten)]
+    ring: RingArgs,
+    /// Skip volatility.csv (one row per vehicle and run).
+    #[arg(long)]
+    no_volatility: bool,
+    /// Merge these shard folders into --out instead of running.
+    #[arg(long, value_delimiter = ',')]
+    merge: Option<Vec<std::path::PathBuf>>,
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let args = &cli.ring;
+    args.init_threads();
+    let defaults = RingDefaults {
+        densities: vec![
+            10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
+        ],
+        compositions: ["eidm", "acc", "P", "L", "G", "mix"]
+            .map(String::from)
+            .to_vec(),
+        n: vec![4, 8, 16],
+        r: vec![0.25, 0.5, 0.75],
+        seeds: (1..=10).collect(),
+        base: RingSetup::default(),
+    };
+    let mut campaign = args.campaign(&defaults)?;
+    campaign.volatility = !cli.no_volatility;
+    let out = args.out_dir("ring_campaign");
+    if let Some(dirs) = &cli.merge {
+        for f in merge(&campaign, dirs, &out)? {
+            println!("wrote {}", f.display());
+        }
+        return Ok(());
+    }
+    println!(
+        "{} runs in {} chunks",
+        campaign.jobs.len(),
+        campaign.chunk_count()
+    );
+    let t0 = std::time::Instant::now();
+    let outcome = run_campaign(&campaign, &out, &args.options())?;
+    let wall = t0.elapsed().as_secs_f64();
+    println!(
+        "{} chunks computed, {} reused; {:.3e} vehicle-updates in {wall:.1} s ({:.3e}/s)",
+        outcome.chunks_computed,
+        outcome.chunks_reused,
+        outcome.vehicle_updates as f64,
+        outcome.vehicle_updates as f64 / wall.max(1e-9)
+    );
+    if let Some(rows) = &outcome.rows {
+        let collided = rows.iter().filter(|r| r.collided).count();
+        println!("{} runs, {collided} collided", rows.len());
+    }
+    for f in &outcome.files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}

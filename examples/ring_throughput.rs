@@ -1,0 +1,136 @@
+//! Ring throughput against density (SPEC §7): for (N, R) = (4, 0.25), (8, 0.5),
+//! (16, 0.75), every composition, the free-flow line and a red mark where a run collided.
+//! Writes `runs.csv`, `volatility.csv` and `figure_throughput.svg` into `--out`
+//! (default `results/ring_throughput/`), resumably.
+//!
+//! ```text
+//! cargo run --release --example ring_throughput
+//! cargo run --release --example ring_throughput -- --seeds 1..10 --dt 0.01
+//! ```
+//! Defaults: the ten densities of SPEC §7, one seed, 300 s + 600 s at dt = 0.05 s (the
+//! SPEC step 0.01 s with `--dt 0.01`). With `--n`/`--r` the panels are their cross
+//! product.
+
+use anyhow::{ensure, Context as _};
+use clap::Parser;
+use mixplat::ring::campaign::{jobs_for_pairs, run_campaign, RingCampaign};
+use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::ring::{acc_capacity_vph, output, RingSetup};
+
+#[derive(Parser)]
+#[command(about = "Ring throughput vs density for three (N, R) panels")]
+struct Cli {
+    #[command(flatten)]
+    ring: RingArgs,
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let args = &cli.ring;
+    args.init_threads();
+    let defaults = RingDefaults {
+        densities: vec![
+            10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
+        ],
+        compositions: ["eidm", "acc", "P", "L", "G", "mix"]
+            .map(String::from)
+            .to_vec(),
+        n: vec![4, 8, 16],
+        r: vec![0.25, 0.5, 0.75],
+        seeds: vec![1],
+        base: RingSetup {
+            dt_s: 0.05,
+            ..RingSetup::default()
+        },
+    };
+    let template = args.campaign(&defaults)?;
+    let pairs: Vec<(usize, f64)> = match (&args.n, &args.r) {
+        (None, None) => vec![(4, 0.25), (8, 0.5), (16, 0.75)],
+        (n, r) => {
+            let n = n.clone().unwrap_or(defaults.n.clone());
+            let r = r.clone().unwrap_or(defaults.r.clone());
+            n.iter()
+                .flat_map(|&n| r.iter().map(move |&r| (n, r)))
+                .collect()
+        }
+    };
+    let seeds: Vec<u64> = {
+        let mut s: Vec<u64> = template.jobs.iter().map(|j| j.seed).collect();
+        s.sort_unstable();
+        s.dedup();
+        s
+    };
+    let densities = args.densities.clone().unwrap_or(defaults.densities.clone());
+    let comps = args
+        .compositions
+        .clone()
+        .unwrap_or(defaults.compositions.clone());
+    let mut campaign = RingCampaign::new(
+        template.base.clone(),
+        jobs_for_pairs(&densities, &comps, &pairs, &seeds)?,
+    );
+    campaign.chunk_size = template.chunk_size;
+    let out = args.out_dir("ring_throughput");
+    let t0 = std::time::Instant::now();
+    let outcome = run_campaign(&campaign, &out, &args.options())?;
+    let wall = t0.elapsed().as_secs_f64();
+    println!(
+        "{} chunks ({} computed, {} reused), {:.3e} vehicle-updates in {wall:.1} s",
+        outcome.chunks_total,
+        outcome.chunks_computed,
+        outcome.chunks_reused,
+        outcome.vehicle_updates as f64
+    );
+    let Some(rows) = outcome.rows else {
+        println!("shard done; merge the shard folders for the final files");
+        return Ok(());
+    };
+    println!(
+        "{:>5} {:>6} {:>4} {:>5} {:>10} {:>10} {:>8}",
+        "comp", "n", "r", "D", "q [veh/h]", "free flow", "v [km/h]"
+    );
+    for r in &rows {
+        println!(
+            "{:>5} {:>6} {:>4} {:>5} {:>10} {:>10.0} {:>8}{}",
+            r.composition,
+            r.n.map(|x| x.to_string()).unwrap_or_default(),
+            r.r.map(|x| x.to_string()).unwrap_or_default(),
+            r.density,
+            r.throughput_vph
+                .map(|x| format!("{x:.0}"))
+                .unwrap_or_default(),
+            r.free_flow_vph,
+            r.mean_speed_kmh
+                .map(|x| format!("{x:.1}"))
+                .unwrap_or_default(),
+            if r.collided { "  COLLIDED" } else { "" }
+        );
+    }
+    let svg = out.join("figure_throughput.svg");
+    output::write_throughput_svg(&svg, &rows, &pairs)?;
+    for f in outcome.files.iter().chain([&svg]) {
+        println!("wrote {}", f.display());
+    }
+    // the physics claims the figure rests on
+    let base = &campaign.base;
+    let v_max = base
+        .speed_classes_kmh
+        .iter()
+        .fold(0.0_f64, |a, &b| a.max(b + base.speed_spread_kmh))
+        / 3.6;
+    let bound = acc_capacity_vph(
+        base.lanes,
+        v_max,
+        &base.controllers.acc,
+        base.automated_length_m,
+    );
+    for r in rows.iter().filter(|r| r.composition == "acc") {
+        let q = r.throughput_vph.context("an all-ACC run collided")?;
+        ensure!(
+            q <= 1.02 * bound,
+            "all-ACC D = {}: {q:.0} veh/h above the ACC capacity {bound:.0}",
+            r.density
+        );
+    }
+    Ok(())
+}

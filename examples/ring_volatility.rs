@@ -1,0 +1,83 @@
+//! Speed volatility on the ring (SPEC §7): N = 8 (R = 0.5), D = 60 and 120, every
+//! composition. Writes `runs.csv`, `volatility.csv` and `figure_volatility.svg` (box plots,
+//! one panel per density) into `--out` (default `results/ring_volatility/`).
+//!
+//! ```text
+//! cargo run --release --example ring_volatility
+//! cargo run --release --example ring_volatility -- --seeds 1..10 --dt 0.01
+//! ```
+//! Defaults: seeds 1..3, 300 s + 600 s at dt = 0.05 s.
+
+use anyhow::Context as _;
+use clap::Parser;
+use mixplat::ring::campaign::run_campaign;
+use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::ring::{output, RingSetup};
+
+#[derive(Parser)]
+#[command(about = "Ring volatility box plots")]
+struct Cli {
+    #[command(flatten)]
+    ring: RingArgs,
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let args = &cli.ring;
+    args.init_threads();
+    let defaults = RingDefaults {
+        densities: vec![60.0, 120.0],
+        compositions: ["eidm", "acc", "P", "L", "G", "mix"]
+            .map(String::from)
+            .to_vec(),
+        n: vec![8],
+        r: vec![0.5],
+        seeds: vec![1, 2, 3],
+        base: RingSetup {
+            dt_s: 0.05,
+            ..RingSetup::default()
+        },
+    };
+    let campaign = args.campaign(&defaults)?;
+    let out = args.out_dir("ring_volatility");
+    let outcome = run_campaign(&campaign, &out, &args.options())?;
+    if outcome.rows.is_none() {
+        println!("shard done; merge the shard folders for the final files");
+        return Ok(());
+    }
+    let path = out.join("volatility.csv");
+    let text = std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
+    let rows = output::parse_volatility(&text).map_err(anyhow::Error::msg)?;
+    println!(
+        "{:>5} {:>5} {:>8} {:>10}",
+        "comp", "D", "vehicles", "median ξ"
+    );
+    let mut keys: Vec<(String, u64)> = rows
+        .iter()
+        .map(|r| (r.composition.clone(), r.density.to_bits()))
+        .collect();
+    keys.dedup();
+    for (comp, d) in keys {
+        let mut v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.composition == comp && r.density.to_bits() == d)
+            .map(|r| r.volatility)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        println!(
+            "{comp:>5} {:>5} {:>8} {:>10.4}",
+            f64::from_bits(d),
+            v.len(),
+            v[v.len() / 2]
+        );
+    }
+    let svg = out.join("figure_volatility.svg");
+    output::write_volatility_svg(&svg, &rows)?;
+    for f in outcome.files.iter().chain([&svg]) {
+        println!("wrote {}", f.display());
+    }
+    anyhow::ensure!(rows
+        .iter()
+        .all(|r| r.volatility.is_finite() && r.volatility >= 0.0));
+    Ok(())
+}

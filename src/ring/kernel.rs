@@ -1,0 +1,1093 @@
+//! One ring run on the discrete-event kernel (SPEC §2, §6, §7).
+//!
+//! # Event flow
+//! A [`sim_core::EventQueue`] of the closed [`Event`] enum; at equal time, by phase:
+//!
+//! | phase | event | what it does |
+//! |---|---|---|
+//! | 0 | `Sample` | every 0.5 s in the measurement window: each vehicle's speed → volatility |
+//! | 1 | `BeaconSend(j)` | platoon member j broadcasts its state to the members that listen |
+//! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver |
+//! | 3 | `LaneChange(i)` | MOBIL evaluation of non-platoon vehicle i (every 0.5 s, own phase) |
+//! | 4 | `ControlTick` | radar pass (collision check), every law on the start-of-step state, bounds, lag, integration, detectors → t + dt |
+//!
+//! # State
+//! Struct-of-arrays indexed by vehicle; each lane keeps its vehicles as a `Vec` sorted by
+//! ring position (rear to front), so a vehicle's leader is the next entry (the first one
+//! across the wrap) and its follower the previous one. Order inside a lane only changes by
+//! lane changes (`remove` / `insert` at a binary-searched index) and by vehicles crossing
+//! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
+//! one sweep per lane per step.
+
+use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, Link, LinkCounters};
+use sim_core::rand::RngExt as _;
+use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use vehicles::controllers::cruise_control;
+use vehicles::powertrain::{bound_command, integrate_ballistic};
+use vehicles::{
+    Acc, AccParams, BuiltinController, ControlInputs, Controller, ControllerKind, EgoState, Eidm,
+    FirstOrderLag, RadarTarget, VehicleState,
+};
+
+use super::mobil::{Candidate, Direction};
+use super::population::{self, Population};
+use super::{RingError, RingSetup};
+
+const PHASE_SAMPLE: Phase = Phase(0);
+const PHASE_BEACON_SEND: Phase = Phase(1);
+const PHASE_BEACON_DELIVERY: Phase = Phase(2);
+const PHASE_LANE_CHANGE: Phase = Phase(3);
+const PHASE_CONTROL_TICK: Phase = Phase(4);
+
+/// Number of loop detectors (N, E, S, W), equally spaced from ring position 0.
+pub const DETECTORS: usize = 4;
+
+/// The law a ring vehicle runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum VehicleKind {
+    /// Human driver (EIDM), letter `H`.
+    Human,
+    /// ACC (single vehicles and platoon heads), letter `A`.
+    Acc,
+    /// PLOEG platoon follower, letter `L`.
+    Ploeg,
+    /// PATH platoon follower, letter `P`.
+    Path,
+    /// GSBL platoon follower, letter `G`.
+    Gsbl,
+}
+
+impl VehicleKind {
+    /// The letter used in `volatility.csv` (`H`, `A`, `L`, `P`, `G`).
+    pub fn letter(self) -> char {
+        match self {
+            Self::Human => 'H',
+            Self::Acc => 'A',
+            Self::Ploeg => 'L',
+            Self::Path => 'P',
+            Self::Gsbl => 'G',
+        }
+    }
+
+    pub(crate) fn from_controller(kind: ControllerKind) -> Self {
+        match kind {
+            ControllerKind::Ploeg => Self::Ploeg,
+            ControllerKind::Path => Self::Path,
+            ControllerKind::Gsbl => Self::Gsbl,
+            _ => Self::Acc,
+        }
+    }
+}
+
+/// The closed set of things that happen in a ring run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// Sample every vehicle's speed (measurement window only).
+    Sample,
+    /// A platoon member broadcasts a beacon.
+    BeaconSend(VehicleId),
+    /// A delayed beacon arrives.
+    BeaconDelivery {
+        /// Receiving vehicle.
+        receiver: VehicleId,
+        /// The beacon.
+        beacon: Beacon,
+    },
+    /// A non-platoon vehicle evaluates MOBIL.
+    LaneChange(VehicleId),
+    /// All vehicles advance one step.
+    ControlTick,
+}
+
+/// A collision: the run stopped at `time_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingCollision {
+    /// Instant of the state with a negative gap \[s\].
+    pub time_s: f64,
+    /// Lane.
+    pub lane: usize,
+    /// The vehicle behind.
+    pub rear: VehicleId,
+    /// The vehicle it overlaps.
+    pub front: VehicleId,
+    /// Law of the rear vehicle.
+    pub rear_kind: VehicleKind,
+    /// Law of the front vehicle.
+    pub front_kind: VehicleKind,
+    /// Speeds [m/s] of rear and front.
+    pub speeds: (f64, f64),
+}
+
+/// Lane changes of a run, with the worst situations they left.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaneChangeStats {
+    /// MOBIL evaluations.
+    pub evaluations: u64,
+    /// Changes to the left.
+    pub left: u64,
+    /// Changes to the right.
+    pub right: u64,
+    /// Smallest bumper gap to the new leader right after a change \[m\] (∞: none).
+    pub min_gap_ahead: f64,
+    /// Smallest bumper gap of the new follower right after a change \[m\] (∞: none).
+    pub min_gap_behind: f64,
+    /// Lowest acceleration a change imposed on its new follower [m/s²] (∞: none).
+    pub min_follower_accel: f64,
+}
+
+impl Default for LaneChangeStats {
+    fn default() -> Self {
+        Self {
+            evaluations: 0,
+            left: 0,
+            right: 0,
+            min_gap_ahead: f64::INFINITY,
+            min_gap_behind: f64::INFINITY,
+            min_follower_accel: f64::INFINITY,
+        }
+    }
+}
+
+/// One vehicle's identity and measured volatility.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleRecord {
+    /// Its id (index in the population).
+    pub id: VehicleId,
+    /// Its law.
+    pub kind: VehicleKind,
+    /// Desired speed [m/s].
+    pub desired_speed: f64,
+    /// Mean of its sampled speeds [m/s] (NaN if never sampled).
+    pub mean_speed: f64,
+    /// ξ = σ/|mean| of its speed samples (population σ); `None` if fewer than 3 samples or
+    /// a mean below 0.1 m/s (as the SUMO harness, which drops those vehicles).
+    pub volatility: Option<f64>,
+    /// Lane at the end of the run.
+    pub lane: usize,
+}
+
+/// What a ring run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingOutcome {
+    /// Road throughput: mean over the four detectors of their mean flow over the
+    /// measurement intervals [veh/h]; `None` if the run collided.
+    pub throughput_vph: Option<f64>,
+    /// Free-flow reference D × mean desired speed [veh/h].
+    pub free_flow_vph: f64,
+    /// Mean over vehicles of their mean sampled speed [km/h]; `None` if collided.
+    pub mean_speed_kmh: Option<f64>,
+    /// Flow per detector and 15 s interval [veh/h] (`detector_flows[d][k]`).
+    pub detector_flows: Vec<Vec<f64>>,
+    /// Every vehicle, by id.
+    pub vehicles: Vec<VehicleRecord>,
+    /// The collision that ended the run, if any.
+    pub collision: Option<RingCollision>,
+    /// Lane changes.
+    pub lane_changes: LaneChangeStats,
+    /// Beacons per platoon member (sent, received, lost), summed over the run.
+    pub beacons: LinkCounters,
+    /// Control steps run.
+    pub steps: u64,
+    /// Vehicle updates (vehicles × steps).
+    pub vehicle_updates: u64,
+    /// Simulated end \[s\].
+    pub end_time_s: f64,
+}
+
+impl RingOutcome {
+    /// Median volatility over the vehicles that have one.
+    pub fn median_volatility(&self) -> Option<f64> {
+        let mut v: Vec<f64> = self.vehicles.iter().filter_map(|r| r.volatility).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let m = v.len();
+        Some(if m % 2 == 1 {
+            v[m / 2]
+        } else {
+            0.5 * (v[m / 2 - 1] + v[m / 2])
+        })
+    }
+}
+
+/// A vehicle's law with its state.
+#[derive(Debug, Clone)]
+enum Driver {
+    Human(Box<Eidm>),
+    Acc(Acc),
+    Member(BuiltinController),
+}
+
+/// Which received-beacon slot of a receiver a sender fills.
+#[derive(Debug, Clone, Copy, Default)]
+struct ListenMask {
+    predecessor: bool,
+    leader: bool,
+    follower: bool,
+}
+
+/// Running mean and M2 (Welford).
+#[derive(Debug, Clone, Copy, Default)]
+struct Welford {
+    count: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Welford {
+    fn push(&mut self, x: f64) {
+        self.count += 1;
+        let d = x - self.mean;
+        self.mean += d / self.count as f64;
+        self.m2 += d * (x - self.mean);
+    }
+}
+
+/// ACC law value for own speed and an optional radar target (SPEC §3).
+fn acc_law(params: &AccParams, desired: f64, v: f64, target: Option<RadarTarget>) -> f64 {
+    let cc = cruise_control(&params.cc, v, desired);
+    match target {
+        Some(t) => cc.min(params.spacing_law(v, t.speed, t.gap)),
+        None => cc,
+    }
+}
+
+/// A ring run ready to go (or part-way through, see [`RingSimulation::run_until`]).
+pub struct RingSimulation {
+    setup: RingSetup,
+    length: f64,
+    // struct of arrays, by vehicle
+    pos: Vec<f64>,
+    odo: Vec<f64>,
+    speed: Vec<f64>,
+    accel: Vec<f64>,
+    command: Vec<f64>,
+    len: Vec<f64>,
+    desired: Vec<f64>,
+    lane: Vec<usize>,
+    kind: Vec<VehicleKind>,
+    platoon: Vec<Option<(u32, u32)>>,
+    drivers: Vec<Driver>,
+    lanes: Vec<Vec<u32>>,
+    // scratch
+    gap: Vec<f64>,
+    lead_speed: Vec<f64>,
+    wrapped: Vec<u32>,
+    just_wrapped: Vec<bool>,
+    // beacons (platoon members only, by slot)
+    slot_of: Vec<u32>,
+    slot_vehicle: Vec<u32>,
+    inbox: Vec<[BeaconSlot; 3]>,
+    listeners: Vec<Vec<(u32, ListenMask)>>,
+    sequence: Vec<u64>,
+    beacons: LinkCounters,
+    channel: Box<dyn ChannelModel + Send>,
+    channel_rng: SimRng,
+    lag: FirstOrderLag,
+    queue: EventQueue<Event>,
+    dt: SimDuration,
+    end: SimTime,
+    warmup: SimTime,
+    detector_interval_ns: u64,
+    // measurement
+    detector_counts: Vec<Vec<u32>>,
+    speed_stats: Vec<Welford>,
+    lane_changes: LaneChangeStats,
+    collision: Option<RingCollision>,
+    steps: u64,
+    vehicle_updates: u64,
+    now: SimTime,
+    finished: bool,
+}
+
+fn duration(field: &'static str, s: f64) -> Result<SimDuration, RingError> {
+    SimDuration::from_secs_f64(s).map_err(|_| RingError::Invalid {
+        field,
+        value: s.to_string(),
+        expected: "a representable duration",
+    })
+}
+
+impl RingSimulation {
+    /// Validates the set-up, builds the population ([`population`]) and schedules the
+    /// first events.
+    pub fn new(setup: &RingSetup) -> Result<Self, RingError> {
+        setup.validate()?;
+        let Population { vehicles, platoons } = population::build(setup)?;
+        let n = vehicles.len();
+        let l = setup.length_m;
+        let dt = duration("dt_s", setup.dt_s)?;
+        let dt_ns = dt.as_nanos();
+        let warmup = SimTime::ZERO + duration("warmup_s", setup.warmup_s)?;
+        let end = warmup + duration("measure_s", setup.measure_s)?;
+        let steps_of = |s: f64| ((s / setup.dt_s).round() as u64).max(1);
+        let streams = RngStreams::new(setup.seed);
+
+        let mut drivers = Vec::with_capacity(n);
+        let mut kind = Vec::with_capacity(n);
+        let mut platoon = vec![None; n];
+        for (i, v) in vehicles.iter().enumerate() {
+            kind.push(v.kind);
+            drivers.push(match v.kind {
+                super::VehicleKind::Human => Driver::Human(Box::new(Eidm::with_rng(
+                    vehicles::EidmParams {
+                        desired_speed: v.desired_speed,
+                        ..setup.eidm
+                    },
+                    streams.substream("eidm", i as u64),
+                )?)),
+                _ => Driver::Acc(Acc {
+                    params: setup.controllers.acc,
+                    desired_speed: v.desired_speed,
+                }),
+            });
+        }
+        let mut slot_of = vec![u32::MAX; n];
+        let mut slot_vehicle = Vec::new();
+        // (member, predecessor, egoLeader, follower)
+        let mut member_egos: Vec<[Option<usize>; 4]> = Vec::new();
+        for (k, (config, members)) in platoons.iter().enumerate() {
+            let roles = config.roles(setup.election);
+            let egos = config.ego_leaders(setup.election);
+            for (idx, &m) in members.iter().enumerate() {
+                platoon[m] = Some((k as u32, idx as u32));
+                drivers[m] = Driver::Member(BuiltinController::for_kind(
+                    config.kind(idx),
+                    roles[idx],
+                    &setup.controllers,
+                    vehicles[m].desired_speed,
+                ));
+                slot_of[m] = slot_vehicle.len() as u32;
+                slot_vehicle.push(m as u32);
+                member_egos.push([
+                    Some(m),
+                    (idx > 0).then(|| members[idx - 1]),
+                    egos[idx].map(|e| members[e]),
+                    members.get(idx + 1).copied(),
+                ]);
+            }
+        }
+        let slots = slot_vehicle.len();
+        let mut listeners: Vec<Vec<(u32, ListenMask)>> = vec![Vec::new(); slots];
+        for &[m, pred, leader, follower] in &member_egos {
+            let Some(m) = m else { continue };
+            let needs = match &drivers[m] {
+                Driver::Member(c) => c.data_needs(),
+                _ => continue,
+            };
+            let mut add = |sender: usize, f: &dyn Fn(&mut ListenMask)| {
+                let list = &mut listeners[slot_of[sender] as usize];
+                match list.iter_mut().find(|(r, _)| *r == m as u32) {
+                    Some((_, mask)) => f(mask),
+                    None => {
+                        let mut mask = ListenMask::default();
+                        f(&mut mask);
+                        list.push((m as u32, mask));
+                    }
+                }
+            };
+            if let (true, Some(p)) = (needs.predecessor_beacon, pred) {
+                add(p, &|mk| mk.predecessor = true);
+            }
+            if let (true, Some(e)) = (needs.leader_beacon, leader) {
+                add(e, &|mk| mk.leader = true);
+            }
+            if let (true, Some(f)) = (needs.follower_beacon, follower) {
+                add(f, &|mk| mk.follower = true);
+            }
+        }
+
+        let pos: Vec<f64> = vehicles.iter().map(|v| v.odometer.rem_euclid(l)).collect();
+        let mut lanes: Vec<Vec<u32>> = vec![Vec::new(); setup.lanes];
+        for (i, v) in vehicles.iter().enumerate() {
+            lanes[v.lane].push(i as u32);
+        }
+        for ord in &mut lanes {
+            ord.sort_by(|&a, &b| pos[a as usize].total_cmp(&pos[b as usize]).then(a.cmp(&b)));
+        }
+        let n_intervals = {
+            let iv = steps_of(setup.detector_interval_s) * dt_ns;
+            (end.as_nanos() - warmup.as_nanos()).div_ceil(iv) as usize
+        };
+        let mut sim = Self {
+            length: l,
+            odo: vehicles.iter().map(|v| v.odometer).collect(),
+            speed: vehicles.iter().map(|v| v.speed).collect(),
+            accel: vec![0.0; n],
+            command: vec![0.0; n],
+            len: vehicles.iter().map(|v| v.length).collect(),
+            desired: vehicles.iter().map(|v| v.desired_speed).collect(),
+            lane: vehicles.iter().map(|v| v.lane).collect(),
+            pos,
+            kind,
+            platoon,
+            drivers,
+            lanes,
+            gap: vec![f64::INFINITY; n],
+            lead_speed: vec![0.0; n],
+            wrapped: Vec::new(),
+            just_wrapped: vec![false; n],
+            slot_of,
+            slot_vehicle,
+            inbox: vec![[BeaconSlot::default(); 3]; slots],
+            listeners,
+            sequence: vec![0; slots],
+            beacons: LinkCounters::default(),
+            channel: setup.channel.build()?,
+            channel_rng: streams.stream("channel"),
+            lag: FirstOrderLag::new(&setup.powertrain, setup.dt_s)?,
+            queue: EventQueue::with_capacity(2 * n + 8),
+            dt,
+            end,
+            warmup,
+            detector_interval_ns: steps_of(setup.detector_interval_s) * dt_ns,
+            detector_counts: vec![vec![0; n_intervals]; DETECTORS],
+            speed_stats: vec![Welford::default(); n],
+            lane_changes: LaneChangeStats::default(),
+            collision: None,
+            steps: 0,
+            vehicle_updates: 0,
+            now: SimTime::ZERO,
+            finished: false,
+            setup: setup.clone(),
+        };
+
+        // first events
+        let beacon_steps = steps_of(setup.beacon_interval_s);
+        for s in 0..slots {
+            let j = sim.slot_vehicle[s] as usize;
+            let o: u64 = streams
+                .substream("beacon-phase", j as u64)
+                .random_range(1..=beacon_steps);
+            sim.schedule(
+                SimTime::ZERO + dt * (beacon_steps + 1 + o),
+                PHASE_BEACON_SEND,
+                Event::BeaconSend(VehicleId::from_index(j)),
+            );
+        }
+        if setup.mobil.enabled && setup.lanes > 1 {
+            let lc_steps = steps_of(setup.mobil.period_s);
+            for i in 0..n {
+                if sim.platoon[i].is_none() {
+                    let o: u64 = streams
+                        .substream("lane-change-phase", i as u64)
+                        .random_range(1..=lc_steps);
+                    sim.schedule(
+                        SimTime::ZERO + dt * o,
+                        PHASE_LANE_CHANGE,
+                        Event::LaneChange(VehicleId::from_index(i)),
+                    );
+                }
+            }
+        }
+        let sample = dt * steps_of(setup.sample_period_s);
+        sim.schedule(warmup + sample, PHASE_SAMPLE, Event::Sample);
+        sim.schedule(SimTime::ZERO, PHASE_CONTROL_TICK, Event::ControlTick);
+        Ok(sim)
+    }
+
+    fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
+        if let Err(e) = self.queue.schedule(time, phase, event) {
+            debug_assert!(false, "ring kernel scheduled into the past: {e}");
+        }
+    }
+
+    /// Number of vehicles.
+    pub fn vehicle_count(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Current simulated time \[s\].
+    pub fn time_s(&self) -> f64 {
+        self.now.as_secs_f64()
+    }
+
+    /// Whether the run is over (end reached or collision).
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// Ring position of a vehicle's front bumper, in `[0, L)` \[m\].
+    pub fn position(&self, vehicle: VehicleId) -> f64 {
+        self.pos[vehicle.index()]
+    }
+
+    /// Current speed [m/s].
+    pub fn speed(&self, vehicle: VehicleId) -> f64 {
+        self.speed[vehicle.index()]
+    }
+
+    /// Vehicle length \[m\].
+    pub fn length(&self, vehicle: VehicleId) -> f64 {
+        self.len[vehicle.index()]
+    }
+
+    /// Current lane.
+    pub fn lane(&self, vehicle: VehicleId) -> usize {
+        self.lane[vehicle.index()]
+    }
+
+    /// The law of a vehicle.
+    pub fn kind(&self, vehicle: VehicleId) -> VehicleKind {
+        self.kind[vehicle.index()]
+    }
+
+    /// The vehicles of a lane, rear to front by ring position.
+    pub fn lane_order(&self, lane: usize) -> Vec<VehicleId> {
+        self.lanes[lane]
+            .iter()
+            .map(|&i| VehicleId::from_index(i as usize))
+            .collect()
+    }
+
+    /// The vehicle directly ahead in the same lane (across the wrap; `None` if alone).
+    pub fn leader(&self, vehicle: VehicleId) -> Option<VehicleId> {
+        let i = vehicle.index();
+        let ord = &self.lanes[self.lane[i]];
+        if ord.len() < 2 {
+            return None;
+        }
+        let k = self.rank(self.lane[i], i);
+        Some(VehicleId::from_index(ord[(k + 1) % ord.len()] as usize))
+    }
+
+    /// Bumper gap from `rear` to the vehicle ahead of it in its lane \[m\] (∞ if alone).
+    pub fn gap_ahead(&self, rear: VehicleId) -> f64 {
+        match self.leader(rear) {
+            Some(f) => self.ring_gap(rear.index(), f.index()),
+            None => f64::INFINITY,
+        }
+    }
+
+    fn ring_gap(&self, rear: usize, front: usize) -> f64 {
+        (self.pos[front] - self.pos[rear]).rem_euclid(self.length) - self.len[front]
+    }
+
+    /// Index of vehicle i in its lane order.
+    fn rank(&self, lane: usize, i: usize) -> usize {
+        let ord = &self.lanes[lane];
+        let p = self.pos[i];
+        let mut k = ord.partition_point(|&j| self.pos[j as usize] < p);
+        while k < ord.len() && ord[k] as usize != i {
+            k += 1;
+        }
+        if k == ord.len() {
+            // order broken (only after a collision): linear search
+            k = ord.iter().position(|&j| j as usize == i).unwrap_or(0);
+        }
+        k
+    }
+
+    /// Runs every event up to and including `t_s` \[s\] (or to the end / a collision).
+    pub fn run_until(&mut self, t_s: f64) {
+        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(self.end);
+        while !self.finished {
+            let Some(item) = self.queue.pop_at_or_before(horizon) else {
+                break;
+            };
+            self.now = item.time;
+            self.dispatch(item.time, item.event);
+        }
+    }
+
+    /// Runs to the end of the measurement window (or the first collision).
+    pub fn run(mut self) -> RingOutcome {
+        self.run_until(f64::INFINITY);
+        while !self.finished {
+            let Some(item) = self.queue.pop() else {
+                break;
+            };
+            self.now = item.time;
+            self.dispatch(item.time, item.event);
+        }
+        self.finish()
+    }
+
+    fn dispatch(&mut self, now: SimTime, event: Event) {
+        match event {
+            Event::Sample => {
+                for (w, &v) in self.speed_stats.iter_mut().zip(&self.speed) {
+                    w.push(v);
+                }
+                let next = now
+                    + self.dt
+                        * ((self.setup.sample_period_s / self.setup.dt_s).round() as u64).max(1);
+                if next <= self.end {
+                    self.schedule(next, PHASE_SAMPLE, Event::Sample);
+                }
+            }
+            Event::BeaconSend(sender) => {
+                self.send_beacon(sender.index(), now);
+                let k = ((self.setup.beacon_interval_s / self.setup.dt_s).round() as u64).max(1);
+                self.schedule(
+                    now + self.dt * k,
+                    PHASE_BEACON_SEND,
+                    Event::BeaconSend(sender),
+                );
+            }
+            Event::BeaconDelivery { receiver, beacon } => self.deliver(receiver.index(), beacon),
+            Event::LaneChange(v) => {
+                self.evaluate_lane_change(v.index());
+                let k = ((self.setup.mobil.period_s / self.setup.dt_s).round() as u64).max(1);
+                self.schedule(now + self.dt * k, PHASE_LANE_CHANGE, Event::LaneChange(v));
+            }
+            Event::ControlTick => {
+                if let Some(c) = self.radar_pass(now) {
+                    self.collision = Some(c);
+                    self.finished = true;
+                    return;
+                }
+                if now >= self.end {
+                    self.finished = true;
+                    return;
+                }
+                self.control_tick(now);
+                self.schedule(now + self.dt, PHASE_CONTROL_TICK, Event::ControlTick);
+            }
+        }
+    }
+
+    /// Gap and leader speed of every vehicle; the first negative gap, if any.
+    fn radar_pass(&mut self, now: SimTime) -> Option<RingCollision> {
+        let l = self.length;
+        let mut hit = None;
+        for (q, ord) in self.lanes.iter().enumerate() {
+            let m = ord.len();
+            for k in 0..m {
+                let i = ord[k] as usize;
+                let (f, wrap) = if k + 1 < m {
+                    (ord[k + 1] as usize, 0.0)
+                } else {
+                    (ord[0] as usize, l)
+                };
+                let g = self.pos[f] + wrap - self.len[f] - self.pos[i];
+                self.gap[i] = g;
+                self.lead_speed[i] = self.speed[f];
+                if g < 0.0 && hit.is_none() {
+                    hit = Some(RingCollision {
+                        time_s: now.as_secs_f64(),
+                        lane: q,
+                        rear: VehicleId::from_index(i),
+                        front: VehicleId::from_index(f),
+                        rear_kind: self.kind[i],
+                        front_kind: self.kind[f],
+                        speeds: (self.speed[i], self.speed[f]),
+                    });
+                }
+            }
+        }
+        hit
+    }
+
+    fn control_tick(&mut self, now: SimTime) {
+        let n = self.pos.len();
+        let dt_s = self.setup.dt_s;
+        let time_s = now.as_secs_f64();
+        let range = self.setup.radar_range_m;
+        let max_accel = self.setup.powertrain.max_accel;
+        let l = self.length;
+        let quarter = l / DETECTORS as f64;
+        let step_end = (now + self.dt).as_nanos();
+        let interval =
+            (step_end > self.warmup.as_nanos() && step_end <= self.end.as_nanos()).then(|| {
+                ((step_end - self.warmup.as_nanos() - 1) / self.detector_interval_ns) as usize
+            });
+        // Jacobi: every law reads the start-of-step state (odometer, speed, gaps), then
+        // each vehicle is moved; nobody reads a moved neighbour within the step.
+        for i in 0..n {
+            let g = self.gap[i];
+            let radar = (g <= range).then_some(RadarTarget {
+                gap: g,
+                speed: self.lead_speed[i],
+            });
+            let v = self.speed[i];
+            let ego = EgoState {
+                position: self.odo[i],
+                speed: v,
+                acceleration: self.accel[i],
+                command: self.command[i],
+                length: self.len[i],
+            };
+            let (odo, speed, accel, command) = match &mut self.drivers[i] {
+                Driver::Human(e) => {
+                    let inputs = ControlInputs {
+                        time_s,
+                        dt_s,
+                        ego,
+                        radar,
+                        predecessor: None,
+                        leader: None,
+                        follower: None,
+                    };
+                    let a = e.desired_acceleration(&inputs);
+                    let a = if a.is_finite() { a } else { 0.0 };
+                    let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
+                    (x, v1, realised, a)
+                }
+                Driver::Acc(c) => {
+                    let raw = acc_law(&c.params, c.desired_speed, v, radar);
+                    let u = bound_command(raw, v, dt_s, max_accel, radar.is_some());
+                    let s = self.lag.advance(&state_of(&ego), u, dt_s);
+                    (s.position, s.speed, s.acceleration, s.command)
+                }
+                Driver::Member(c) => {
+                    let slots = &self.inbox[self.slot_of[i] as usize];
+                    let inputs = ControlInputs {
+                        time_s,
+                        dt_s,
+                        ego,
+                        radar,
+                        predecessor: slots[0].latest(),
+                        leader: slots[1].latest(),
+                        follower: slots[2].latest(),
+                    };
+                    let raw = c.desired_acceleration(&inputs);
+                    let u = bound_command(raw, v, dt_s, max_accel, radar.is_some());
+                    let s = self.lag.advance(&state_of(&ego), u, dt_s);
+                    (s.position, s.speed, s.acceleration, s.command)
+                }
+            };
+            let old = self.pos[i];
+            let mut p = old + (odo - self.odo[i]);
+            if p >= l {
+                p -= l;
+                self.wrapped.push(i as u32);
+                self.just_wrapped[i] = true;
+            }
+            if let Some(k) = interval {
+                let q_old = ((old / quarter) as usize).min(DETECTORS - 1);
+                let q_new = ((p / quarter) as usize).min(DETECTORS - 1);
+                if q_old != q_new {
+                    let series = &mut self.detector_counts[q_new];
+                    let last = series.len() - 1;
+                    series[k.min(last)] += 1;
+                }
+            }
+            self.pos[i] = p;
+            self.odo[i] = odo;
+            self.speed[i] = speed;
+            self.accel[i] = accel;
+            self.command[i] = command;
+        }
+        if !self.wrapped.is_empty() {
+            let mut lanes_hit: Vec<usize> = self
+                .wrapped
+                .iter()
+                .map(|&i| self.lane[i as usize])
+                .collect();
+            lanes_hit.sort_unstable();
+            lanes_hit.dedup();
+            for q in lanes_hit {
+                let ord = &mut self.lanes[q];
+                let c = ord
+                    .iter()
+                    .rev()
+                    .take_while(|&&j| self.just_wrapped[j as usize])
+                    .count();
+                ord.rotate_right(c);
+            }
+            for &i in &self.wrapped {
+                self.just_wrapped[i as usize] = false;
+            }
+            self.wrapped.clear();
+        }
+        self.steps += 1;
+        self.vehicle_updates += n as u64;
+    }
+
+    fn send_beacon(&mut self, j: usize, now: SimTime) {
+        let s = self.slot_of[j] as usize;
+        let (platoon, index) = self.platoon[j].unwrap_or((0, 0));
+        let beacon = Beacon {
+            sender: VehicleId::from_index(j),
+            sent_at: now,
+            position: self.odo[j],
+            speed: self.speed[j],
+            acceleration: self.accel[j],
+            command: self.command[j],
+            controller: match &self.drivers[j] {
+                Driver::Member(c) => c.letter(),
+                _ => self.kind[j].letter(),
+            },
+            length: self.len[j],
+            platoon,
+            platoon_index: index,
+            sequence: self.sequence[s],
+        };
+        self.sequence[s] += 1;
+        self.beacons.sent += 1;
+        for k in 0..self.listeners[s].len() {
+            let (receiver, _) = self.listeners[s][k];
+            let link = Link {
+                sender: beacon.sender,
+                receiver: VehicleId(receiver),
+                distance_m: (self.odo[j] - self.odo[receiver as usize]).abs(),
+            };
+            match self.channel.transmit(&link, &beacon, &mut self.channel_rng) {
+                Delivery::Dropped => self.beacons.lost += 1,
+                Delivery::Delivered { delay } if delay.is_zero() => {
+                    self.deliver(receiver as usize, beacon)
+                }
+                Delivery::Delivered { delay } => self.schedule(
+                    now + delay,
+                    PHASE_BEACON_DELIVERY,
+                    Event::BeaconDelivery {
+                        receiver: link.receiver,
+                        beacon,
+                    },
+                ),
+            }
+        }
+    }
+
+    fn deliver(&mut self, receiver: usize, beacon: Beacon) {
+        let sender_slot = self.slot_of[beacon.sender.index()] as usize;
+        let Some(&(_, mask)) = self.listeners[sender_slot]
+            .iter()
+            .find(|(r, _)| *r as usize == receiver)
+        else {
+            return;
+        };
+        self.beacons.received += 1;
+        let slots = &mut self.inbox[self.slot_of[receiver] as usize];
+        if mask.predecessor {
+            slots[0].offer(beacon);
+        }
+        if mask.leader {
+            slots[1].offer(beacon);
+        }
+        if mask.follower {
+            slots[2].offer(beacon);
+        }
+    }
+
+    /// Radar target of `rear` if `front` (≠ rear) is within range.
+    fn target(&self, rear: usize, front: Option<usize>) -> Option<RadarTarget> {
+        let f = front.filter(|&f| f != rear)?;
+        let gap = self.ring_gap(rear, f);
+        (gap <= self.setup.radar_range_m).then_some(RadarTarget {
+            gap,
+            speed: self.speed[f],
+        })
+    }
+
+    /// The acceleration vehicle `j` would want at speed `v` behind `target` (MOBIL).
+    fn mobil_accel(&self, j: usize, v: f64, target: Option<RadarTarget>) -> f64 {
+        match &self.drivers[j] {
+            Driver::Human(e) => e.lane_change_acceleration(v, target),
+            Driver::Acc(a) => acc_law(&a.params, a.desired_speed, v, target),
+            Driver::Member(_) => acc_law(&self.setup.controllers.acc, self.desired[j], v, target),
+        }
+    }
+
+    fn evaluate_lane_change(&mut self, i: usize) {
+        if self.finished || self.platoon[i].is_some() {
+            return;
+        }
+        self.lane_changes.evaluations += 1;
+        let params = self.setup.mobil;
+        let q = self.lane[i];
+        let v = self.speed[i];
+        let ord = &self.lanes[q];
+        let m = ord.len();
+        let rank = self.rank(q, i);
+        let (cur_leader, old_follower) = if m > 1 {
+            (
+                Some(ord[(rank + 1) % m] as usize),
+                Some(ord[(rank + m - 1) % m] as usize),
+            )
+        } else {
+            (None, None)
+        };
+        let cur_target = self.target(i, cur_leader);
+        let own_now = self.mobil_accel(i, v, cur_target);
+        let (old_now, old_after) = match old_follower {
+            Some(o) => {
+                let vo = self.speed[o];
+                (
+                    self.mobil_accel(o, vo, self.target(o, Some(i))),
+                    self.mobil_accel(o, vo, self.target(o, cur_leader)),
+                )
+            }
+            None => (0.0, 0.0),
+        };
+        let mut best: Option<(f64, usize, usize)> = None;
+        for (direction, target_lane) in [
+            (Direction::Left, (q + 1 < self.setup.lanes).then_some(q + 1)),
+            (Direction::Right, q.checked_sub(1)),
+        ] {
+            let Some(t) = target_lane else { continue };
+            let tord = &self.lanes[t];
+            let tm = tord.len();
+            let k = tord.partition_point(|&j| self.pos[j as usize] < self.pos[i]);
+            let (new_leader, new_follower) = if tm == 0 {
+                (None, None)
+            } else {
+                (
+                    Some(tord[k % tm] as usize),
+                    Some(tord[(k + tm - 1) % tm] as usize),
+                )
+            };
+            if let Some(f) = new_follower {
+                if matches!(self.platoon[f], Some((_, idx)) if idx > 0) {
+                    continue; // never cut into a platoon
+                }
+            }
+            let gap_ahead = new_leader.map_or(f64::INFINITY, |f| self.ring_gap(i, f));
+            let gap_behind = new_follower.map_or(f64::INFINITY, |f| {
+                (self.pos[i] - self.pos[f]).rem_euclid(self.length) - self.len[i]
+            });
+            let new_target = self.target(i, new_leader);
+            let own_after = self.mobil_accel(i, v, new_target);
+            let (nf_now, nf_after) = match new_follower {
+                Some(f) => {
+                    let vf = self.speed[f];
+                    let with_i = (gap_behind <= self.setup.radar_range_m).then_some(RadarTarget {
+                        gap: gap_behind,
+                        speed: v,
+                    });
+                    (
+                        self.mobil_accel(f, vf, self.target(f, new_leader)),
+                        self.mobil_accel(f, vf, with_i),
+                    )
+                }
+                None => (0.0, 0.0),
+            };
+            let left_leader_slower = match direction {
+                Direction::Left => new_target.is_some_and(|tg| tg.speed < v),
+                Direction::Right => cur_target.is_some_and(|tg| tg.speed < v),
+            };
+            let c = Candidate {
+                direction,
+                own_now,
+                own_after,
+                left_leader_slower,
+                new_follower_now: nf_now,
+                new_follower_after: nf_after,
+                old_follower_now: old_now,
+                old_follower_after: old_after,
+                gap_ahead,
+                gap_behind,
+                closing_ahead: new_leader.map_or(0.0, |f| v - self.speed[f]),
+                closing_behind: new_follower.map_or(0.0, |f| self.speed[f] - v),
+            };
+            if let Some(margin) = c.decide(&params) {
+                if best.is_none_or(|(b, _, _)| margin > b) {
+                    best = Some((margin, t, k));
+                }
+            }
+        }
+        if let Some((_, t, k)) = best {
+            self.change_lane(i, q, rank, t, k);
+        }
+    }
+
+    fn change_lane(&mut self, i: usize, from: usize, rank: usize, to: usize, at: usize) {
+        self.lanes[from].remove(rank);
+        self.lanes[to].insert(at, i as u32);
+        self.lane[i] = to;
+        if to > from {
+            self.lane_changes.left += 1;
+        } else {
+            self.lane_changes.right += 1;
+        }
+        // the situation the change left, measured on the new lane order
+        let ord = &self.lanes[to];
+        let m = ord.len();
+        if m > 1 {
+            let f = ord[(at + 1) % m] as usize;
+            let b = ord[(at + m - 1) % m] as usize;
+            let ahead = self.ring_gap(i, f);
+            let behind = self.ring_gap(b, i);
+            let st = &mut self.lane_changes;
+            st.min_gap_ahead = st.min_gap_ahead.min(ahead);
+            st.min_gap_behind = st.min_gap_behind.min(behind);
+            let accel = self.mobil_accel(b, self.speed[b], self.target(b, Some(i)));
+            let st = &mut self.lane_changes;
+            st.min_follower_accel = st.min_follower_accel.min(accel);
+        }
+    }
+
+    /// Reduces the run to its outcome.
+    pub fn finish(self) -> RingOutcome {
+        let measured_s = self.setup.measure_s;
+        let collided = self.collision.is_some();
+        let iv_s = self.detector_interval_ns as f64 * 1e-9;
+        let total_ns = self.end.as_nanos() - self.warmup.as_nanos();
+        let detector_flows: Vec<Vec<f64>> = self
+            .detector_counts
+            .iter()
+            .map(|series| {
+                series
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &c)| {
+                        // the last interval may be shorter than 15 s
+                        let len_ns = (total_ns - k as u64 * self.detector_interval_ns)
+                            .min(self.detector_interval_ns);
+                        let _ = iv_s;
+                        c as f64 * 3600.0 / (len_ns as f64 * 1e-9)
+                    })
+                    .collect()
+            })
+            .collect();
+        // each detector's flow over the window = its count / window; road = mean of four
+        let throughput = (!collided).then(|| {
+            let per_detector: Vec<f64> = self
+                .detector_counts
+                .iter()
+                .map(|s| s.iter().map(|&c| c as f64).sum::<f64>() * 3600.0 / measured_s)
+                .collect();
+            per_detector.iter().sum::<f64>() / per_detector.len() as f64
+        });
+        let vehicles: Vec<VehicleRecord> = (0..self.pos.len())
+            .map(|i| {
+                let w = self.speed_stats[i];
+                let mean = if w.count > 0 { w.mean } else { f64::NAN };
+                let volatility = (w.count >= 3 && mean.abs() > 0.1)
+                    .then(|| (w.m2 / w.count as f64).max(0.0).sqrt() / mean.abs());
+                VehicleRecord {
+                    id: VehicleId::from_index(i),
+                    kind: self.kind[i],
+                    desired_speed: self.desired[i],
+                    mean_speed: mean,
+                    volatility,
+                    lane: self.lane[i],
+                }
+            })
+            .collect();
+        let mean_speed_kmh = (!collided)
+            .then(|| {
+                let means: Vec<f64> = vehicles
+                    .iter()
+                    .map(|v| v.mean_speed)
+                    .filter(|m| m.is_finite())
+                    .collect();
+                (!means.is_empty()).then(|| means.iter().sum::<f64>() / means.len() as f64 * 3.6)
+            })
+            .flatten();
+        RingOutcome {
+            throughput_vph: throughput,
+            free_flow_vph: self.setup.free_flow_vph(&self.desired),
+            mean_speed_kmh,
+            detector_flows,
+            vehicles,
+            collision: self.collision,
+            lane_changes: self.lane_changes,
+            beacons: self.beacons,
+            steps: self.steps,
+            vehicle_updates: self.vehicle_updates,
+            end_time_s: self.now.as_secs_f64(),
+        }
+    }
+}
+
+fn state_of(ego: &EgoState) -> VehicleState {
+    VehicleState {
+        position: ego.position,
+        speed: ego.speed,
+        acceleration: ego.acceleration,
+        command: ego.command,
+    }
+}

@@ -1,0 +1,289 @@
+//! MOBIL lane changing (Kesting, Treiber, Helbing 2007, "General lane-changing model
+//! MOBIL for car-following models", Transp. Res. Rec. 1999), asymmetric (keep-right,
+//! European) form, SPEC §7.
+//!
+//! Notation of the paper: `c` the deciding vehicle, `o` its old follower, `n` its new
+//! follower in the target lane; `a` accelerations now, `ã` after the change, each from the
+//! vehicle's own car-following law (ACC law for ACC vehicles, EIDM's
+//! `lane_change_acceleration` for humans).
+//!
+//! - **Safety** (both directions): `ã_n ≥ −b_safe`, and bumper gaps of at least
+//!   `min_gap_m` to the new leader and from the new follower. Added to the paper's
+//!   criterion: the changer's own `ã_c ≥ −b_safe`. Without it the asymmetric rule accepts
+//!   a move behind a much slower left leader whenever the politeness term is positive
+//!   (`a_c^eur = ã_c` cancels the changer's own loss), which led to rear-end collisions.
+//!   Also added: each gap must exceed `min_gap_m` by the closing speed times
+//!   [`MobilParams::closing_time_s`] (ACC vehicles brake through a 0.5 s lag; a 2 m gap
+//!   closing at 3 m/s behind a braking platoon tail collided).
+//! - **To the left** (overtaking): `ã_c − a_c^eur + p·(ã_n − a_n) > Δa_th + Δa_bias`.
+//! - **To the right** (keep right): `ã_c^eur − a_c + p·(ã_o − a_o) > Δa_th − Δa_bias`.
+//! - **No passing on the right** (`a^eur`): the acceleration a vehicle would have on the
+//!   right lane is capped by the one it would have behind the slower left-lane leader:
+//!   for a left change `a_c^eur = min(a_c, ã_c)` when the left leader is slower than `c`;
+//!   for a right change `ã_c^eur = min(ã_c, a_c)` when the current (then left) leader is
+//!   slower. This is applied to the decision only; the car-following law of every step is
+//!   not capped (a vehicle on the right may still drift past a slower left vehicle).
+//!
+//! Only the follower in the lane the vehicle enters counts in the left rule and only the
+//! old follower in the right rule, as in the paper's asymmetric model.
+
+use super::RingError;
+use serde::{Deserialize, Serialize};
+
+/// MOBIL parameters (defaults SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MobilParams {
+    /// Politeness p [-]. Default 0.5.
+    pub politeness: f64,
+    /// Switching threshold Δa_th [m/s²]. Default 0.1.
+    pub threshold: f64,
+    /// Keep-right bias Δa_bias [m/s²]. Default 0.3.
+    pub keep_right_bias: f64,
+    /// Maximum safe deceleration imposed on the new follower b_safe [m/s²]. Default 4.
+    pub safe_decel: f64,
+    /// Minimum bumper gap ahead of and behind the vehicle after a change \[m\]. Default 2.
+    pub min_gap_m: f64,
+    /// Closing-speed margin \[s\]: a gap after the change must also exceed
+    /// `min_gap_m + closing_time_s · max(0, v_rear − v_front)`, so the rear vehicle does
+    /// not close below the minimum gap within this time at the current speed difference
+    /// (added to the paper: ACC and platoon vehicles react through a 0.5 s actuation lag,
+    /// humans through their action points). Default 1.
+    pub closing_time_s: f64,
+    /// Evaluation period per vehicle \[s\] (each vehicle with its own seeded phase). Default
+    /// 0.5.
+    pub period_s: f64,
+    /// Lane changes on (false: every vehicle keeps its lane). Default true.
+    pub enabled: bool,
+}
+
+impl Default for MobilParams {
+    fn default() -> Self {
+        Self {
+            politeness: 0.5,
+            threshold: 0.1,
+            keep_right_bias: 0.3,
+            safe_decel: 4.0,
+            min_gap_m: 2.0,
+            closing_time_s: 1.0,
+            period_s: 0.5,
+            enabled: true,
+        }
+    }
+}
+
+fn check(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    expected: &'static str,
+) -> Result<(), RingError> {
+    super::check(ok, field, value, expected)
+}
+
+impl MobilParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), RingError> {
+        let nn = |v: f64| v.is_finite() && v >= 0.0;
+        check(
+            "mobil.politeness",
+            self.politeness,
+            nn(self.politeness),
+            "must be finite and >= 0",
+        )?;
+        check(
+            "mobil.threshold",
+            self.threshold,
+            nn(self.threshold),
+            "must be finite and >= 0",
+        )?;
+        check(
+            "mobil.keep_right_bias",
+            self.keep_right_bias,
+            self.keep_right_bias.is_finite(),
+            "must be finite",
+        )?;
+        check(
+            "mobil.safe_decel",
+            self.safe_decel,
+            nn(self.safe_decel),
+            "must be finite and >= 0",
+        )?;
+        check(
+            "mobil.min_gap_m",
+            self.min_gap_m,
+            nn(self.min_gap_m),
+            "must be finite and >= 0",
+        )?;
+        check(
+            "mobil.closing_time_s",
+            self.closing_time_s,
+            nn(self.closing_time_s),
+            "must be finite and >= 0",
+        )?;
+        check(
+            "mobil.period_s",
+            self.period_s,
+            self.period_s.is_finite() && self.period_s > 0.0,
+            "must be finite and > 0",
+        )
+    }
+}
+
+/// Direction of a lane change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Towards lane + 1 (overtaking).
+    Left,
+    /// Towards lane − 1 (keep right).
+    Right,
+}
+
+/// The accelerations and gaps of one candidate change [m/s², m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Direction.
+    pub direction: Direction,
+    /// `a_c`: own acceleration in the current lane.
+    pub own_now: f64,
+    /// `ã_c`: own acceleration behind the new leader.
+    pub own_after: f64,
+    /// The slower-left-leader cap (`a^eur`) applies: the leader of the lane to the left of
+    /// where `c` would be is slower than `c`.
+    pub left_leader_slower: bool,
+    /// `a_n`: new follower's acceleration now (0 when there is none).
+    pub new_follower_now: f64,
+    /// `ã_n`: new follower's acceleration behind `c` (0 when there is none).
+    pub new_follower_after: f64,
+    /// `a_o`: old follower's acceleration behind `c` (0 when there is none).
+    pub old_follower_now: f64,
+    /// `ã_o`: old follower's acceleration behind `c`'s current leader (0 when none).
+    pub old_follower_after: f64,
+    /// Bumper gap to the new leader (∞ when none).
+    pub gap_ahead: f64,
+    /// Bumper gap of the new follower to `c` (∞ when none).
+    pub gap_behind: f64,
+    /// Closing speed on the gap ahead, `v_c − v_leader` [m/s] (0 when none).
+    pub closing_ahead: f64,
+    /// Closing speed on the gap behind, `v_follower − v_c` [m/s] (0 when none).
+    pub closing_behind: f64,
+}
+
+impl Candidate {
+    /// Whether the change is safe: each gap ≥ `min_gap_m + closing_time_s·max(0, closing)`,
+    /// `ã_n ≥ −b_safe`, `ã_c ≥ −b_safe`.
+    pub fn is_safe(&self, p: &MobilParams) -> bool {
+        self.gap_ahead >= p.min_gap_m + p.closing_time_s * self.closing_ahead.max(0.0)
+            && self.gap_behind >= p.min_gap_m + p.closing_time_s * self.closing_behind.max(0.0)
+            && self.new_follower_after >= -p.safe_decel
+            && self.own_after >= -p.safe_decel
+    }
+
+    /// The incentive minus its threshold (> 0: change). Does not include safety.
+    pub fn margin(&self, p: &MobilParams) -> f64 {
+        match self.direction {
+            Direction::Left => {
+                let own_now = if self.left_leader_slower {
+                    self.own_now.min(self.own_after)
+                } else {
+                    self.own_now
+                };
+                self.own_after - own_now
+                    + p.politeness * (self.new_follower_after - self.new_follower_now)
+                    - (p.threshold + p.keep_right_bias)
+            }
+            Direction::Right => {
+                let own_after = if self.left_leader_slower {
+                    self.own_after.min(self.own_now)
+                } else {
+                    self.own_after
+                };
+                own_after - self.own_now
+                    + p.politeness * (self.old_follower_after - self.old_follower_now)
+                    - (p.threshold - p.keep_right_bias)
+            }
+        }
+    }
+
+    /// Safe and worth it: the margin when the change should be made.
+    pub fn decide(&self, p: &MobilParams) -> Option<f64> {
+        let m = self.margin(p);
+        (self.is_safe(p) && m > 0.0 && m.is_finite()).then_some(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base(direction: Direction) -> Candidate {
+        Candidate {
+            direction,
+            own_now: 0.0,
+            own_after: 0.0,
+            left_leader_slower: false,
+            new_follower_now: 0.0,
+            new_follower_after: 0.0,
+            old_follower_now: 0.0,
+            old_follower_after: 0.0,
+            gap_ahead: f64::INFINITY,
+            gap_behind: f64::INFINITY,
+            closing_ahead: 0.0,
+            closing_behind: 0.0,
+        }
+    }
+
+    #[test]
+    fn keep_right_when_indifferent_overtake_only_with_gain() {
+        let p = MobilParams::default();
+        // equal accelerations: go right (threshold − bias < 0), stay out of the left lane
+        assert!(base(Direction::Right).decide(&p).is_some());
+        assert!(base(Direction::Left).decide(&p).is_none());
+        let c = Candidate {
+            own_now: -0.5,
+            ..base(Direction::Left)
+        };
+        assert!(c.decide(&p).is_some());
+    }
+
+    #[test]
+    fn unsafe_changes_are_refused() {
+        let p = MobilParams::default();
+        let c = Candidate {
+            own_now: -2.0,
+            gap_behind: 1.9,
+            ..base(Direction::Left)
+        };
+        assert!(c.decide(&p).is_none());
+        let c = Candidate {
+            own_now: -2.0,
+            new_follower_after: -4.1,
+            ..base(Direction::Left)
+        };
+        assert!(c.decide(&p).is_none());
+        // regression: behind a much slower left leader the politeness gain alone must not
+        // pull the vehicle over (it collided in the D = 60 EIDM ring)
+        let c = Candidate {
+            own_now: 0.0,
+            own_after: -30.0,
+            left_leader_slower: true,
+            new_follower_now: -3.0,
+            new_follower_after: 0.0,
+            ..base(Direction::Left)
+        };
+        assert!(c.margin(&p) > 0.0 && c.decide(&p).is_none());
+    }
+
+    #[test]
+    fn no_gain_from_passing_on_the_right() {
+        let p = MobilParams::default();
+        // behind a slow left leader, moving right would be a gain of 1 m/s², capped to 0
+        let c = Candidate {
+            own_now: -1.0,
+            own_after: 0.5,
+            left_leader_slower: true,
+            ..base(Direction::Right)
+        };
+        assert!((c.margin(&p) - 0.2).abs() < 1e-12, "{}", c.margin(&p));
+    }
+}

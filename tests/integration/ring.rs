@@ -1,0 +1,376 @@
+//! The ring highway (SPEC §7): lane order, conservation, lane-change safety, ACC free flow
+//! and capacity, determinism and resumable campaigns. Tiny rings and short horizons.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use mixplat::ring::campaign::{jobs, merge, run_campaign, RingCampaign};
+use mixplat::ring::output::{runs_lines, RunRow};
+use mixplat::ring::{
+    acc_capacity_vph, Composition, Followers, RingError, RingSetup, RingSimulation, Start,
+};
+use mixplat::sim_core::VehicleId;
+use mixplat::sweep::{Shard, SweepOptions};
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let dir = std::env::temp_dir().join(format!(
+            "mixplat-ring-{tag}-{}-{}",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = fs::remove_dir_all(&dir);
+        Self(dir)
+    }
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+fn small(composition: Composition, density: f64) -> RingSetup {
+    RingSetup {
+        length_m: 2000.0,
+        density_per_km: density,
+        composition,
+        warmup_s: 20.0,
+        measure_s: 40.0,
+        dt_s: 0.1,
+        ..RingSetup::default()
+    }
+}
+
+const MIX8: Composition = Composition::Platoons {
+    n: 8,
+    r: 0.5,
+    followers: Followers::Mix,
+};
+
+#[test]
+fn single_lane_leader_is_the_next_vehicle_ahead_across_the_wrap() {
+    let setup = RingSetup {
+        lanes: 1,
+        length_m: 1000.0,
+        density_per_km: 20.0,
+        composition: Composition::Acc,
+        start: Start::Moving,
+        ..small(Composition::Acc, 20.0)
+    };
+    let mut sim = RingSimulation::new(&setup).unwrap();
+    let n = sim.vehicle_count();
+    for t in [0.0, 5.0, 17.3, 40.0] {
+        sim.run_until(t);
+        // independent check: sort by ring position, the leader is the next one, the
+        // frontmost one's leader the rearmost
+        let mut ids: Vec<VehicleId> = (0..n).map(VehicleId::from_index).collect();
+        ids.sort_by(|a, b| sim.position(*a).total_cmp(&sim.position(*b)));
+        for k in 0..n {
+            let expected = ids[(k + 1) % n];
+            assert_eq!(sim.leader(ids[k]), Some(expected), "t = {t}, rank {k}");
+            let gap = sim.gap_ahead(ids[k]);
+            let raw = (sim.position(expected) - sim.position(ids[k])).rem_euclid(1000.0)
+                - sim.length(expected);
+            assert!((gap - raw).abs() < 1e-9 && gap > 0.0);
+        }
+    }
+    // vehicles did cross the wrap point
+    assert!(sim.time_s() >= 40.0 - 1e-9);
+}
+
+#[test]
+fn vehicle_count_is_conserved_and_every_vehicle_is_in_exactly_one_lane() {
+    for composition in [Composition::Eidm, MIX8] {
+        let mut sim = RingSimulation::new(&small(composition, 40.0)).unwrap();
+        let n = sim.vehicle_count();
+        assert_eq!(n, 80);
+        for t in [0.0, 10.0, 30.0, 60.0] {
+            sim.run_until(t);
+            let mut seen = vec![0u32; n];
+            for lane in 0..3 {
+                for v in sim.lane_order(lane) {
+                    seen[v.index()] += 1;
+                    assert_eq!(sim.lane(v), lane);
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1), "{composition} at t = {t}");
+        }
+        let o = sim.finish();
+        assert_eq!(o.vehicles.len(), n);
+        assert!(o.collision.is_none(), "{composition}: {:?}", o.collision);
+    }
+}
+
+#[test]
+fn lane_changes_never_leave_a_gap_below_the_safe_bound() {
+    for composition in [Composition::Eidm, Composition::Acc, MIX8] {
+        let o = RingSimulation::new(&small(composition, 30.0))
+            .unwrap()
+            .run();
+        let lc = o.lane_changes;
+        let p = RingSetup::default().mobil;
+        assert!(
+            lc.left + lc.right > 0,
+            "{composition}: no lane change at all"
+        );
+        assert!(lc.min_gap_ahead >= p.min_gap_m, "{composition}: {lc:?}");
+        assert!(lc.min_gap_behind >= p.min_gap_m, "{composition}: {lc:?}");
+        assert!(
+            lc.min_follower_accel >= -p.safe_decel,
+            "{composition}: {lc:?}"
+        );
+        assert!(o.collision.is_none());
+    }
+}
+
+#[test]
+fn all_acc_at_d10_flows_freely() {
+    let setup = RingSetup {
+        density_per_km: 10.0,
+        composition: Composition::Acc,
+        warmup_s: 100.0,
+        measure_s: 600.0,
+        dt_s: 0.1,
+        ..RingSetup::default()
+    };
+    let o = RingSimulation::new(&setup).unwrap().run();
+    let q = o.throughput_vph.unwrap();
+    let rel = (q - o.free_flow_vph).abs() / o.free_flow_vph;
+    assert!(
+        rel < 0.03,
+        "throughput {q} vs free flow {}",
+        o.free_flow_vph
+    );
+}
+
+#[test]
+fn all_acc_never_exceeds_the_acc_capacity_bound() {
+    let base = RingSetup {
+        length_m: 3000.0,
+        composition: Composition::Acc,
+        warmup_s: 150.0,
+        measure_s: 300.0,
+        dt_s: 0.1,
+        ..RingSetup::default()
+    };
+    let v_max = (130.0 + 5.0) / 3.6;
+    let acc = base.controllers.acc;
+    let capacity = acc_capacity_vph(3, v_max, &acc, 4.0);
+    for density in [60.0, 80.0, 120.0] {
+        let o = RingSimulation::new(&RingSetup {
+            density_per_km: density,
+            ..base.clone()
+        })
+        .unwrap()
+        .run();
+        let q = o.throughput_vph.unwrap();
+        assert!(
+            q <= 1.02 * capacity,
+            "D = {density}: {q} > capacity {capacity}"
+        );
+        // tighter: the bound at the measured mean speed (equilibrium spacing at that speed)
+        let v = o.mean_speed_kmh.unwrap() / 3.6;
+        let at_v = acc_capacity_vph(3, v, &acc, 4.0);
+        assert!(
+            q <= 1.02 * at_v,
+            "D = {density}: {q} > bound {at_v} at {v} m/s"
+        );
+    }
+}
+
+fn row_text(setup: &RingSetup) -> String {
+    let o = RingSimulation::new(setup).unwrap().run();
+    runs_lines(&[RunRow::new(
+        &setup.composition,
+        setup.density_per_km,
+        setup.seed,
+        &o,
+    )])
+    .unwrap()
+}
+
+#[test]
+fn same_seed_gives_bit_identical_rows() {
+    for composition in [Composition::Eidm, MIX8] {
+        let setup = small(composition, 30.0);
+        let a = row_text(&setup);
+        assert_eq!(a, row_text(&setup));
+        let other = RingSetup {
+            seed: 2,
+            ..setup.clone()
+        };
+        assert_ne!(a, row_text(&other), "the seed must matter");
+    }
+}
+
+#[test]
+fn bad_setups_name_the_problem() {
+    let e = RingSimulation::new(&RingSetup {
+        density_per_km: f64::NAN,
+        ..RingSetup::default()
+    })
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("density_per_km"), "{e}");
+    let e = RingSimulation::new(&RingSetup {
+        length_m: 60.0,
+        density_per_km: 300.0,
+        lanes: 1,
+        composition: Composition::Platoons {
+            n: 16,
+            r: 1.0,
+            followers: Followers::Ploeg,
+        },
+        ..RingSetup::default()
+    })
+    .err();
+    // 18 vehicles, 16 of them a platoon of 16·4 + 15·2 = 94 m > 60 m
+    assert!(matches!(e, Some(RingError::PlatoonTooLong { .. })), "{e:?}");
+}
+
+fn tiny_campaign() -> RingCampaign {
+    let base = RingSetup {
+        length_m: 1000.0,
+        warmup_s: 5.0,
+        measure_s: 10.0,
+        dt_s: 0.1,
+        ..RingSetup::default()
+    };
+    let comps: Vec<String> = ["eidm", "acc", "P", "G"].map(String::from).to_vec();
+    let mut c = RingCampaign::new(
+        base,
+        jobs(&[20.0, 40.0], &comps, &[4], &[0.5], &[1, 2]).unwrap(),
+    );
+    c.chunk_size = 3;
+    c
+}
+
+#[test]
+fn campaigns_resume_shard_and_merge_to_the_same_bytes() {
+    let campaign = tiny_campaign();
+    assert_eq!(campaign.jobs.len(), 16);
+    let quiet = SweepOptions {
+        progress: false,
+        ..SweepOptions::default()
+    };
+    let full = TempDir::new("full");
+    let outcome = run_campaign(&campaign, full.path(), &quiet).unwrap();
+    assert_eq!(outcome.chunks_computed, 6);
+    let reference = fs::read(full.path().join("runs.csv")).unwrap();
+    let vol_ref = fs::read(full.path().join("volatility.csv")).unwrap();
+
+    // interrupted after 2 chunks, then resumed
+    let resumed = TempDir::new("resume");
+    let first = run_campaign(
+        &campaign,
+        resumed.path(),
+        &SweepOptions {
+            max_new_chunks: Some(2),
+            ..quiet.clone()
+        },
+    )
+    .unwrap();
+    assert!(first.rows.is_none());
+    // a torn chunk is recomputed
+    let torn = resumed.path().join("chunks/ring-000001-runs.csv");
+    fs::write(&torn, "composition,n\nacc,").unwrap();
+    let second = run_campaign(&campaign, resumed.path(), &quiet).unwrap();
+    assert_eq!((second.chunks_reused, second.chunks_computed), (1, 5));
+    assert_eq!(
+        fs::read(resumed.path().join("runs.csv")).unwrap(),
+        reference
+    );
+
+    // two shards into their own folders, then merge
+    let (a, b, merged) = (TempDir::new("a"), TempDir::new("b"), TempDir::new("m"));
+    for (k, d) in [(1, &a), (2, &b)] {
+        let o = run_campaign(
+            &campaign,
+            d.path(),
+            &SweepOptions {
+                shard: Some(Shard::new(k, 2).unwrap()),
+                ..quiet.clone()
+            },
+        )
+        .unwrap();
+        assert_eq!(o.chunks_computed, 3);
+    }
+    merge(
+        &campaign,
+        &[a.path().into(), b.path().into()],
+        merged.path(),
+    )
+    .unwrap();
+    assert_eq!(fs::read(merged.path().join("runs.csv")).unwrap(), reference);
+    assert_eq!(
+        fs::read(merged.path().join("volatility.csv")).unwrap(),
+        vol_ref
+    );
+    assert!(merge(&campaign, &[a.path().into()], merged.path()).is_err());
+
+    // another job list into the same folder is refused
+    let mut other = tiny_campaign();
+    other.jobs.truncate(4);
+    assert!(run_campaign(&other, full.path(), &quiet).is_err());
+}
+
+#[test]
+fn platoons_keep_their_lane_stay_contiguous_and_exchange_beacons() {
+    let setup = RingSetup {
+        start: Start::Moving,
+        ..small(MIX8, 60.0)
+    };
+    let mut sim = RingSimulation::new(&setup).unwrap();
+    // 120 vehicles, round(60 / 8) = 8 platoons of 8 (ids 0..64), platoon k in lane k mod 3
+    let lane_of = |k: usize| k % 3;
+    for t in [0.0, 20.0, 60.0] {
+        sim.run_until(t);
+        for k in 0..8 {
+            for i in 0..8 {
+                let v = VehicleId::from_index(8 * k + i);
+                assert_eq!(sim.lane(v), lane_of(k), "t = {t}: platoon {k} member {i}");
+                if i > 0 {
+                    let ahead = VehicleId::from_index(8 * k + i - 1);
+                    assert_eq!(
+                        sim.leader(v),
+                        Some(ahead),
+                        "t = {t}: platoon {k} split at {i}"
+                    );
+                }
+            }
+        }
+    }
+    let o = sim.finish();
+    assert!(o.collision.is_none());
+    assert!(o.beacons.sent > 0 && o.beacons.received > 0 && o.beacons.lost == 0);
+    assert!(o.lane_changes.left + o.lane_changes.right > 0);
+}
+
+#[test]
+fn campaign_rows_do_not_depend_on_the_thread_count() {
+    let campaign = tiny_campaign();
+    let quiet = SweepOptions {
+        progress: false,
+        ..SweepOptions::default()
+    };
+    let mut bytes = Vec::new();
+    for threads in [1, 3] {
+        let dir = TempDir::new("threads");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run_campaign(&campaign, dir.path(), &quiet))
+            .unwrap();
+        bytes.push(fs::read(dir.path().join("runs.csv")).unwrap());
+    }
+    assert_eq!(bytes[0], bytes[1]);
+}
