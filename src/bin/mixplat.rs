@@ -1,0 +1,375 @@
+//! `mixplat`: run mixed-platoon experiments and campaigns from TOML files.
+//!
+//! ```text
+//! mixplat run scenarios/braking_4cars.toml          # one experiment → results/braking_4cars/
+//! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--resume]
+//! mixplat merge results/wc-1 results/wc-2 --out results/wc
+//! mixplat topology -PGGP                             # connectivity matrices C and C′
+//! mixplat validate scenarios/*.toml                  # check files without running
+//! ```
+//!
+//! The file format is documented in `mixplat::config_file` and by the files in
+//! `scenarios/`.
+
+use std::error::Error;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+use mixplat::config_file::{self, ScenarioFile};
+use mixplat::report;
+use mixplat::sweep::{merge, run_sweep, Shard, SweepOptions};
+use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
+use vehicles::Configuration;
+
+/// `println!` that ignores a closed stdout (`mixplat … | head` must not panic).
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that ignores a closed stdout.
+macro_rules! put {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// Mixed-platoon simulator (SUMO/Plexe-faithful): experiments and campaigns from TOML
+/// files.
+#[derive(Debug, Parser)]
+#[command(
+    name = "mixplat",
+    version,
+    about,
+    long_about = "Mixed-platoon simulator (SUMO/Plexe-faithful): experiments and campaigns \
+                  from TOML files.\n\n\
+                  An experiment file (`kind = \"sinusoidal\"` or `\"braking\"`) describes one \
+                  single-platoon study: the configurations (`configs = [\"-PLP\", …]` or `n` \
+                  and `alphabet`), every set-up parameter (defaults from the SPEC) and the \
+                  outputs. A campaign file (`kind = \"campaign\"`) describes a parameter grid \
+                  run on the resumable, shardable sweep engine. See `scenarios/` for examples.",
+    after_help = "Examples:\n  \
+                  mixplat run scenarios/braking_4cars.toml\n  \
+                  mixplat sweep scenarios/worst_cases.toml --threads 8\n  \
+                  mixplat topology -PGGP\n  \
+                  mixplat validate scenarios/*.toml"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run one experiment file: the study of its configurations with their baselines;
+    /// prints the table and writes configs.csv, vehicles.csv and the SVG figure.
+    Run(RunArgs),
+    /// Run (or resume) a campaign file on the sweep engine, with a progress bar: writes
+    /// configs.csv, vehicles.csv and worst_cases.csv (an experiment file runs as a
+    /// one-group campaign).
+    Sweep(SweepArgs),
+    /// Merge the output folders of a sharded campaign into one.
+    Merge(MergeArgs),
+    /// Print the connectivity matrices C and C′ of a configuration (SPEC §4).
+    Topology(TopologyArgs),
+    /// Check files without running anything (syntax, keys, types, ranges, sizes).
+    Validate(ValidateArgs),
+}
+
+/// `mixplat run`.
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// The experiment file (`kind = "sinusoidal"` or `"braking"`).
+    scenario: PathBuf,
+    /// Output folder (default `results/<name>/`, name = the file's `name` or its stem).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Master seed (beacon phases), overriding the file's `seed`.
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+/// `mixplat sweep`.
+#[derive(Debug, Args)]
+struct SweepArgs {
+    /// The campaign file (`kind = "campaign"`), or an experiment file.
+    campaign: PathBuf,
+    /// Output folder (default `results/<name>/`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Compute only shard K/M (1-based K: chunk c belongs to shard c mod M + 1); merge
+    /// the shard folders afterwards with `mixplat merge`.
+    #[arg(long)]
+    shard: Option<Shard>,
+    /// Continue the sweep already in the output folder (reusing its finished chunks).
+    /// Without it, a folder that already holds a sweep is refused (shards sharing one
+    /// folder all pass --resume).
+    #[arg(long)]
+    resume: bool,
+}
+
+/// `mixplat merge`.
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// The shard folders (each written by `mixplat sweep --shard K/M`).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// The merged folder (a complete, resumable sweep folder with configs.csv and
+    /// vehicles.csv).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `mixplat topology`.
+#[derive(Debug, Args)]
+struct TopologyArgs {
+    /// Configuration, one letter per vehicle, V0 first (e.g. `-PGGP`, `GGGGG`): `-`
+    /// independent, A ACC, L PLOEG, P PATH, G GSBL.
+    #[arg(allow_hyphen_values = true)]
+    config: String,
+    /// Disable the egoLeader election (everyone uses V0).
+    #[arg(long)]
+    no_election: bool,
+    /// Print CSV (`vehicle,controller,V0,…`) instead of the aligned matrices.
+    #[arg(long)]
+    csv: bool,
+}
+
+/// `mixplat validate`.
+#[derive(Debug, Args)]
+struct ValidateArgs {
+    /// Files to check.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Also print each experiment with every parameter spelled out (a complete file that
+    /// loads back to the same experiment).
+    #[arg(long)]
+    resolved: bool,
+}
+
+type Result<T> = std::result::Result<T, Box<dyn Error>>;
+
+fn run(args: &RunArgs) -> Result<()> {
+    let file = config_file::load_file(&args.scenario)?;
+    let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
+    let ScenarioFile::Experiment(mut exp) = file else {
+        return Err(format!(
+            "{}: a campaign file: run it with `mixplat sweep {}`",
+            args.scenario.display(),
+            args.scenario.display()
+        )
+        .into());
+    };
+    if let Some(seed) = args.seed {
+        exp.setup.seed = seed;
+    }
+    let outcome = config_file::run_experiment(&exp, &out)?;
+    put!("{}", outcome.table);
+    for p in &outcome.written {
+        say!("wrote {}", p.display());
+    }
+    let collided = outcome.result.collided_homogeneous();
+    if !collided.is_empty() {
+        eprintln!("warning: homogeneous platoons collided: {collided:?}");
+    }
+    Ok(())
+}
+
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        if t == 0 {
+            return Err("--threads must be at least 1".into());
+        }
+        b = b.num_threads(t);
+    }
+    Ok(b.build()?)
+}
+
+fn sweep(args: &SweepArgs) -> Result<()> {
+    let file = config_file::load_file(&args.campaign)?;
+    let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
+    let (sweep, campaign) = match file {
+        ScenarioFile::Campaign(c) => (c.sweep.clone(), Some(c)),
+        other => (other.into_sweep()?, None),
+    };
+    if !args.resume && out.join("sweep.json").exists() {
+        return Err(format!(
+            "`{}` already holds a sweep: pass --resume to continue it, or choose another --out",
+            out.display()
+        )
+        .into());
+    }
+    let pool = thread_pool(args.threads)?;
+    let started = Instant::now();
+    let options = SweepOptions {
+        shard: args.shard,
+        ..SweepOptions::default()
+    };
+    let outcome = pool.install(|| run_sweep(&sweep, &out, &options))?;
+    let wall = started.elapsed().as_secs_f64();
+    say!(
+        "{} jobs in {} chunks ({} computed, {} reused) on {} threads: {wall:.2} s wall, {} \
+         simulations",
+        sweep.job_count(),
+        outcome.chunks_total,
+        outcome.chunks_computed,
+        outcome.chunks_reused,
+        pool.current_num_threads(),
+        outcome.simulations,
+    );
+    if let Some(rows) = &outcome.rows {
+        let mut files = outcome.files.clone();
+        if let Some(c) = &campaign {
+            put!("{}", config_file::worst_cases_summary(c, rows));
+            let path = out.join("worst_cases.csv");
+            report::write_atomic(&path, config_file::worst_cases_csv(c, rows).as_bytes())?;
+            files.push(path);
+        }
+        for p in &files {
+            say!("wrote {}", p.display());
+        }
+    } else {
+        let shard = args
+            .shard
+            .map_or_else(String::new, |s| format!("shard {s} "));
+        say!(
+            "{shard}done in `{}`; combine the shard folders with `mixplat merge DIR... --out DIR`",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn merge_dirs(args: &MergeArgs) -> Result<()> {
+    let outcome = merge(&args.dirs, &args.out)?;
+    say!(
+        "merged {} chunks from {} folders",
+        outcome.chunks_total,
+        args.dirs.len()
+    );
+    for p in &outcome.files {
+        say!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn print_matrix(title: &str, m: &ConnectivityMatrix) {
+    say!("{title}");
+    let n = m.vehicles();
+    let labels: Vec<String> = if m.is_extended() {
+        std::iter::once("VL".to_owned())
+            .chain((0..n).map(|j| format!("V{j}")))
+            .collect()
+    } else {
+        (0..n).map(|j| format!("V{j}")).collect()
+    };
+    let width = labels.iter().map(String::len).max().unwrap_or(2).max(3);
+    put!("{:>8}", "");
+    for l in &labels {
+        put!(" {l:>width$}");
+    }
+    say!();
+    let kinds = m.configuration().kinds().to_vec();
+    for (i, row) in m.rows().iter().enumerate() {
+        put!("{:>8}", format!("V{i} {}", kinds[i].letter()));
+        for c in row.chars() {
+            put!(" {c:>width$}");
+        }
+        say!();
+    }
+}
+
+fn topology(args: &TopologyArgs) -> Result<()> {
+    let config: Configuration = args.config.trim().parse()?;
+    let election = !args.no_election;
+    let c = connectivity(&config, election);
+    let ext = extended_connectivity(&config, election);
+    if args.csv {
+        put!("{}", c.to_csv());
+        say!();
+        put!("{}", ext.to_csv());
+        return Ok(());
+    }
+    say!(
+        "configuration {config} (N = {}, egoLeader election {})\n",
+        config.len(),
+        if election { "on" } else { "off" }
+    );
+    print_matrix(
+        "C: row i marks the vehicles whose data V_i uses (itself included)",
+        &c,
+    );
+    say!(
+        "rows: {}; lower-triangular: {}\n",
+        c.rows().join(" / "),
+        if c.is_lower_triangular() { "yes" } else { "no" }
+    );
+    print_matrix(
+        "C′: C with a first column VL for the virtual leader (external reference)",
+        &ext,
+    );
+    say!("rows: {}", ext.rows().join(" / "));
+    Ok(())
+}
+
+fn validate(args: &ValidateArgs) -> Result<()> {
+    let mut failed = 0;
+    for f in &args.files {
+        match config_file::load_file(f) {
+            Ok(file) => {
+                say!("ok   {}: {}", f.display(), file.describe());
+                if let (true, ScenarioFile::Experiment(exp)) = (args.resolved, &file) {
+                    say!("{}", config_file::experiment_to_toml(exp)?);
+                }
+            }
+            Err(e) => {
+                failed += 1;
+                say!("FAIL {e}");
+            }
+        }
+    }
+    if failed > 0 {
+        return Err(format!("{failed} of {} files invalid", args.files.len()).into());
+    }
+    Ok(())
+}
+
+fn print_error(e: &dyn Error) {
+    eprintln!("error: {e}");
+    let mut source = e.source();
+    let shown = e.to_string();
+    while let Some(s) = source {
+        // transparent and `{source}`-formatting wrappers already show their cause
+        if !shown.contains(&s.to_string()) {
+            eprintln!("  caused by: {s}");
+        }
+        source = s.source();
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(a) => run(a),
+        Command::Sweep(a) => sweep(a),
+        Command::Merge(a) => merge_dirs(a),
+        Command::Topology(a) => topology(a),
+        Command::Validate(a) => validate(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            print_error(e.as_ref());
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,1513 @@
+//! TOML experiment and campaign files: what the `mixplat` binary reads.
+//!
+//! A file is either one **experiment** (`kind = "sinusoidal"` or `kind = "braking"`: one
+//! set-up, a list of configurations, run by `mixplat run`) or a **campaign**
+//! (`kind = "campaign"`: a parameter grid × seeds on the [`crate::sweep`] engine, run by
+//! `mixplat sweep`). `kind = "ring"` is reserved for the ring-road experiments and is
+//! rejected as not yet supported.
+//!
+//! Every [`PlatoonSetup`] field is a top-level key of both kinds of file, with the same
+//! name, meaning and default (`cruise_speed_kmh`, `dt_s`, `election`, `seed`, the tables
+//! `[powertrain]`, `[controllers.acc]`, `[controllers.ploeg]`, …, `[comm]`,
+//! `[channel.loss]`, `[channel.delay]`); only the manoeuvre parameters move: an
+//! experiment has them in `[scenario]` (the [`SinusoidalParams`] or [`BrakingParams`] of
+//! its kind), a campaign in `[sinusoidal]` and `[braking]`.
+//!
+//! Experiment keys (besides the set-up): `configs = ["-PLP", …]` **or** `n` and
+//! `alphabet` (every configuration of N over the alphabet; default N = 4 over `PLG`),
+//! `name` (default: the file name; the output folder is `results/<name>/`) and
+//! `[output]` ([`OutputSpec`]). Campaign keys: `name`, `chunk_size` and `[grid]`
+//! ([`CampaignGrid`]).
+//!
+//! ```
+//! use mixplat::config_file::{parse_str, ScenarioFile};
+//!
+//! let file = parse_str(
+//!     r#"
+//! kind = "braking"
+//! configs = ["-PLP", "-GGL"]
+//! cruise_speed_kmh = 90
+//! [scenario]
+//! deceleration = 6.0
+//! "#,
+//!     "smoke.toml",
+//! )?;
+//! let ScenarioFile::Experiment(exp) = file else { panic!("an experiment") };
+//! assert_eq!(exp.name, "smoke");
+//! assert_eq!(exp.configs.len(), 2);
+//! assert_eq!(exp.setup.cruise_speed_kmh, 90.0);
+//!
+//! let err = parse_str("kind = \"braking\"\nheadway_s = 1.0\n", "bad.toml").unwrap_err();
+//! assert_eq!(
+//!     err.to_string(),
+//!     "bad.toml:2:1: unknown key `headway_s` (did you mean `controllers.acc.headway_s`?)"
+//! );
+//! # Ok::<(), mixplat::config_file::ConfigFileError>(())
+//! ```
+//!
+//! [`run_experiment`] is `mixplat run`: its `configs.csv`, `vehicles.csv` and figure are
+//! byte for byte those of the matching example (`scenarios/braking_4cars.toml` and
+//! `braking_4cars`). A campaign runs on [`crate::sweep::run_sweep`]; once complete,
+//! [`worst_cases_csv`] gives the study's worst cases per (group, alphabet)
+//! (`scenarios/worst_cases.toml` reproduces the `worst_cases` example's `configs.csv`,
+//! `vehicles.csv` and `worst_cases.csv`).
+//!
+//! Loading validates everything a run needs before anything runs or is written: TOML
+//! syntax, unknown keys (with the key's dotted path and the nearest valid key), types,
+//! every range [`PlatoonSetup::validate`] checks, the configurations, the beacon
+//! offsets against N, and the size limits below. Errors carry the line and column.
+
+use std::collections::BTreeSet;
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use toml::de::{DeTable, DeValue, ValueDeserializer};
+use toml::Spanned;
+use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
+use vehicles::{Configuration, ControllerKind};
+
+use crate::cli::ExampleError;
+use crate::error::SetupError;
+use crate::metrics::ConfigMetrics;
+use crate::platoon::PlatoonSimulation;
+use crate::report;
+use crate::scenario::{
+    BrakingParams, CommMode, PlatoonSetup, Scenario, ScenarioKind, SinusoidalParams,
+};
+use crate::study::{self, StudyResult};
+use crate::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
+
+/// Largest platoon a file may ask for (vehicles, V0 included).
+pub const MAX_VEHICLES: usize = 64;
+/// Most configurations one experiment may run (larger sets belong in a campaign with
+/// `grid.sample`).
+pub const MAX_EXPERIMENT_CONFIGS: usize = 100_000;
+/// Most jobs one campaign may hold.
+pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
+/// Most control steps one run may take ((start_s + manoeuvre duration) / dt_s).
+pub const MAX_STEPS_PER_RUN: f64 = 1.0e8;
+
+/// Keys of an experiment file that are not [`PlatoonSetup`] fields.
+const EXPERIMENT_KEYS: [&str; 7] = [
+    "kind", "name", "configs", "n", "alphabet", "output", "scenario",
+];
+/// Keys of a campaign file that are not [`PlatoonSetup`] fields.
+const CAMPAIGN_KEYS: [&str; 6] = [
+    "kind",
+    "name",
+    "chunk_size",
+    "grid",
+    "sinusoidal",
+    "braking",
+];
+
+/// A position in a file: `file:line:column` (1-based), or just the file when the
+/// problem has no single place (a default value, a missing key).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Location {
+    /// The file name as given.
+    pub file: String,
+    /// 1-based line and column (in characters), if known.
+    pub line_column: Option<(usize, usize)>,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line_column {
+            Some((l, c)) => write!(f, "{}:{l}:{c}", self.file),
+            None => f.write_str(&self.file),
+        }
+    }
+}
+
+fn did_you_mean(s: &Option<String>) -> String {
+    s.as_ref()
+        .map_or_else(String::new, |s| format!(" (did you mean `{s}`?)"))
+}
+
+/// Why a file was rejected. Nothing ran and nothing was written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigFileError {
+    /// The file could not be read.
+    #[error("cannot read `{path}`: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Not valid TOML.
+    #[error("{at}: TOML syntax error: {message}")]
+    Syntax {
+        /// Where.
+        at: Location,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key the schema does not have.
+    #[error("{at}: unknown key `{key}`{}", did_you_mean(suggestion))]
+    UnknownKey {
+        /// Where the key is.
+        at: Location,
+        /// Its dotted path, e.g. `controllers.acc.headway`.
+        key: String,
+        /// The nearest valid key (by edit distance), if one is close.
+        suggestion: Option<String>,
+    },
+    /// A value of the wrong type, an unknown enum value, or a value the file's schema
+    /// does not accept (empty configuration list, too many vehicles…).
+    #[error("{at}: `{key}`: {message}{}", did_you_mean(suggestion))]
+    InvalidValue {
+        /// Where the value is.
+        at: Location,
+        /// Its dotted path.
+        key: String,
+        /// What is wrong and what is accepted.
+        message: String,
+        /// The nearest valid value, if one is close.
+        suggestion: Option<String>,
+    },
+    /// A value outside the range [`PlatoonSetup::validate`] (or the simulation's set-up)
+    /// accepts; the message names the field and the allowed range.
+    #[error("{at}: {message}")]
+    OutOfRange {
+        /// Where the value is (the file alone if the value is a default).
+        at: Location,
+        /// The dotted path in the file.
+        key: String,
+        /// `invalid `key` = value: expected range`, with the file's key path.
+        message: String,
+        /// The set-up's own error.
+        #[source]
+        source: Box<SetupError>,
+    },
+    /// The top-level `kind` key is missing.
+    #[error(
+        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\")"
+    )]
+    MissingKind {
+        /// The file.
+        at: Location,
+    },
+    /// A feature the schema reserves but this version cannot run yet.
+    #[error("{at}: {what} is not yet supported")]
+    NotYetSupported {
+        /// Where it is asked for.
+        at: Location,
+        /// What.
+        what: String,
+    },
+    /// The campaign's job list was rejected by the sweep engine.
+    #[error("{at}: {source}")]
+    Campaign {
+        /// The file.
+        at: Location,
+        /// The sweep engine's error.
+        #[source]
+        source: Box<SweepError>,
+    },
+}
+
+/// Which outputs `mixplat run` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputSpec {
+    /// `configs.csv` and `vehicles.csv` (SPEC §8). Default true.
+    pub csv: bool,
+    /// The study's figure `figure_<scenario>_n<N>.svg`. Default true.
+    pub svg: bool,
+    /// A per-step trace CSV. Default false; `true` is not yet supported.
+    pub trace: bool,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self {
+            csv: true,
+            svg: true,
+            trace: false,
+        }
+    }
+}
+
+/// The top-level `kind` of a file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[non_exhaustive]
+pub enum FileKind {
+    /// A sinusoidal single-platoon experiment.
+    Sinusoidal,
+    /// A braking single-platoon experiment.
+    Braking,
+    /// A campaign of single-platoon experiments (`[grid]`).
+    Campaign,
+    /// Reserved: ring-road experiments (SPEC §7), not yet supported.
+    Ring,
+}
+
+/// The parameter grid of a campaign file (`[grid]`): one sweep group per
+/// (scenario, seed, comm mode, election, N), in that nesting order (N innermost), each
+/// group holding the union over `alphabets` of their configurations (first occurrence
+/// kept), or the explicit `configs` of that N.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CampaignGrid {
+    /// Scenarios. Default `["sinusoidal", "braking"]`.
+    pub scenarios: Vec<ScenarioKind>,
+    /// Platoon sizes N (2..=[`MAX_VEHICLES`]). Default `[4]`.
+    pub n: Vec<usize>,
+    /// Follower alphabets. Default `["PLG"]`.
+    pub alphabets: Vec<String>,
+    /// Explicit configurations instead of `n` × `alphabets` (grouped by N in order of
+    /// first appearance). Default none.
+    pub configs: Option<Vec<String>>,
+    /// Configurations drawn (seeded by the group's seed) when an alphabet has more than
+    /// `exhaustive_max` configurations of N. Default 1000.
+    pub sample: usize,
+    /// Exhaustive when an alphabet has at most this many configurations of N.
+    /// Default 10 000.
+    pub exhaustive_max: u64,
+    /// Master seeds (beacon phases and the random sample). Default: the file's `seed`.
+    pub seeds: Option<Vec<u64>>,
+    /// Communication presets. Default: the file's `comm.mode`.
+    pub comm: Option<Vec<CommMode>>,
+    /// egoLeader election on/off. Default: the file's `election`.
+    pub election: Option<Vec<bool>>,
+}
+
+impl Default for CampaignGrid {
+    fn default() -> Self {
+        Self {
+            scenarios: vec![ScenarioKind::Sinusoidal, ScenarioKind::Braking],
+            n: vec![4],
+            alphabets: vec!["PLG".into()],
+            configs: None,
+            sample: 1000,
+            exhaustive_max: 10_000,
+            seeds: None,
+            comm: None,
+            election: None,
+        }
+    }
+}
+
+/// One single-platoon experiment, validated: ready for [`run_experiment`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    /// Its name (the default output folder is `results/<name>/`).
+    pub name: String,
+    /// The set-up of every run.
+    pub setup: PlatoonSetup,
+    /// The configurations, all of one N, in output order.
+    pub configs: Vec<Configuration>,
+    /// What to write.
+    pub output: OutputSpec,
+}
+
+/// A campaign, validated: a [`Sweep`] ready for [`crate::sweep::run_sweep`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Campaign {
+    /// Its name (the default output folder is `results/<name>/`).
+    pub name: String,
+    /// The job list.
+    pub sweep: Sweep,
+    /// What [`worst_cases_csv`] reports, in group order.
+    pub selections: Vec<Selection>,
+    /// Whether the grid varies the seed, the comm mode or the election (then the
+    /// worst-case table gets `seed,comm,election` columns).
+    pub varied_axes: bool,
+}
+
+/// One reported selection of a campaign: the configurations of one alphabet (or the
+/// explicit list, `alphabet` empty) within one sweep group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    /// Index of the sweep group.
+    pub group: usize,
+    /// The alphabet's letters as written in `grid.alphabets` (empty for `grid.configs`).
+    pub alphabet: String,
+    /// Its configurations.
+    pub configs: BTreeSet<Configuration>,
+}
+
+/// (N, jobs, per-alphabet selections) of one planned group.
+type Planned = (
+    usize,
+    Vec<Configuration>,
+    Vec<(String, BTreeSet<Configuration>)>,
+);
+
+/// A loaded file.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+#[allow(clippy::large_enum_variant)] // built once per command
+pub enum ScenarioFile {
+    /// `kind = "sinusoidal"` or `"braking"`.
+    Experiment(Experiment),
+    /// `kind = "campaign"`.
+    Campaign(Campaign),
+}
+
+impl ScenarioFile {
+    /// The file's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Self::Experiment(e) => &e.name,
+            Self::Campaign(c) => &c.name,
+        }
+    }
+
+    /// `results/<name>/`.
+    pub fn default_out_dir(&self) -> PathBuf {
+        PathBuf::from("results").join(self.name())
+    }
+
+    /// The job list `mixplat sweep` runs: a campaign's sweep, or an experiment as a
+    /// one-group sweep.
+    pub fn into_sweep(self) -> Result<Sweep, SweepError> {
+        match self {
+            Self::Campaign(c) => Ok(c.sweep),
+            Self::Experiment(e) => Sweep::new(
+                vec![SweepGroup::new(e.setup, e.configs)],
+                DEFAULT_CHUNK_SIZE,
+            ),
+        }
+    }
+
+    /// A one-paragraph description (what `mixplat validate` prints).
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Experiment(e) => format!(
+                "{} experiment `{}`: {} configuration{} of N = {}, seed {}, comm {:?}, outputs: {}",
+                e.setup.scenario.kind(),
+                e.name,
+                e.configs.len(),
+                if e.configs.len() == 1 { "" } else { "s" },
+                e.configs[0].len(),
+                e.setup.seed,
+                e.setup.comm.mode,
+                [("csv", e.output.csv), ("svg", e.output.svg)]
+                    .iter()
+                    .filter(|(_, on)| *on)
+                    .map(|(s, _)| *s)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Self::Campaign(c) => format!(
+                "campaign `{}`: {} jobs in {} groups, {} chunks of {}",
+                c.name,
+                c.sweep.job_count(),
+                c.sweep.groups().len(),
+                c.sweep.chunk_count(),
+                c.sweep.chunk_size()
+            ),
+        }
+    }
+}
+
+/// Reads and validates a file (see the module docs).
+pub fn load_file(path: &Path) -> Result<ScenarioFile, ConfigFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_str(&text, &path.display().to_string())
+}
+
+/// Parses and validates the text of a file; `file` names it in errors and gives the
+/// default `name` (its stem).
+pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError> {
+    let root = DeTable::parse(text).map_err(|e| ConfigFileError::Syntax {
+        at: location(text, file, e.span().map(|s| s.start)),
+        message: e.message().trim().to_owned(),
+    })?;
+    let doc = Doc {
+        text,
+        file,
+        root_span: root.span(),
+        root: root.get_ref(),
+    };
+    let kind_value =
+        entry(doc.root, "kind").ok_or(ConfigFileError::MissingKind { at: doc.at(None) })?;
+    let kind: FileKind = doc.de(kind_value.clone(), &[])?;
+    let default_name = Path::new(file).file_stem().map_or_else(
+        || "experiment".to_owned(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    match kind {
+        FileKind::Sinusoidal => doc
+            .experiment(ScenarioKind::Sinusoidal, default_name)
+            .map(ScenarioFile::Experiment),
+        FileKind::Braking => doc
+            .experiment(ScenarioKind::Braking, default_name)
+            .map(ScenarioFile::Experiment),
+        FileKind::Campaign => doc.campaign(default_name).map(ScenarioFile::Campaign),
+        FileKind::Ring => Err(ConfigFileError::NotYetSupported {
+            at: doc.at(Some(kind_value.span().start)),
+            what: "`kind = \"ring\"` (ring-road experiments; use the `ring_*` examples)".into(),
+        }),
+    }
+}
+
+/// The experiment-level keys of an experiment file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExperimentKeys {
+    #[allow(dead_code)]
+    kind: FileKind,
+    name: Option<String>,
+    configs: Option<Vec<String>>,
+    n: Option<usize>,
+    alphabet: Option<String>,
+    #[serde(default)]
+    output: OutputSpec,
+}
+
+/// The campaign-level keys of a campaign file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CampaignKeys {
+    #[allow(dead_code)]
+    kind: FileKind,
+    name: Option<String>,
+    #[serde(default = "default_chunk_size")]
+    chunk_size: usize,
+    #[serde(default)]
+    grid: CampaignGrid,
+}
+
+fn default_chunk_size() -> usize {
+    DEFAULT_CHUNK_SIZE
+}
+
+/// A parsed document and its text, for error positions.
+struct Doc<'a> {
+    text: &'a str,
+    file: &'a str,
+    root_span: Range<usize>,
+    root: &'a DeTable<'a>,
+}
+
+fn entry<'a, 'i>(table: &'a DeTable<'i>, key: &str) -> Option<&'a Spanned<DeValue<'i>>> {
+    table
+        .iter()
+        .find(|(k, _)| k.get_ref().as_ref() == key)
+        .map(|(_, v)| v)
+}
+
+fn location(text: &str, file: &str, offset: Option<usize>) -> Location {
+    let line_column = offset.map(|o| {
+        let o = o.min(text.len());
+        let before = text.get(..o).unwrap_or(text);
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let column = before[line_start..].chars().count() + 1;
+        (line, column)
+    });
+    Location {
+        file: file.to_owned(),
+        line_column,
+    }
+}
+
+fn contains(outer: &Range<usize>, inner: &Range<usize>) -> bool {
+    outer.start <= inner.start && inner.end <= outer.end && outer.start < outer.end
+}
+
+/// The dotted path of the deepest key or value whose span contains `span` (a table
+/// opened by a `[header]` has a span that does not cover its body, so every entry is
+/// searched).
+fn path_at(value: &DeValue<'_>, span: &Range<usize>, prefix: &str) -> Option<String> {
+    match value {
+        DeValue::Table(t) => {
+            for (k, v) in t.iter() {
+                let path = if prefix.is_empty() {
+                    k.get_ref().to_string()
+                } else {
+                    format!("{prefix}.{}", k.get_ref())
+                };
+                if contains(&k.span(), span) {
+                    return Some(path);
+                }
+                if let Some(p) = path_at(v.get_ref(), span, &path) {
+                    return Some(p);
+                }
+                if contains(&v.span(), span) {
+                    return Some(path);
+                }
+            }
+            None
+        }
+        DeValue::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                let path = format!("{prefix}[{i}]");
+                if let Some(p) = path_at(v.get_ref(), span, &path) {
+                    return Some(p);
+                }
+                if contains(&v.span(), span) {
+                    return Some(path);
+                }
+            }
+            None
+        }
+        _ => None,
+    }
+}
+
+/// The span of the value (or the nearest present ancestor table) at a dotted path.
+fn span_of(root: &DeTable<'_>, dotted: &str) -> Option<(Range<usize>, bool)> {
+    let mut table = root;
+    let mut found = None;
+    let parts: Vec<&str> = dotted.split('.').collect();
+    for (i, part) in parts.iter().enumerate() {
+        let (k, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == *part)?;
+        let last = i + 1 == parts.len();
+        found = Some((if last { v.span() } else { k.span() }, last));
+        match v.get_ref() {
+            DeValue::Table(t) if !last => table = t,
+            _ if !last => return found.map(|(s, _)| (s, false)),
+            _ => {}
+        }
+    }
+    found
+}
+
+/// Backticked words of a serde message, in order.
+fn backticked(message: &str) -> Vec<&str> {
+    message.split('`').skip(1).step_by(2).collect()
+}
+
+/// Levenshtein distance (in characters).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// The candidate nearest to `word`, if close enough to be a plausible typo.
+fn nearest<'c>(word: &str, candidates: impl IntoIterator<Item = &'c str>) -> Option<String> {
+    let limit = (word.chars().count() / 3).max(2);
+    candidates
+        .into_iter()
+        .map(|c| {
+            // a prefix of a longer name (`gilbert` for `gilbert_elliott`) is a near miss
+            let prefix = word.chars().count() >= 3 && c.starts_with(word);
+            (if prefix { 1 } else { edit_distance(word, c) }, c)
+        })
+        .filter(|(d, c)| *d <= limit && *c != word)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c.to_owned())
+}
+
+/// Every key path of a default experiment file's set-up (for did-you-mean across tables).
+fn all_key_paths() -> Vec<String> {
+    fn walk(prefix: &str, value: &toml::Value, out: &mut Vec<String>) {
+        if let toml::Value::Table(t) = value {
+            for (k, v) in t {
+                let path = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                walk(&path, v, out);
+                out.push(path);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for kind in [ScenarioKind::Sinusoidal, ScenarioKind::Braking] {
+        if let Ok(v) = toml::Value::try_from(PlatoonSetup::new(kind)) {
+            walk("", &v, &mut out);
+        }
+    }
+    for k in EXPERIMENT_KEYS.iter().chain(&CAMPAIGN_KEYS) {
+        out.push((*k).to_owned());
+    }
+    if let Ok(v) = toml::Value::try_from(OutputSpec::default()) {
+        walk("output", &v, &mut out);
+    }
+    if let Ok(v) = toml::Value::try_from(CampaignGrid::default()) {
+        walk("grid", &v, &mut out);
+    }
+    for g in ["configs", "seeds", "comm", "election"] {
+        out.push(format!("grid.{g}"));
+    }
+    out.retain(|p| p != "scenario.kind");
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// The nearest key anywhere in the schema whose last component is close to `word`.
+fn nearest_anywhere(word: &str) -> Option<String> {
+    let paths = all_key_paths();
+    let limit = (word.chars().count() / 3).max(2);
+    paths
+        .iter()
+        .map(|p| {
+            let last = p.rsplit('.').next().unwrap_or(p);
+            (edit_distance(word, last), p)
+        })
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, p)| (*d, p.len()))
+        .map(|(_, p)| p.clone())
+}
+
+impl<'a> Doc<'a> {
+    fn at(&self, offset: Option<usize>) -> Location {
+        location(self.text, self.file, offset)
+    }
+
+    /// Deserializes `T` from a value of the document; errors are made friendly.
+    /// `extra` lists keys valid next to the value's fields that `T` does not know
+    /// (offered as did-you-mean candidates at the top level).
+    fn de<T: Deserialize<'a>>(
+        &self,
+        value: Spanned<DeValue<'a>>,
+        extra: &[&str],
+    ) -> Result<T, ConfigFileError> {
+        T::deserialize(ValueDeserializer::from(value)).map_err(|e| self.de_error(&e, extra))
+    }
+
+    /// A sub-table of the root holding the entries whose key passes `keep`.
+    fn root_subset(&self, keep: impl Fn(&str) -> bool) -> Spanned<DeValue<'a>> {
+        let mut t = DeTable::new();
+        for (k, v) in self.root.iter() {
+            if keep(k.get_ref()) {
+                t.insert(k.clone(), v.clone());
+            }
+        }
+        Spanned::new(self.root_span.clone(), DeValue::Table(t))
+    }
+
+    fn de_error(&self, e: &toml::de::Error, extra: &[&str]) -> ConfigFileError {
+        let span = e.span();
+        let mut key = span
+            .as_ref()
+            .and_then(|span| path_at(&DeValue::Table(self.root.clone()), span, ""))
+            .unwrap_or_default();
+        let at = self.at(span.as_ref().map(|s| s.start));
+        let message = e.message().trim().to_owned();
+        let words = backticked(&message);
+        if message.starts_with("unknown field") && !words.is_empty() {
+            let unknown = words[0];
+            let mut candidates: Vec<&str> = words[1..].to_vec();
+            if !key.contains('.') && !key.ends_with(unknown) {
+                // an unknown top-level key: the file-level keys are valid too
+                candidates.extend_from_slice(extra);
+            }
+            if key.rsplit('.').next() != Some(unknown) {
+                if !key.is_empty() {
+                    key.push('.');
+                }
+                key.push_str(unknown);
+            } else if !key.contains('.') {
+                candidates.extend_from_slice(extra);
+            }
+            let suggestion = if key == "scenario.kind" {
+                Some("kind".to_owned()) // the top-level key
+            } else {
+                nearest(unknown, candidates).or_else(|| nearest_anywhere(unknown))
+            };
+            return ConfigFileError::UnknownKey {
+                at,
+                key,
+                suggestion,
+            };
+        }
+        let suggestion = if message.starts_with("unknown variant") && !words.is_empty() {
+            nearest(words[0], words[1..].iter().copied())
+        } else {
+            None
+        };
+        ConfigFileError::InvalidValue {
+            at,
+            key: if key.is_empty() { "(file)".into() } else { key },
+            message,
+            suggestion,
+        }
+    }
+
+    fn invalid(&self, key: &str, message: String) -> ConfigFileError {
+        let at = self.at(span_of(self.root, key).map(|(s, _)| s.start));
+        ConfigFileError::InvalidValue {
+            at,
+            key: key.to_owned(),
+            message,
+            suggestion: None,
+        }
+    }
+
+    /// Maps a set-up error to the file's key path and position. `scenario_table` is
+    /// where the manoeuvre parameters live (`scenario`, or `braking` in a campaign).
+    fn setup_error(&self, e: SetupError, scenario_table: &str) -> ConfigFileError {
+        let field: String = match &e {
+            SetupError::Invalid { field, .. } => field.to_string(),
+            SetupError::Param(p) => p.field.to_owned(),
+            SetupError::Channel(net_models::ChannelError::Invalid { field, .. }) => {
+                field.to_string()
+            }
+            SetupError::OffsetCount { .. } => "comm.offsets".into(),
+            _ => String::new(),
+        };
+        let last = field.rsplit('.').next().unwrap_or(&field).to_owned();
+        let candidates: Vec<String> = match &e {
+            SetupError::Invalid { .. } | SetupError::OffsetCount { .. } => {
+                match field.strip_prefix("scenario.") {
+                    Some(rest) => vec![format!("{scenario_table}.{rest}")],
+                    None => vec![field.clone()],
+                }
+            }
+            SetupError::Param(_) if field.starts_with("powertrain.") => vec![field.clone()],
+            SetupError::Param(_) => {
+                let mut v = vec![format!("controllers.{field}")];
+                if field.starts_with("cc.") {
+                    v.insert(0, format!("controllers.acc.{field}"));
+                }
+                v
+            }
+            SetupError::Channel(_)
+                if field.starts_with("constant.") || field.starts_with("uniform_jitter.") =>
+            {
+                vec![format!("channel.delay.{last}")]
+            }
+            SetupError::Channel(_) => vec![format!("channel.loss.{last}")],
+            _ => vec![],
+        };
+        let mut best: Option<(String, Range<usize>, bool)> = None;
+        for c in &candidates {
+            if let Some((span, exact)) = span_of(self.root, c) {
+                if best.as_ref().is_none_or(|(_, _, e)| !e && exact) {
+                    best = Some((c.clone(), span, exact));
+                }
+            }
+        }
+        let (key, offset) = match best {
+            Some((k, span, true)) => (k, Some(span.start)),
+            Some((_, span, false)) => (
+                candidates.first().cloned().unwrap_or_default(),
+                Some(span.start),
+            ),
+            None => (
+                candidates
+                    .first()
+                    .cloned()
+                    .unwrap_or_else(|| "(file)".into()),
+                None,
+            ),
+        };
+        let message = match &e {
+            SetupError::Invalid {
+                value, expected, ..
+            }
+            | SetupError::Channel(net_models::ChannelError::Invalid {
+                value, expected, ..
+            }) => format!("invalid `{key}` = {value}: expected {expected}"),
+            SetupError::Param(p) => format!("invalid `{key}` = {}: {}", p.value, p.expected),
+            SetupError::OffsetCount { given, needed } => format!(
+                "invalid `{key}`: {given} offsets given for {needed} vehicles: expected one \
+                 per vehicle, V0 first"
+            ),
+            other => other.to_string(),
+        };
+        ConfigFileError::OutOfRange {
+            at: self.at(offset),
+            key,
+            message,
+            source: Box::new(e),
+        }
+    }
+
+    /// The set-up keys of the root (everything but `file_keys`), as a [`PlatoonSetup`].
+    fn base_setup(&self, file_keys: &[&str]) -> Result<PlatoonSetup, ConfigFileError> {
+        let rest = self.root_subset(|k| !file_keys.contains(&k));
+        self.de(rest, file_keys)
+    }
+
+    fn scenario_params(
+        &self,
+        kind: ScenarioKind,
+        table: &str,
+    ) -> Result<Scenario, ConfigFileError> {
+        let Some(v) = entry(self.root, table) else {
+            return Ok(Scenario::of_kind(kind));
+        };
+        Ok(match kind {
+            ScenarioKind::Sinusoidal => {
+                Scenario::Sinusoidal(self.de::<SinusoidalParams>(v.clone(), &[])?)
+            }
+            ScenarioKind::Braking => Scenario::Braking(self.de::<BrakingParams>(v.clone(), &[])?),
+        })
+    }
+
+    /// Range checks, size limits and a dry construction of the simulation (no steps).
+    fn check_setup(
+        &self,
+        setup: &PlatoonSetup,
+        n: usize,
+        scenario_table: &str,
+    ) -> Result<(), ConfigFileError> {
+        setup
+            .validate()
+            .map_err(|e| self.setup_error(e, scenario_table))?;
+        let manoeuvre = match &setup.scenario {
+            Scenario::Sinusoidal(p) => p.duration_s,
+            Scenario::Braking(p) => p.max_duration_s,
+        };
+        let steps = (setup.start_s + manoeuvre) / setup.dt_s;
+        if steps.is_nan() || steps > MAX_STEPS_PER_RUN {
+            return Err(self.invalid(
+                "dt_s",
+                format!(
+                    "a run of start_s + duration = {} s at dt_s = {} s is {steps:.3e} steps; at most \
+                     {MAX_STEPS_PER_RUN:.0e} are allowed",
+                    setup.start_s + manoeuvre,
+                    setup.dt_s
+                ),
+            ));
+        }
+        PlatoonSimulation::new(setup, &Configuration::homogeneous(n, ControllerKind::Acc))
+            .map(drop)
+            .map_err(|e| self.setup_error(e, scenario_table))
+    }
+
+    /// Parses a list of configuration strings (`key` names the list).
+    fn parse_configs(
+        &self,
+        key: &str,
+        list: &[String],
+    ) -> Result<Vec<Configuration>, ConfigFileError> {
+        if list.is_empty() {
+            return Err(self.invalid(
+                key,
+                "the list is empty: give at least one configuration such as \"-PLP\"".into(),
+            ));
+        }
+        let mut out = Vec::with_capacity(list.len());
+        for (i, s) in list.iter().enumerate() {
+            let item = format!("{key}[{i}]");
+            let at = || self.at(element_start(self.root, key, i));
+            let c: Configuration = s.trim().parse().map_err(|e: vehicles::ConfigError| {
+                ConfigFileError::InvalidValue {
+                    at: at(),
+                    key: item.clone(),
+                    message: e.to_string(),
+                    suggestion: None,
+                }
+            })?;
+            if c.len() < 2 || c.kind(0) != ControllerKind::Independent {
+                return Err(ConfigFileError::InvalidValue {
+                    at: at(),
+                    key: item,
+                    message: SetupError::NeedsIndependentHead(c.to_string()).to_string(),
+                    suggestion: None,
+                });
+            }
+            if c.len() > MAX_VEHICLES {
+                return Err(ConfigFileError::InvalidValue {
+                    at: at(),
+                    key: item,
+                    message: format!("{} vehicles; at most {MAX_VEHICLES} are allowed", c.len()),
+                    suggestion: None,
+                });
+            }
+            out.push(c);
+        }
+        Ok(out)
+    }
+
+    fn check_n(&self, key: &str, n: usize) -> Result<(), ConfigFileError> {
+        if (2..=MAX_VEHICLES).contains(&n) {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                key,
+                format!(
+                    "N = {n}: expected 2..={MAX_VEHICLES} vehicles (V0 and at least one follower)"
+                ),
+            ))
+        }
+    }
+
+    fn alphabet(&self, key: &str, letters: &str) -> Result<Vec<ControllerKind>, ConfigFileError> {
+        let alphabet = parse_alphabet(letters).map_err(|e| self.invalid(key, e.to_string()))?;
+        if alphabet.is_empty() {
+            return Err(self.invalid(
+                key,
+                "empty alphabet: give follower letters such as \"PLG\" (A, L, P, G)".into(),
+            ));
+        }
+        Ok(alphabet)
+    }
+
+    fn experiment(
+        &self,
+        kind: ScenarioKind,
+        default_name: String,
+    ) -> Result<Experiment, ConfigFileError> {
+        let keys: ExperimentKeys = self.de(
+            self.root_subset(|k| EXPERIMENT_KEYS.contains(&k) && k != "scenario"),
+            &[],
+        )?;
+        let mut setup = self.base_setup(&EXPERIMENT_KEYS)?;
+        setup.scenario = self.scenario_params(kind, "scenario")?;
+        let configs = match (&keys.configs, keys.n, &keys.alphabet) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                return Err(self.invalid(
+                    "configs",
+                    "give either `configs` or `n`/`alphabet` (all configurations), not both".into(),
+                ))
+            }
+            (Some(list), None, None) => {
+                let configs = self.parse_configs("configs", list)?;
+                if configs.len() > MAX_EXPERIMENT_CONFIGS {
+                    return Err(self.invalid(
+                        "configs",
+                        format!(
+                            "{} configurations; at most {MAX_EXPERIMENT_CONFIGS}",
+                            configs.len()
+                        ),
+                    ));
+                }
+                let n = configs[0].len();
+                if let Some((i, c)) = configs.iter().enumerate().find(|(_, c)| c.len() != n) {
+                    return Err(self.invalid(
+                        "configs",
+                        format!(
+                            "all configurations of an experiment must have the same N: `{c}` \
+                             (configs[{i}]) has {} vehicles, `{}` has {n} (use a campaign for \
+                             several N)",
+                            c.len(),
+                            configs[0]
+                        ),
+                    ));
+                }
+                configs
+            }
+            (None, n, alphabet) => {
+                let n = n.unwrap_or(4);
+                self.check_n("n", n)?;
+                let alphabet = self.alphabet("alphabet", alphabet.as_deref().unwrap_or("PLG"))?;
+                let all = AllConfigurations::new(n, &alphabet);
+                if all.remaining() > MAX_EXPERIMENT_CONFIGS as u128 {
+                    return Err(self.invalid(
+                        "n",
+                        format!(
+                            "N = {n} over {} letters is {} configurations; an experiment runs at \
+                             most {MAX_EXPERIMENT_CONFIGS} (use a campaign with `grid.sample`)",
+                            alphabet.len(),
+                            all.remaining()
+                        ),
+                    ));
+                }
+                all.collect()
+            }
+        };
+        if keys.output.trace {
+            return Err(ConfigFileError::NotYetSupported {
+                at: self.at(span_of(self.root, "output.trace").map(|(s, _)| s.start)),
+                what: "`output.trace = true` (the per-step trace CSV)".into(),
+            });
+        }
+        self.check_setup(&setup, configs[0].len(), "scenario")?;
+        let name = self.name(keys.name, default_name)?;
+        Ok(Experiment {
+            name,
+            setup,
+            configs,
+            output: keys.output,
+        })
+    }
+
+    fn name(&self, given: Option<String>, default_name: String) -> Result<String, ConfigFileError> {
+        let name = given.unwrap_or(default_name);
+        let ok = !name.is_empty()
+            && name != "."
+            && name != ".."
+            && name
+                .chars()
+                .all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.'));
+        if ok {
+            Ok(name)
+        } else {
+            Err(self.invalid(
+                "name",
+                format!("`{name}` is not a usable folder name: use letters, digits, `_`, `-`, `.`"),
+            ))
+        }
+    }
+
+    fn campaign(&self, default_name: String) -> Result<Campaign, ConfigFileError> {
+        if entry(self.root, "scenario").is_some() {
+            return Err(self.invalid(
+                "scenario",
+                "a campaign takes the manoeuvre parameters in `[sinusoidal]` and `[braking]` \
+                 tables (and the scenarios to run in `grid.scenarios`)"
+                    .into(),
+            ));
+        }
+        for k in ["configs", "n", "alphabet", "output"] {
+            if entry(self.root, k).is_some() {
+                return Err(ConfigFileError::UnknownKey {
+                    at: self.at(span_of(self.root, k).map(|(s, _)| s.start)),
+                    key: k.to_owned(),
+                    suggestion: Some(format!(
+                        "grid.{}",
+                        if k == "alphabet" { "alphabets" } else { k }
+                    )),
+                });
+            }
+        }
+        let keys: CampaignKeys = self.de(
+            self.root_subset(|k| ["kind", "name", "chunk_size", "grid"].contains(&k)),
+            &[],
+        )?;
+        let mut excluded: Vec<&str> = CAMPAIGN_KEYS.to_vec();
+        excluded.push("scenario");
+        let base = self.base_setup(&excluded)?;
+        let grid = keys.grid;
+        if keys.chunk_size == 0 {
+            return Err(self.invalid("chunk_size", "must be at least 1".into()));
+        }
+        let mut scenarios = grid.scenarios.clone();
+        dedup(&mut scenarios);
+        if scenarios.is_empty() {
+            return Err(self.invalid(
+                "grid.scenarios",
+                "the list is empty: give \"sinusoidal\" and/or \"braking\"".into(),
+            ));
+        }
+        let seeds = nonempty(self, "grid.seeds", grid.seeds.clone(), base.seed)?;
+        let comms = nonempty(self, "grid.comm", grid.comm.clone(), base.comm.mode)?;
+        let elections = nonempty(self, "grid.election", grid.election.clone(), base.election)?;
+        // the configurations of each N, independent of the set-up but for the seed
+        let explicit: Option<Vec<(usize, Vec<Configuration>)>> = match &grid.configs {
+            Some(list) => {
+                let configs = self.parse_configs("grid.configs", list)?;
+                let mut by_n: Vec<(usize, Vec<Configuration>)> = Vec::new();
+                for c in configs {
+                    match by_n.iter_mut().find(|(n, _)| *n == c.len()) {
+                        Some((_, v)) => {
+                            if !v.contains(&c) {
+                                v.push(c)
+                            }
+                        }
+                        None => by_n.push((c.len(), vec![c])),
+                    }
+                }
+                Some(by_n)
+            }
+            None => None,
+        };
+        let mut sizes = grid.n.clone();
+        dedup(&mut sizes);
+        let mut alphabets = Vec::new();
+        if explicit.is_none() {
+            if sizes.is_empty() {
+                return Err(self.invalid(
+                    "grid.n",
+                    "the list is empty: give platoon sizes such as [4, 8]".into(),
+                ));
+            }
+            for &n in &sizes {
+                self.check_n("grid.n", n)?;
+            }
+            if grid.alphabets.is_empty() {
+                return Err(self.invalid(
+                    "grid.alphabets",
+                    "the list is empty: give alphabets such as [\"PLG\", \"PL\"]".into(),
+                ));
+            }
+            for a in &grid.alphabets {
+                alphabets.push(self.alphabet("grid.alphabets", a)?);
+            }
+            if grid.sample == 0 || grid.sample > MAX_CAMPAIGN_JOBS {
+                return Err(self.invalid(
+                    "grid.sample",
+                    format!("{}: expected 1..={MAX_CAMPAIGN_JOBS}", grid.sample),
+                ));
+            }
+            for (a, letters) in grid.alphabets.iter().zip(&alphabets) {
+                for &n in &sizes {
+                    let count = AllConfigurations::new(n, letters).remaining();
+                    if count <= u128::from(grid.exhaustive_max) && count > MAX_CAMPAIGN_JOBS as u128
+                    {
+                        return Err(self.invalid(
+                            "grid.exhaustive_max",
+                            format!(
+                                "N = {n} over `{a}` has {count} configurations, more than a \
+                                 campaign may hold ({MAX_CAMPAIGN_JOBS}); lower \
+                                 `grid.exhaustive_max` to sample instead"
+                            ),
+                        ));
+                    }
+                }
+            }
+        } else if entry_path(self.root, "grid.n") || entry_path(self.root, "grid.alphabets") {
+            return Err(self.invalid(
+                "grid.configs",
+                "give either `grid.configs` or `grid.n`/`grid.alphabets`, not both".into(),
+            ));
+        }
+        let mut groups = Vec::new();
+        let mut selections = Vec::new();
+        let mut jobs = 0usize;
+        for &kind in &scenarios {
+            let table = match kind {
+                ScenarioKind::Sinusoidal => "sinusoidal",
+                ScenarioKind::Braking => "braking",
+            };
+            let scenario = self.scenario_params(kind, table)?;
+            for &seed in &seeds {
+                for &mode in &comms {
+                    for &election in &elections {
+                        let mut setup = base.clone();
+                        setup.scenario = scenario;
+                        setup.seed = seed;
+                        setup.comm.mode = mode;
+                        setup.election = election;
+                        // (N, jobs, [(alphabet, its configurations)])
+                        let planned: Vec<Planned> = match &explicit {
+                            Some(by_n) => by_n
+                                .iter()
+                                .map(|(n, configs)| {
+                                    let all = configs.iter().cloned().collect();
+                                    (*n, configs.clone(), vec![(String::new(), all)])
+                                })
+                                .collect(),
+                            None => sizes
+                                .iter()
+                                .map(|&n| {
+                                    let mut configs = Vec::new();
+                                    let mut seen = BTreeSet::new();
+                                    let mut selections = Vec::new();
+                                    for (name, letters) in grid.alphabets.iter().zip(&alphabets) {
+                                        let all = AllConfigurations::new(n, letters);
+                                        let these: Vec<Configuration> =
+                                            if all.remaining() <= u128::from(grid.exhaustive_max) {
+                                                all.collect()
+                                            } else {
+                                                sample_configurations(n, letters, grid.sample, seed)
+                                            };
+                                        for c in &these {
+                                            if seen.insert(c.clone()) {
+                                                configs.push(c.clone());
+                                            }
+                                        }
+                                        selections
+                                            .push((name.clone(), these.into_iter().collect()));
+                                    }
+                                    (n, configs, selections)
+                                })
+                                .collect(),
+                        };
+                        for (n, configs, picked) in planned {
+                            self.check_setup(&setup, n, table)?;
+                            jobs += configs.len();
+                            if jobs > MAX_CAMPAIGN_JOBS {
+                                return Err(self.invalid(
+                                    "grid",
+                                    format!("more than {MAX_CAMPAIGN_JOBS} jobs"),
+                                ));
+                            }
+                            for (alphabet, configs) in picked {
+                                selections.push(Selection {
+                                    group: groups.len(),
+                                    alphabet,
+                                    configs,
+                                });
+                            }
+                            groups.push(SweepGroup::new(setup.clone(), configs));
+                        }
+                    }
+                }
+            }
+        }
+        let sweep =
+            Sweep::new(groups, keys.chunk_size).map_err(|source| ConfigFileError::Campaign {
+                at: self.at(None),
+                source: Box::new(source),
+            })?;
+        Ok(Campaign {
+            name: self.name(keys.name, default_name)?,
+            sweep,
+            selections,
+            varied_axes: seeds.len() > 1 || comms.len() > 1 || elections.len() > 1,
+        })
+    }
+}
+
+/// Where element `i` of the array at `dotted` starts (the array's start if it is not one).
+fn element_start(root: &DeTable<'_>, dotted: &str, i: usize) -> Option<usize> {
+    let mut table = root;
+    let parts: Vec<&str> = dotted.split('.').collect();
+    for (k, part) in parts.iter().enumerate() {
+        let v = entry(table, part)?;
+        if k + 1 == parts.len() {
+            return Some(match v.get_ref() {
+                DeValue::Array(a) => a.get(i).map_or(v.span().start, |e| e.span().start),
+                _ => v.span().start,
+            });
+        }
+        match v.get_ref() {
+            DeValue::Table(t) => table = t,
+            _ => return Some(v.span().start),
+        }
+    }
+    None
+}
+
+fn entry_path(root: &DeTable<'_>, dotted: &str) -> bool {
+    matches!(span_of(root, dotted), Some((_, true)))
+}
+
+fn dedup<T: PartialEq + Clone>(v: &mut Vec<T>) {
+    let mut out: Vec<T> = Vec::with_capacity(v.len());
+    for x in v.drain(..) {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    *v = out;
+}
+
+fn nonempty<T: PartialEq + Clone>(
+    doc: &Doc<'_>,
+    key: &str,
+    given: Option<Vec<T>>,
+    default: T,
+) -> Result<Vec<T>, ConfigFileError> {
+    match given {
+        None => Ok(vec![default]),
+        Some(v) if v.is_empty() => Err(doc.invalid(key, "the list is empty".into())),
+        Some(mut v) => {
+            dedup(&mut v);
+            Ok(v)
+        }
+    }
+}
+
+/// What [`run_experiment`] did.
+#[derive(Debug)]
+pub struct ExperimentOutcome {
+    /// The study's result.
+    pub result: StudyResult,
+    /// The printed table ([`report::format_table`]).
+    pub table: String,
+    /// The files written, CSVs first.
+    pub written: Vec<PathBuf>,
+}
+
+/// Runs an experiment (what `mixplat run` does): the study of its configurations with
+/// their baselines, then the outputs its `[output]` asks for in `out`: `configs.csv`,
+/// `vehicles.csv` (byte for byte those of the matching example) and
+/// `figure_<scenario>_n<N>.svg`. Every output is formatted before the first is
+/// written, and each is written atomically.
+pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome, ExampleError> {
+    let result = study::run_study(&exp.setup, &exp.configs)?;
+    let table = report::format_table(&result);
+    let written = if exp.output.csv && exp.output.svg {
+        report::write_study_outputs(out, std::slice::from_ref(&result))?
+    } else {
+        let mut written = Vec::new();
+        if exp.output.csv {
+            let configs = report::configs_csv(&result.configs)?;
+            let vehicles = report::vehicles_csv(&result.configs)?;
+            for (name, text) in [("configs.csv", configs), ("vehicles.csv", vehicles)] {
+                let path = out.join(name);
+                report::write_atomic(&path, text.as_bytes())?;
+                written.push(path);
+            }
+        }
+        if exp.output.svg {
+            let path = out.join(format!("figure_{}_n{}.svg", result.scenario, result.n));
+            report::write_figure_svg(&path, &result)?;
+            written.push(path);
+        }
+        written
+    };
+    Ok(ExperimentOutcome {
+        result,
+        table,
+        written,
+    })
+}
+
+/// The configuration picked by one criterion within one [`Selection`].
+type Pick<'a> = (&'a Selection, &'static str, &'a ConfigMetrics);
+
+/// The extremes of every selection: worst Δa(c), worst Δd(c), best η_c (NaN ignored,
+/// ties to the first in job order). `rows` are the sweep's rows in job order.
+fn extremes<'a>(campaign: &'a Campaign, rows: &'a [ConfigMetrics]) -> Vec<Pick<'a>> {
+    type Key = fn(&ConfigMetrics) -> f64;
+    let criteria: [(&str, Key, bool); 3] = [
+        ("worst_delta_a", |m| m.delta_a, true),
+        ("worst_delta_d", |m| m.delta_d, true),
+        ("best_eta", |m| m.eta, false),
+    ];
+    let mut starts = vec![0];
+    for g in campaign.sweep.groups() {
+        starts.push(starts[starts.len() - 1] + g.configs.len());
+    }
+    let mut out = Vec::new();
+    for sel in &campaign.selections {
+        let (Some(&a), Some(&b)) = (starts.get(sel.group), starts.get(sel.group + 1)) else {
+            continue;
+        };
+        let group_rows = rows.get(a..b).unwrap_or(&[]);
+        for (criterion, key, lowest) in criteria {
+            let mut best: Option<&ConfigMetrics> = None;
+            for m in group_rows
+                .iter()
+                .filter(|m| sel.configs.contains(&m.config))
+            {
+                let v = key(m);
+                if v.is_nan() {
+                    continue;
+                }
+                let better = match best {
+                    None => true,
+                    Some(b) if lowest => v < key(b),
+                    Some(b) => v > key(b),
+                };
+                if better {
+                    best = Some(m);
+                }
+            }
+            if let Some(m) = best {
+                out.push((sel, criterion, m));
+            }
+        }
+    }
+    out
+}
+
+/// `worst_cases.csv` of a finished campaign: for each (group, alphabet) selection the
+/// configuration with the worst Δa(c), the one with the worst Δd(c) and the one with the
+/// best η_c (NaN ignored, ties to the first in job order); `rows` are the sweep's rows in
+/// job order ([`crate::sweep::SweepOutcome::rows`]). Header
+/// `scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta`
+/// (for `scenarios/worst_cases.toml`, the `worst_cases` example's file byte for byte),
+/// followed by `seed,comm,election` when the grid varies them.
+pub fn worst_cases_csv(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
+    let mut csv = String::from(
+        "scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta",
+    );
+    if campaign.varied_axes {
+        csv.push_str(",seed,comm,election");
+    }
+    csv.push('\n');
+    for (sel, criterion, m) in extremes(campaign, rows) {
+        let g = &campaign.sweep.groups()[sel.group];
+        csv.push_str(&format!(
+            "{},{},{},{criterion},{},{},{},{},{},{}",
+            g.setup.scenario.kind(),
+            g.n(),
+            sel.alphabet,
+            m.config,
+            m.delta_a,
+            m.delta_a_vehicle,
+            m.delta_d,
+            m.delta_d_vehicle,
+            m.eta
+        ));
+        if campaign.varied_axes {
+            let comm = match g.setup.comm.mode {
+                CommMode::Plexe => "plexe",
+                CommMode::Perfect => "perfect",
+            };
+            csv.push_str(&format!(",{},{comm},{}", g.setup.seed, g.setup.election));
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+/// A readable summary of [`worst_cases_csv`]: one line per selection and criterion.
+pub fn worst_cases_summary(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
+    let mut out = String::new();
+    for (sel, criterion, m) in extremes(campaign, rows) {
+        let g = &campaign.sweep.groups()[sel.group];
+        let mut label = format!("{} N={}", g.setup.scenario.kind(), g.n());
+        if !sel.alphabet.is_empty() {
+            label.push_str(&format!(" {}", sel.alphabet));
+        }
+        if campaign.varied_axes {
+            label.push_str(&format!(
+                " seed {} {:?}{}",
+                g.setup.seed,
+                g.setup.comm.mode,
+                if g.setup.election { "" } else { " no-election" }
+            ));
+        }
+        out.push_str(&format!(
+            "{label:<28} {criterion:<13} {:<17} Δa = {:>8.3} m/s² (V{})  Δd = {:>8.3} m (V{})  η = {:.3}{}\n",
+            m.config.to_string(),
+            m.delta_a,
+            m.delta_a_vehicle,
+            m.delta_d,
+            m.delta_d_vehicle,
+            m.eta,
+            if m.collided { "  COLLIDED" } else { "" }
+        ));
+    }
+    out
+}
+
+/// The experiment as a complete file (every set-up field spelled out, the
+/// configurations listed), which loads back to the same experiment.
+pub fn experiment_to_toml(exp: &Experiment) -> Result<String, toml::ser::Error> {
+    let mut setup = toml::Table::try_from(&exp.setup)?;
+    let mut out = toml::Table::new();
+    let kind = exp.setup.scenario.kind().to_string();
+    out.insert("kind".into(), toml::Value::String(kind));
+    out.insert("name".into(), toml::Value::String(exp.name.clone()));
+    out.insert(
+        "configs".into(),
+        toml::Value::Array(
+            exp.configs
+                .iter()
+                .map(|c| toml::Value::String(c.to_string()))
+                .collect(),
+        ),
+    );
+    if let Some(toml::Value::Table(mut scenario)) = setup.remove("scenario") {
+        scenario.remove("kind");
+        out.insert("scenario".into(), toml::Value::Table(scenario));
+    }
+    out.insert("output".into(), toml::Value::try_from(exp.output)?);
+    out.extend(setup);
+    toml::to_string(&out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edit_distance_basics() {
+        assert_eq!(edit_distance("headway", "headway_s"), 2);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn locations_are_one_based() {
+        let l = location("a = 1\nbb = 2\n", "f.toml", Some(9));
+        assert_eq!(l.line_column, Some((2, 4)));
+        assert_eq!(l.to_string(), "f.toml:2:4");
+    }
+}

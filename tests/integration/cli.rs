@@ -1,0 +1,791 @@
+//! The `mixplat` command line and its TOML files (issue 6): the shipped scenarios load,
+//! `mixplat run` reproduces the examples byte for byte, errors are friendly, and 2,000
+//! seeded random mutations of valid files never panic.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use clap::Parser;
+use mixplat::cli::{run_single_platoon_example, SinglePlatoonArgs};
+use mixplat::config_file::{
+    experiment_to_toml, load_file, parse_str, run_experiment, worst_cases_csv, ConfigFileError,
+    Experiment, ScenarioFile,
+};
+use mixplat::sweep::{run_sweep, SweepOptions};
+use mixplat::{PlatoonSetup, ScenarioKind};
+use sim_core::rand::RngExt as _;
+use sim_core::{RngStreams, SimRng};
+use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
+
+/// A fresh folder under the system temp dir, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let dir = std::env::temp_dir().join(format!(
+            "mixplat-cli-{tag}-{}-{}",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = fs::remove_dir_all(&dir);
+        Self(dir)
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+fn scenario(name: &str) -> PathBuf {
+    scenarios_dir().join(name)
+}
+
+fn experiment(name: &str) -> Experiment {
+    match load_file(&scenario(name)) {
+        Ok(ScenarioFile::Experiment(e)) => e,
+        other => panic!("{name}: expected an experiment, got {other:?}"),
+    }
+}
+
+fn err(text: &str) -> String {
+    match parse_str(text, "t.toml") {
+        Ok(f) => panic!("accepted:\n{text}\n→ {f:?}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn every_shipped_scenario_loads_and_validates() {
+    let mut names: Vec<String> = fs::read_dir(scenarios_dir())
+        .expect("scenarios/ exists")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    for required in [
+        "braking_4cars.toml",
+        "sinusoidal_4cars.toml",
+        "smoke.toml",
+        "smoke_sweep.toml",
+        "worst_cases.toml",
+    ] {
+        assert!(names.iter().any(|n| n == required), "missing {required}");
+    }
+    for name in &names {
+        let file = load_file(&scenario(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            file.default_out_dir(),
+            Path::new("results").join(name.trim_end_matches(".toml")),
+            "{name}: the output folder is named after the file"
+        );
+    }
+}
+
+#[test]
+fn experiment_files_match_the_examples_set_ups() {
+    for (name, kind) in [
+        ("braking_4cars.toml", ScenarioKind::Braking),
+        ("sinusoidal_4cars.toml", ScenarioKind::Sinusoidal),
+    ] {
+        let exp = experiment(name);
+        let example = ExampleCli::parse_from(["example"]).args;
+        assert_eq!(exp.setup, example.setup(kind), "{name}");
+        assert_eq!(exp.configs, example.configurations().unwrap(), "{name}");
+        assert!(exp.output.csv && exp.output.svg && !exp.output.trace);
+    }
+}
+
+/// The examples' command line, for their defaults.
+#[derive(Parser)]
+struct ExampleCli {
+    #[command(flatten)]
+    args: SinglePlatoonArgs,
+}
+
+#[test]
+fn braking_4cars_toml_reproduces_the_example_byte_for_byte() {
+    let mine = TempDir::new("run");
+    let theirs = TempDir::new("example");
+    let exp = experiment("braking_4cars.toml");
+    let outcome = run_experiment(&exp, mine.path()).expect("runs");
+    let args = ExampleCli::parse_from([
+        "braking_4cars",
+        "--out",
+        theirs.path().to_str().expect("utf-8 temp dir"),
+    ])
+    .args;
+    let example = run_single_platoon_example(ScenarioKind::Braking, "braking_4cars", &args)
+        .expect("example runs");
+    assert_eq!(outcome.result, example.result);
+    let names = |files: &[PathBuf]| -> Vec<String> {
+        files
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect()
+    };
+    assert_eq!(
+        names(&outcome.written),
+        ["configs.csv", "vehicles.csv", "figure_braking_n4.svg"]
+    );
+    assert_eq!(names(&outcome.written), names(&example.written));
+    for name in names(&outcome.written) {
+        let a = fs::read(mine.path().join(&name)).unwrap();
+        let b = fs::read(theirs.path().join(&name)).unwrap();
+        assert!(a == b, "{name} differs from the example's");
+    }
+    assert_eq!(
+        outcome.table,
+        mixplat::report::format_table(&example.result)
+    );
+}
+
+#[test]
+fn smoke_toml_writes_only_what_output_asks_for() {
+    let dir = TempDir::new("smoke");
+    let exp = experiment("smoke.toml");
+    assert!(!exp.output.svg);
+    let outcome = run_experiment(&exp, dir.path()).expect("runs");
+    assert_eq!(outcome.result.configs.len(), 2);
+    let mut files: Vec<String> = fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["configs.csv", "vehicles.csv"]);
+    let direct = mixplat::study::run_study(&PlatoonSetup::new(ScenarioKind::Braking), &exp.configs)
+        .expect("study");
+    let csv = mixplat::report::configs_csv(&direct.configs).unwrap();
+    assert_eq!(
+        fs::read_to_string(dir.path().join("configs.csv")).unwrap(),
+        csv
+    );
+}
+
+#[test]
+fn worst_cases_toml_is_the_examples_job_list() {
+    let Ok(ScenarioFile::Campaign(c)) = load_file(&scenario("worst_cases.toml")) else {
+        panic!("a campaign");
+    };
+    // the worst_cases example's plan: per (scenario, N), the union over PLG then PL
+    let mut expected = Vec::new();
+    for kind in [ScenarioKind::Sinusoidal, ScenarioKind::Braking] {
+        for n in [4, 8, 16] {
+            let mut jobs = Vec::new();
+            for a in ["PLG", "PL"] {
+                let letters = parse_alphabet(a).unwrap();
+                let all = AllConfigurations::new(n, &letters);
+                let configs: Vec<_> = if all.remaining() <= 10_000 {
+                    all.collect()
+                } else {
+                    sample_configurations(n, &letters, 1000, 1)
+                };
+                for cfg in configs {
+                    if !jobs.contains(&cfg) {
+                        jobs.push(cfg);
+                    }
+                }
+            }
+            expected.push((PlatoonSetup::new(kind), jobs));
+        }
+    }
+    let groups = c.sweep.groups();
+    assert_eq!(groups.len(), expected.len());
+    for (g, (setup, jobs)) in groups.iter().zip(&expected) {
+        assert_eq!(&g.setup, setup);
+        assert_eq!(&g.configs, jobs);
+    }
+    assert_eq!(c.sweep.chunk_size(), 64);
+}
+
+#[test]
+fn smoke_sweep_runs_resumes_and_matches_the_studies() {
+    let dir = TempDir::new("sweep");
+    let Ok(ScenarioFile::Campaign(campaign)) = load_file(&scenario("smoke_sweep.toml")) else {
+        panic!("a campaign");
+    };
+    let sweep = campaign.sweep.clone();
+    assert_eq!(sweep.groups().len(), 4, "2 seeds × 2 comm modes");
+    let options = SweepOptions {
+        progress: false,
+        ..SweepOptions::default()
+    };
+    let first = run_sweep(&sweep, dir.path(), &options).unwrap();
+    assert!(first.is_complete());
+    let rows = first.rows.clone().unwrap();
+    assert_eq!(rows.len(), 16);
+    let again = run_sweep(&sweep, dir.path(), &options).unwrap();
+    assert_eq!(again.chunks_computed, 0);
+    assert_eq!(again.rows, first.rows);
+    let csv = worst_cases_csv(&campaign, &rows);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta,seed,comm,election"
+    );
+    assert_eq!(lines.len(), 1 + 4 * 3, "3 criteria per group:\n{csv}");
+    assert!(
+        lines[12].starts_with("braking,3,PL,best_eta,") && lines[12].ends_with(",2,perfect,true")
+    );
+    // each group equals a study of the same set-up
+    for (g, chunk) in sweep.groups().iter().zip(rows.chunks(4)) {
+        let study = mixplat::study::run_study(&g.setup, &g.configs).unwrap();
+        assert_eq!(study.configs, chunk);
+    }
+}
+
+#[test]
+fn resolved_experiments_load_back_identically() {
+    for name in ["braking_4cars.toml", "sinusoidal_4cars.toml", "smoke.toml"] {
+        let exp = experiment(name);
+        let text = experiment_to_toml(&exp).unwrap();
+        match parse_str(&text, name) {
+            Ok(ScenarioFile::Experiment(back)) => assert_eq!(back, exp, "{name}"),
+            other => panic!("{name}: {other:?}\n{text}"),
+        }
+    }
+}
+
+#[test]
+fn unknown_keys_name_their_path_and_the_nearest_key() {
+    let e = err("kind = \"braking\"\n[controllers.ploeg]\nheadway = 0.5\n");
+    assert_eq!(
+        e,
+        "t.toml:3:1: unknown key `controllers.ploeg.headway` (did you mean `headway_s`?)"
+    );
+    let e = err("kind = \"braking\"\n[scenario]\nheadway_s = 1\n");
+    assert!(
+        e.contains("unknown key `scenario.headway_s`")
+            && e.contains("did you mean `controllers.acc.headway_s`?"),
+        "{e}"
+    );
+    let e = err("kind = \"sinusoidal\"\nconfig = [\"-PLP\"]\n");
+    assert_eq!(
+        e,
+        "t.toml:2:1: unknown key `config` (did you mean `configs`?)"
+    );
+    let e = err("kind = \"braking\"\n\n[scenario]\ndeceleraton = 8.0\n");
+    assert_eq!(
+        e,
+        "t.toml:4:1: unknown key `scenario.deceleraton` (did you mean `deceleration`?)"
+    );
+    let e = err("kind = \"campaign\"\n[grid]\nalphabet = [\"PL\"]\n");
+    assert!(
+        e.contains("`grid.alphabet`") && e.contains("`alphabets`"),
+        "{e}"
+    );
+    let e = err("kind = \"braking\"\nzzzzzzzzzz = 1\n");
+    assert_eq!(e, "t.toml:2:1: unknown key `zzzzzzzzzz`");
+    let e = err("kind = \"brakng\"\n");
+    assert!(e.starts_with("t.toml:1:8: `kind`") && e.contains("did you mean `braking`?"));
+    let e = err("kind = \"braking\"\n[comm]\nmode = \"perfekt\"\n");
+    assert!(
+        e.starts_with("t.toml:3:8: `comm.mode`") && e.contains("`perfect`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn out_of_range_values_name_the_field_and_the_range() {
+    let e = err("kind = \"braking\"\ncruise_speed_kmh = -5.0\n");
+    assert_eq!(
+        e,
+        "t.toml:2:20: invalid `cruise_speed_kmh` = -5: expected finite and > 0"
+    );
+    let e = err("kind = \"braking\"\n[controllers.acc]\nheadway_s = nan\n");
+    assert_eq!(
+        e,
+        "t.toml:3:13: invalid `controllers.acc.headway_s` = NaN: must be finite and > 0"
+    );
+    let e = err("kind = \"sinusoidal\"\n[scenario]\nduration_s = 0\n");
+    assert!(
+        e.starts_with("t.toml:3:14: invalid `scenario.duration_s` = 0"),
+        "{e}"
+    );
+    let e = err("kind = \"braking\"\n[channel.loss]\nmodel = \"bernoulli\"\nloss = 1.5\n");
+    assert_eq!(
+        e,
+        "t.toml:4:8: invalid `channel.loss.loss` = 1.5: expected a probability in [0, 1]"
+    );
+    let e = err("kind = \"braking\"\n[comm]\noffsets = [1, 2]\n");
+    assert!(
+        e.contains("`comm.offsets`") && e.contains("2 offsets given for 4"),
+        "{e}"
+    );
+    let e = err(
+        "kind = \"campaign\"\n[grid]\nscenarios = [\"braking\"]\n[braking]\ndeceleration = -1\n",
+    );
+    assert!(e.contains("invalid `braking.deceleration` = -1"), "{e}");
+    match parse_str("kind = \"braking\"\nstart_s = -1\n", "t.toml") {
+        Err(ConfigFileError::OutOfRange { key, .. }) => assert_eq!(key, "start_s"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn schema_errors_carry_line_and_column() {
+    let e = err("kind = \"braking\"\n[scenario\n");
+    assert!(e.starts_with("t.toml:2:10: TOML syntax error"), "{e}");
+    let e = err("kind = \"braking\"\nseed = 1.5\n");
+    assert!(e.starts_with("t.toml:2:8: `seed`: invalid type"), "{e}");
+    let e = err("kind = \"braking\"\nconfigs = [\"-PLP\", \"-PXP\"]\n");
+    assert!(
+        e.starts_with("t.toml:2:20: `configs[1]`") && e.contains("`X` at position 2"),
+        "{e}"
+    );
+    let e = err("kind = \"braking\"\nconfigs = []\n");
+    assert!(e.contains("`configs`: the list is empty"), "{e}");
+    let e = err("kind = \"braking\"\nalphabet = \"\"\n");
+    assert!(e.contains("empty alphabet"), "{e}");
+    let e = err("kind = \"braking\"\nn = 40\n");
+    assert!(
+        e.starts_with("t.toml:2:5: `n`") && e.contains("at most 100000"),
+        "{e}"
+    );
+    let e = err("[output]\ncsv = true\n");
+    assert!(e.contains("missing top-level key `kind`"), "{e}");
+    let e = err("kind = \"ring\"\n");
+    assert!(e.contains("not yet supported"), "{e}");
+    let e = err("kind = \"braking\"\n[output]\ntrace = true\n");
+    assert!(
+        e.starts_with("t.toml:3:9:") && e.contains("not yet supported"),
+        "{e}"
+    );
+    let e = err("kind = \"braking\"\nconfigs = [\"-PLP\"]\nn = 4\n");
+    assert!(e.contains("either `configs` or `n`"), "{e}");
+}
+
+/// Values the fuzzer plants: wrong types, huge, negative, NaN, empty.
+const POOL: &[&str] = &[
+    "-1",
+    "0",
+    "1",
+    "3",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "1e308",
+    "-1e308",
+    "nan",
+    "inf",
+    "-inf",
+    "0.5",
+    "-0.0",
+    "\"\"",
+    "\"x\"",
+    "\"-PXP\"",
+    "\"-\"",
+    "\"PLGZ\"",
+    "true",
+    "[]",
+    "[\"\"]",
+    "[\"-PLP\", \"-PL\"]",
+    "[\"-PLP\", \"GGGG\"]",
+    "[-1, 5]",
+    "{}",
+    "{ model = \"bernoulli\", loss = nan }",
+    "\"plexe\"",
+    "\"perfect\"",
+    "\"ring\"",
+    "\"campaign\"",
+];
+
+/// Every key path of a table (tables included), in a deterministic order.
+fn paths(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let p = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        out.push(p.clone());
+        if let toml::Value::Table(inner) = v {
+            paths(inner, &p, out);
+        }
+    }
+}
+
+fn table_at<'a>(t: &'a mut toml::Table, path: &[&str]) -> Option<&'a mut toml::Table> {
+    let mut cur = t;
+    for p in path {
+        cur = cur.get_mut(*p)?.as_table_mut()?;
+    }
+    Some(cur)
+}
+
+fn pick<'a, T>(rng: &mut SimRng, items: &'a [T]) -> &'a T {
+    &items[rng.random_range(0..items.len())]
+}
+
+/// One random mutation of a valid file's text.
+fn mutate(rng: &mut SimRng, text: &str) -> String {
+    let mut table: toml::Table = toml::from_str(text).expect("valid base file");
+    let edits = rng.random_range(1..=3);
+    for _ in 0..edits {
+        let mut all = Vec::new();
+        paths(&table, "", &mut all);
+        let op = rng.random_range(0..8);
+        let path = pick(rng, &all).clone();
+        let parts: Vec<&str> = path.split('.').collect();
+        let (parent, last) = parts.split_at(parts.len() - 1);
+        let Some(t) = table_at(&mut table, parent) else {
+            continue;
+        };
+        match op {
+            // delete a key (or a whole table)
+            0 => {
+                t.remove(last[0]);
+            }
+            // replace a value with one from the pool
+            1 | 2 => {
+                let v: toml::Value =
+                    toml::from_str::<toml::Table>(&format!("v = {}", pick(rng, POOL)))
+                        .expect("pool values are TOML")["v"]
+                        .clone();
+                t.insert(last[0].to_owned(), v);
+            }
+            // rename a key with a typo (an unknown key)
+            3 => {
+                if let Some(v) = t.remove(last[0]) {
+                    let mut k: Vec<char> = last[0].chars().collect();
+                    let i = rng.random_range(0..k.len());
+                    k[i] = pick(rng, &['x', '_', 'e', 's']).to_owned();
+                    t.insert(k.into_iter().collect(), v);
+                }
+            }
+            // plant configurations: unknown letters, empty, mixed lengths
+            4 => {
+                let v: toml::Value = toml::from_str::<toml::Table>(&format!(
+                    "v = {}",
+                    pick(
+                        rng,
+                        &[
+                            "[]",
+                            "[\"\"]",
+                            "[\"-PQP\"]",
+                            "[\"-PLP\", \"-PL\"]",
+                            "[\"P-LP\"]",
+                            "[\"-\"]"
+                        ]
+                    )
+                ))
+                .unwrap()["v"]
+                    .clone();
+                let key = if table.contains_key("grid") {
+                    "grid"
+                } else {
+                    ""
+                };
+                let target = if key.is_empty() {
+                    Some(&mut table)
+                } else {
+                    table.get_mut("grid").and_then(|g| g.as_table_mut())
+                };
+                if let Some(target) = target {
+                    target.remove("n");
+                    target.remove("alphabet");
+                    target.remove("alphabets");
+                    target.insert("configs".into(), v);
+                }
+            }
+            // an extreme value of the same type: NaN, ±∞, huge, negative, empty
+            6 | 7 => {
+                let v = match t.get(last[0]) {
+                    Some(toml::Value::Float(_)) => toml::Value::Float(*pick(
+                        rng,
+                        &[
+                            f64::NAN,
+                            f64::INFINITY,
+                            f64::NEG_INFINITY,
+                            -1.0,
+                            0.0,
+                            1e308,
+                            1e-300,
+                        ],
+                    )),
+                    Some(toml::Value::Integer(_)) => toml::Value::Integer(*pick(
+                        rng,
+                        &[i64::MIN, -1, 0, 1, 11, 65, 4_294_967_296, i64::MAX],
+                    )),
+                    Some(toml::Value::String(_)) => {
+                        toml::Value::String((*pick(rng, &["", " ", "-", "PLGX", "ring"])).into())
+                    }
+                    Some(toml::Value::Array(_)) => toml::Value::Array(Vec::new()),
+                    Some(toml::Value::Boolean(b)) => toml::Value::Boolean(!b),
+                    _ => continue,
+                };
+                t.insert(last[0].to_owned(), v);
+            }
+            // set an integer field to a huge or negative value
+            _ => {
+                let huge = pick(rng, &["-7", "0", "4294967296", "100000000000", "1e20"]);
+                let v: toml::Value =
+                    toml::from_str::<toml::Table>(&format!("v = {huge}")).unwrap()["v"].clone();
+                t.insert(last[0].to_owned(), v);
+            }
+        }
+    }
+    let mut out = toml::to_string(&table).unwrap_or_default();
+    // now and then, break the syntax
+    if rng.random_range(0..10) == 0 && !out.is_empty() {
+        let cut = rng.random_range(0..out.len());
+        if !out.is_char_boundary(cut) {
+            return out;
+        }
+        out.truncate(cut);
+        out.push_str(pick::<&str>(
+            rng,
+            &["[", "= =", "\"", "]]", "a.b.c = 1\na = 2"],
+        ));
+    }
+    out
+}
+
+/// A valid file exercising the channel, controller and comm tables.
+const RICH: &str = r#"
+kind = "braking"
+configs = ["-PLP", "-GGL", "-AGP"]
+cruise_speed_kmh = 90.0
+election = false
+[scenario]
+deceleration = 6.0
+max_duration_s = 20.0
+[comm]
+interval_steps = 10
+offsets = [1, 2, 3, 4]
+[controllers.ploeg]
+headway_s = 0.6
+[controllers.gsbl]
+k = 0.7
+[channel.loss]
+model = "gilbert_elliott"
+p_good_to_bad = 0.1
+[channel.delay]
+model = "uniform_jitter"
+min_s = 0.0
+max_s = 0.02
+[powertrain]
+lag_s = 0.4
+[output]
+csv = true
+svg = false
+"#;
+
+#[test]
+fn fuzz_two_thousand_mutations_never_panic() {
+    let mut bases: Vec<(String, String)> = [
+        "smoke.toml",
+        "braking_4cars.toml",
+        "sinusoidal_4cars.toml",
+        "smoke_sweep.toml",
+    ]
+    .iter()
+    .map(|n| (n.to_string(), fs::read_to_string(scenario(n)).unwrap()))
+    .collect();
+    bases.push(("rich.toml".into(), RICH.to_owned()));
+    for (name, text) in &bases {
+        parse_str(text, name).unwrap_or_else(|e| panic!("base {name}: {e}"));
+    }
+    // fixed in CI; `MIXPLAT_FUZZ_SEED=k` explores other mutation sequences locally
+    let seed = std::env::var("MIXPLAT_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(6);
+    let mut rng = RngStreams::new(seed).stream("cli-fuzz");
+    let (mut accepted, mut rejected, mut runs) = (0, 0, 0);
+    let mut kinds = std::collections::BTreeMap::<String, usize>::new();
+    for case in 0..2000 {
+        let (name, base) = pick(&mut rng, &bases);
+        let text = mutate(&mut rng, base);
+        match parse_str(&text, "fuzz.toml") {
+            Ok(ScenarioFile::Experiment(exp)) => {
+                accepted += 1;
+                exp.setup.validate().expect("an accepted set-up validates");
+                assert!(!exp.configs.is_empty());
+                assert!(exp.configs.iter().all(|c| c.len() == exp.configs[0].len()));
+                // the resolved file loads back to the same experiment
+                let resolved = experiment_to_toml(&exp).expect("serialises");
+                match parse_str(&resolved, "resolved.toml") {
+                    Ok(ScenarioFile::Experiment(back)) => assert_eq!(back, exp, "case {case}"),
+                    other => panic!("case {case}: {other:?}\n{resolved}"),
+                }
+                // a handful of tiny runs: accepted set-ups must simulate
+                if runs < 4 && exp.configs[0].len() <= 4 {
+                    runs += 1;
+                    let mut setup = exp.setup.clone();
+                    if let mixplat::Scenario::Sinusoidal(p) = &mut setup.scenario {
+                        p.duration_s = p.duration_s.min(2.0);
+                    }
+                    let sim = mixplat::PlatoonSimulation::new(&setup, &exp.configs[0])
+                        .unwrap_or_else(|e| panic!("case {case} ({name}): {e}\n{text}"));
+                    let _ = sim.run();
+                }
+            }
+            Ok(_) => accepted += 1,
+            Err(e) => {
+                rejected += 1;
+                let kind = format!("{e:?}");
+                let kind = kind.split([' ', '{', '(']).next().unwrap_or("").to_owned();
+                *kinds.entry(kind).or_insert(0) += 1;
+                let msg = e.to_string();
+                assert!(
+                    msg.starts_with("fuzz.toml") && msg.len() > 12,
+                    "case {case} ({name}): unhelpful error `{msg}`\n{text}"
+                );
+            }
+        }
+    }
+    println!("fuzz: {accepted} accepted ({runs} run), {rejected} rejected: {kinds:?}");
+    assert!(
+        accepted > 50 && rejected > 500,
+        "{accepted} accepted, {rejected} rejected"
+    );
+}
+
+fn mixplat(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mixplat"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the mixplat binary runs")
+}
+
+#[test]
+fn help_is_complete_for_every_subcommand() {
+    let out = mixplat(&["--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for sub in ["run", "sweep", "merge", "topology", "validate"] {
+        assert!(text.contains(sub), "--help lists `{sub}`:\n{text}");
+        let out = mixplat(&[sub, "--help"]);
+        assert!(out.status.success(), "{sub} --help");
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(help.contains("Usage: mixplat"), "{help}");
+    }
+    let help = String::from_utf8_lossy(&mixplat(&["sweep", "--help"]).stdout).into_owned();
+    for flag in ["--threads", "--shard", "--resume", "--out"] {
+        assert!(help.contains(flag), "sweep --help lists {flag}");
+    }
+}
+
+#[test]
+fn topology_prints_c_and_c_prime() {
+    let out = mixplat(&["topology", "-GGPP"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // SPEC §4 test vector of `-GGPP`
+    assert!(
+        text.contains("rows: 10000 / 11100 / 11110 / 00110 / 00111"),
+        "{text}"
+    );
+    let out = mixplat(&["topology", "GGGGG"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("rows: 111000 / 111100 / 101110 / 100111 / 100011"),
+        "{text}"
+    );
+    let out = mixplat(&["topology", "-PXP"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("position 2"));
+}
+
+#[test]
+fn validate_and_run_report_errors_without_writing() {
+    let dir = TempDir::new("bad");
+    fs::create_dir_all(dir.path()).unwrap();
+    let bad = dir.path().join("bad.toml");
+    fs::write(
+        &bad,
+        "kind = \"braking\"\n[controllers.ploeg]\nheadway = 0.5\n",
+    )
+    .unwrap();
+    let out = mixplat(&["validate", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("did you mean `headway_s`?"));
+    let target = dir.path().join("out");
+    let out = mixplat(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        target.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.toml:3:1"));
+    assert!(!target.exists(), "nothing written for a rejected file");
+    let out = mixplat(&[
+        "run",
+        "scenarios/worst_cases.toml",
+        "--out",
+        target.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("mixplat sweep"));
+    assert!(!target.exists());
+    let out = mixplat(&[
+        "validate",
+        "scenarios/smoke.toml",
+        "scenarios/smoke_sweep.toml",
+    ]);
+    assert!(out.status.success());
+}
+
+#[test]
+fn sweep_command_writes_worst_cases_and_guards_its_folder() {
+    let dir = TempDir::new("cli-sweep");
+    let out = dir.path().to_str().unwrap();
+    let first = mixplat(&[
+        "sweep",
+        "scenarios/smoke_sweep.toml",
+        "--out",
+        out,
+        "--threads",
+        "2",
+    ]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    for f in [
+        "configs.csv",
+        "vehicles.csv",
+        "worst_cases.csv",
+        "sweep.json",
+    ] {
+        assert!(dir.path().join(f).exists(), "{f}");
+    }
+    let again = mixplat(&["sweep", "scenarios/smoke_sweep.toml", "--out", out]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    let resumed = mixplat(&[
+        "sweep",
+        "scenarios/smoke_sweep.toml",
+        "--out",
+        out,
+        "--resume",
+    ]);
+    assert!(resumed.status.success());
+    assert!(String::from_utf8_lossy(&resumed.stdout).contains("(0 computed, 4 reused)"));
+    let merged = dir.path().join("merged");
+    let m = mixplat(&["merge", out, "--out", merged.to_str().unwrap()]);
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    assert_eq!(
+        fs::read(dir.path().join("configs.csv")).unwrap(),
+        fs::read(merged.join("configs.csv")).unwrap()
+    );
+}
