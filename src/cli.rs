@@ -45,7 +45,7 @@ pub struct SinglePlatoonArgs {
     /// Disable the egoLeader election: everyone uses V0 as leader.
     #[arg(long)]
     pub no_election: bool,
-    /// Manoeuvre start t0 [s].
+    /// Manoeuvre start t0, in seconds.
     #[arg(long, default_value_t = 5.0)]
     pub settle: f64,
 }

@@ -31,11 +31,14 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod analysis;
 pub mod cli;
+pub mod config_file;
 mod error;
 pub mod metrics;
 pub mod platoon;
 pub mod report;
+pub mod ring;
 pub mod scenario;
 pub mod study;
 pub mod sweep;

@@ -20,7 +20,7 @@ use crate::scenario::ScenarioKind;
 /// Where and when a run collided (any bumper-to-bumper gap below 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Collision {
-    /// Time of the first state with an overlap [s].
+    /// Time of the first state with an overlap \[s\].
     pub time_s: f64,
     /// The vehicle behind.
     pub rear: VehicleId,
@@ -39,7 +39,7 @@ pub struct VehicleSummary {
     pub max_abs_acc: f64,
     /// max_t a(t), the signed peak [m/s²].
     pub max_acc: f64,
-    /// min_t g(t), gap to the predecessor [m] (`+∞` for V0).
+    /// min_t g(t), gap to the predecessor \[m\] (`+∞` for V0).
     pub min_gap: f64,
 }
 
@@ -129,11 +129,11 @@ pub struct RunSummary {
     pub config: Configuration,
     /// One entry per vehicle, V0 first.
     pub vehicles: Vec<VehicleSummary>,
-    /// L_max = max_t Σ_{i≥1} g_i(t) [m].
+    /// L_max = max_t Σ_{i≥1} g_i(t) \[m\].
     pub max_total_gap: f64,
     /// The first collision, if any (the run stopped there).
     pub collision: Option<Collision>,
-    /// Last simulated instant [s].
+    /// Last simulated instant \[s\].
     pub end_time_s: f64,
     /// Control steps simulated.
     pub steps: u64,
@@ -153,11 +153,11 @@ pub struct VehicleMetrics {
     pub delta_a: f64,
     /// Δa⁺(c,i), the same with the signed peak max a [m/s²].
     pub delta_a_peak: f64,
-    /// Δd(c,i) = min g_i^c − min g_i^⋆ [m] (⋆: homogeneous platoon of V_i's controller).
+    /// Δd(c,i) = min g_i^c − min g_i^⋆ \[m\] (⋆: homogeneous platoon of V_i's controller).
     pub delta_d: f64,
     /// max |a_i^c| [m/s²].
     pub max_abs_acc: f64,
-    /// min g_i^c [m].
+    /// min g_i^c \[m\].
     pub min_gap: f64,
     /// What the channel did to V_i in this run (beacons lost, max data age, δ_i).
     pub comm: CommSummary,
@@ -178,7 +178,7 @@ pub struct ConfigMetrics {
     pub delta_a_peak: f64,
     /// argmin vehicle of Δa⁺.
     pub delta_a_peak_vehicle: usize,
-    /// Δd(c) = min_i Δd(c,i) [m].
+    /// Δd(c) = min_i Δd(c,i) \[m\].
     pub delta_d: f64,
     /// argmin vehicle of Δd.
     pub delta_d_vehicle: usize,
@@ -378,7 +378,7 @@ impl MetricWindow {
         &self.vehicles
     }
 
-    /// L_max so far [m].
+    /// L_max so far \[m\].
     pub fn max_total_gap(&self) -> f64 {
         self.max_total_gap
     }

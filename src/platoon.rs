@@ -108,7 +108,7 @@ struct ListenMask {
 /// Per-step trace of a run (`record_trace = true`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trace {
-    /// Sample instants [s].
+    /// Sample instants \[s\].
     pub time_s: Vec<f64>,
     /// `states[k][i]`: state of vehicle i at `time_s[k]`.
     pub states: Vec<Vec<VehicleState>>,

@@ -48,13 +48,13 @@ pub enum SinusoidLeader {
 pub struct SinusoidalParams {
     /// Speed amplitude A [km/h]. Default 10.
     pub amplitude_kmh: f64,
-    /// Frequency [Hz]. Default 0.1.
+    /// Frequency \[Hz\]. Default 0.1.
     pub frequency_hz: f64,
-    /// Length of the oscillation (and of the metric window) [s]. Default 60.
+    /// Length of the oscillation (and of the metric window) \[s\]. Default 60.
     pub duration_s: f64,
     /// How V0 oscillates. Default `acceleration`.
     pub leader: SinusoidLeader,
-    /// Period of V0's set-point updates in `cc` mode [s]. Default 0.1.
+    /// Period of V0's set-point updates in `cc` mode \[s\]. Default 0.1.
     pub cc_update_s: f64,
     /// Followers' CC set point above the cruise speed [km/h]. Default 20 (Plexe).
     pub follower_margin_kmh: f64,
@@ -81,7 +81,7 @@ pub struct BrakingParams {
     pub deceleration: f64,
     /// The metric window closes when every vehicle is below this speed [km/h]. Default 5.
     pub stop_speed_kmh: f64,
-    /// Give up after this long past the braking start [s]. Default 60.
+    /// Give up after this long past the braking start \[s\]. Default 60.
     pub max_duration_s: f64,
     /// Followers' CC set point above the cruise speed [m/s]. Default 10 (Plexe).
     pub follower_margin_mps: f64,
@@ -168,13 +168,13 @@ pub struct PlatoonSetup {
     pub scenario: Scenario,
     /// Initial (cruise) speed v* [km/h]. Default 100.
     pub cruise_speed_kmh: f64,
-    /// Manoeuvre start t0 [s]. Default 5.
+    /// Manoeuvre start t0 \[s\]. Default 5.
     pub start_s: f64,
-    /// Control and integration step [s]. Default 0.01.
+    /// Control and integration step \[s\]. Default 0.01.
     pub dt_s: f64,
-    /// Vehicle length [m]. Default 4.
+    /// Vehicle length \[m\]. Default 4.
     pub length_m: f64,
-    /// Radar range [m]. Default 250.
+    /// Radar range \[m\]. Default 250.
     pub radar_range_m: f64,
     /// Powertrain of every vehicle.
     pub powertrain: PowertrainParams,

@@ -1,6 +1,9 @@
 //! The facade's integration tests, one module per scenario family.
 
+mod analysis;
 mod channels;
+mod cli;
 mod determinism;
 mod physics;
+mod ring;
 mod sweep;

@@ -5,7 +5,7 @@ use net_models::Beacon;
 /// The ego vehicle's own state at the start of the step (ground truth: it is its own).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EgoState {
-    /// Front-bumper position [m].
+    /// Front-bumper position \[m\].
     pub position: f64,
     /// Speed v [m/s].
     pub speed: f64,
@@ -13,14 +13,14 @@ pub struct EgoState {
     pub acceleration: f64,
     /// Own stored (bounded) controller output of the previous step u [m/s²].
     pub command: f64,
-    /// Own length [m].
+    /// Own length \[m\].
     pub length: f64,
 }
 
 /// What the radar measures of the vehicle ahead, if it is within range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadarTarget {
-    /// Bumper-to-bumper gap g [m].
+    /// Bumper-to-bumper gap g \[m\].
     pub gap: f64,
     /// Speed of the vehicle ahead v_p [m/s].
     pub speed: f64,
@@ -32,9 +32,9 @@ pub struct RadarTarget {
 /// beacon carries its send time, so its age is `time_s − beacon.sent_at`.
 #[derive(Debug, Clone, Copy)]
 pub struct ControlInputs<'a> {
-    /// Current instant t [s] (start of the step).
+    /// Current instant t \[s\] (start of the step).
     pub time_s: f64,
-    /// Control/integration step dt [s].
+    /// Control/integration step dt \[s\].
     pub dt_s: f64,
     /// Own state.
     pub ego: EgoState,
@@ -49,7 +49,7 @@ pub struct ControlInputs<'a> {
 }
 
 impl ControlInputs<'_> {
-    /// Age of a beacon at the current instant [s].
+    /// Age of a beacon at the current instant \[s\].
     pub fn age_s(&self, beacon: &Beacon) -> f64 {
         self.time_s - beacon.sent_at.as_secs_f64()
     }
@@ -72,12 +72,12 @@ pub struct DataNeeds {
 /// Steady-state gap a controller keeps to its predecessor at a constant speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum EquilibriumGap {
-    /// A gap that depends only on the speed [m].
+    /// A gap that depends only on the speed \[m\].
     Gap(f64),
     /// The same gap as the follower keeps (GSBL with a follower); `alone` is the gap
     /// when there is no follower.
     SameAsFollower {
-        /// Gap without a follower [m].
+        /// Gap without a follower \[m\].
         alone: f64,
     },
 }

@@ -167,13 +167,13 @@ pub struct EidmParams {
     pub decel: f64,
     /// Emergency deceleration (positive) [m/s²]. Default 9.
     pub emergency_decel: f64,
-    /// Desired time headway T (SUMO `tau`) [s]. Default 1.0.
+    /// Desired time headway T (SUMO `tau`) \[s\]. Default 1.0.
     pub tau_s: f64,
-    /// Standstill gap s0 (SUMO `minGap`) [m]. Default 2.5.
+    /// Standstill gap s0 (SUMO `minGap`) \[m\]. Default 2.5.
     pub min_gap: f64,
     /// Free-acceleration exponent δ [-]. Default 4.
     pub delta: f64,
-    /// Maximum reaction time: interval between action points (SUMO `treaction`) [s].
+    /// Maximum reaction time: interval between action points (SUMO `treaction`) \[s\].
     /// Default 0.5.
     pub t_reaction_s: f64,
     /// Coolness c of the CAH blend, in [0, 1] [-]. Default 0.99.
@@ -184,22 +184,22 @@ pub struct EidmParams {
     pub sigma_gap: f64,
     /// Magnitude of the driving error σ_error [-]. Default 0.04.
     pub sigma_error: f64,
-    /// Correlation time of the estimation errors (SUMO `tPersEstimate`) [s]. Default 10.
+    /// Correlation time of the estimation errors (SUMO `tPersEstimate`) \[s\]. Default 10.
     pub t_pers_estimate_s: f64,
-    /// Correlation time of the driving error (SUMO `tPersDrive`) [s]. Default 3.
+    /// Correlation time of the driving error (SUMO `tPersDrive`) \[s\]. Default 3.
     pub t_pers_drive_s: f64,
     /// Maximum jerk (SUMO `jerkmax`) [m/s³]. Default 3.
     pub jerk_max: f64,
     /// Drop of the wanted acceleration that triggers an immediate reaction (SUMO
     /// `epsilonacc`) [m/s²]. Default 1.
     pub epsilon_acc: f64,
-    /// Duration of the drive-off phase (SUMO `taccmax`) [s]. Default 1.2.
+    /// Duration of the drive-off phase (SUMO `taccmax`) \[s\]. Default 1.2.
     pub t_acc_max_s: f64,
     /// Flatness of the drive-off profile (SUMO `Mflatness`) [-]. Default 2.
     pub m_flatness: f64,
     /// Shift of the drive-off profile (SUMO `Mbegin`) [-]. Default 0.7.
     pub m_begin: f64,
-    /// Vehicle length [m]. Default 5.
+    /// Vehicle length \[m\]. Default 5.
     pub length: f64,
     /// Desired speed v0 [m/s]. Default 100 km/h (27.78 m/s); [`Eidm::new`] sets the
     /// vehicle's own value.

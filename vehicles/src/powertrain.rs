@@ -20,7 +20,7 @@ pub const MIN_FREE_SPEED_MPS: f64 = 0.001;
 /// Kinematic state of one vehicle at an instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct VehicleState {
-    /// Front-bumper position along the road [m].
+    /// Front-bumper position along the road \[m\].
     pub position: f64,
     /// Speed [m/s].
     pub speed: f64,
@@ -34,7 +34,7 @@ pub struct VehicleState {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PowertrainParams {
-    /// First-order actuation lag τ [s]. Default 0.5.
+    /// First-order actuation lag τ \[s\]. Default 0.5.
     pub lag_s: f64,
     /// Maximum acceleration a_max [m/s²]. Default 2.5.
     pub max_accel: f64,
@@ -85,7 +85,7 @@ pub struct FirstOrderLag {
 }
 
 impl FirstOrderLag {
-    /// Builds the lag for step `dt` [s].
+    /// Builds the lag for step `dt` \[s\].
     pub fn new(params: &PowertrainParams, dt: f64) -> Result<Self, ParamError> {
         params.validate()?;
         positive("dt_s", dt)?;

@@ -48,11 +48,11 @@ pub fn cruise_control(params: &CcParams, speed: f64, desired_speed: f64) -> f64 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AccParams {
-    /// Time headway H [s]. Default 1.2.
+    /// Time headway H \[s\]. Default 1.2.
     pub headway_s: f64,
     /// Gap-error gain λ [1/s]. Default 0.1.
     pub lambda: f64,
-    /// Standstill distance s₀ [m]. Default 2 (SUMO's literal `+ 2`).
+    /// Standstill distance s₀ \[m\]. Default 2 (SUMO's literal `+ 2`).
     pub standstill_m: f64,
     /// The CC inside the ACC.
     pub cc: CcParams,

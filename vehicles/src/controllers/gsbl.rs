@@ -25,19 +25,19 @@ pub struct GsblParams {
     pub h: f64,
     /// Nominal speed-reference gain r [1/s]. Default √0.5.
     pub r: f64,
-    /// Spacing d [m]. Default 5.
+    /// Spacing d \[m\]. Default 5.
     pub spacing_m: f64,
     /// Run the override heuristic. Default true.
     pub override_enabled: bool,
     /// Override threshold δ_a on the leader's u [m/s²]. Default −2.
     pub override_threshold: f64,
-    /// Override horizon δ_t [s]. Default 1.
+    /// Override horizon δ_t \[s\]. Default 1.
     pub override_horizon_s: f64,
     /// Lower bound of the adaptive r [1/s]. Default √0.5.
     pub r_min: f64,
     /// Upper bound of the adaptive r [1/s]. Default 8.
     pub r_max: f64,
-    /// Gap below which closing in triggers the override [m]. Default 4.
+    /// Gap below which closing in triggers the override \[m\]. Default 4.
     pub close_gap_m: f64,
     /// Closing speed v_i − v_{i−1} above which a close gap triggers the override [m/s].
     /// Default 0.1.

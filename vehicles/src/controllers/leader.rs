@@ -17,7 +17,7 @@ pub enum LeaderMode {
     FixedAcceleration(f64),
     /// `u(t) = amplitude·ω·cos(ω(t − start))` from `start_s` on, 0 before (SPEC §5).
     Sinusoid {
-        /// Start of the oscillation [s].
+        /// Start of the oscillation \[s\].
         start_s: f64,
         /// Speed amplitude A [m/s].
         amplitude: f64,

@@ -19,7 +19,7 @@ pub struct PathParams {
     pub xi: f64,
     /// Bandwidth ω_n [rad/s]. Default 0.2.
     pub omega_n: f64,
-    /// Constant spacing d [m]. Default 5.
+    /// Constant spacing d \[m\]. Default 5.
     pub spacing_m: f64,
     /// Plexe's prediction: extrapolate received speeds to t + dt with the received
     /// actual acceleration. Default true (Plexe); "perfect" communication turns it off.

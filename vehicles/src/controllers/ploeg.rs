@@ -14,13 +14,13 @@ use crate::error::{non_negative, positive, ParamError};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PloegParams {
-    /// Time headway h [s]. Default 0.5.
+    /// Time headway h \[s\]. Default 0.5.
     pub headway_s: f64,
     /// Gap gain k_p [1/s²]. Default 0.2.
     pub kp: f64,
     /// Speed gain k_d [1/s]. Default 0.7.
     pub kd: f64,
-    /// Standstill distance s₀ [m]. Default 2.
+    /// Standstill distance s₀ \[m\]. Default 2.
     pub standstill_m: f64,
 }
 
