@@ -50,18 +50,18 @@
 use std::collections::BTreeSet;
 use std::fmt;
 use std::fs;
-use std::io::IsTerminal as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vehicles::Configuration;
 
+use crate::chunked::{
+    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, CHUNKS_DIR,
+};
 use crate::metrics::ConfigMetrics;
 use crate::report::{self, OutputError};
 use crate::scenario::{PlatoonSetup, ScenarioKind};
@@ -74,8 +74,6 @@ pub const DEFAULT_CHUNK_SIZE: usize = 64;
 const MANIFEST_FORMAT: &str = "mixplat-sweep/1";
 /// Name of the manifest.
 const MANIFEST_FILE: &str = "sweep.json";
-/// Folder of the chunk files.
-const CHUNKS_DIR: &str = "chunks";
 
 /// Why a sweep or a merge failed.
 #[derive(Debug, thiserror::Error)]
@@ -342,16 +340,6 @@ struct Manifest {
     jobs: JobList,
 }
 
-/// FNV-1a, 64 bits: a hash that is stable across Rust versions and platforms.
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
 /// An ordered, validated job list cut into chunks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
@@ -422,8 +410,7 @@ impl Sweep {
 
     /// The jobs of chunk `chunk`.
     pub fn chunk_jobs(&self, chunk: usize) -> Range<usize> {
-        let start = (chunk * self.chunk_size).min(self.job_count());
-        start..(start + self.chunk_size).min(self.job_count())
+        chunk_range(chunk, self.chunk_size, self.job_count())
     }
 
     /// Job `job`: its group index and configuration.
@@ -557,13 +544,6 @@ fn chunk_paths(dir: &Path, chunk: usize) -> (PathBuf, PathBuf) {
     )
 }
 
-/// A chunk as found on disk.
-enum ChunkState {
-    Missing,
-    Corrupt(PathBuf, String),
-    Valid(Vec<ConfigMetrics>),
-}
-
 fn field<T: FromStr>(record: &csv::StringRecord, i: usize, name: &str) -> Result<T, String> {
     let text = record
         .get(i)
@@ -653,7 +633,7 @@ fn parse_chunk(
     Ok(rows)
 }
 
-fn read_chunk(sweep: &Sweep, dir: &Path, chunk: usize) -> ChunkState {
+fn read_chunk(sweep: &Sweep, dir: &Path, chunk: usize) -> ChunkState<Vec<ConfigMetrics>> {
     let (cp, vp) = chunk_paths(dir, chunk);
     let read = |p: &Path| match fs::read(p) {
         Ok(bytes) => Ok(Some(bytes)),
@@ -692,19 +672,6 @@ fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> 
     Ok(Some((path, m)))
 }
 
-fn write_manifest(dir: &Path, sweep: &Sweep) -> Result<(), SweepError> {
-    let path = dir.join(MANIFEST_FILE);
-    let mut text = serde_json::to_string_pretty(&sweep.manifest()).map_err(|e| {
-        SweepError::CorruptManifest {
-            path: path.clone(),
-            message: e.to_string(),
-        }
-    })?;
-    text.push('\n');
-    report::write_atomic(&path, text.as_bytes())?;
-    Ok(())
-}
-
 /// Writes `configs.csv` and `vehicles.csv` of all rows into `dir`.
 fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, SweepError> {
     let configs = report::configs_csv(rows)?;
@@ -718,34 +685,135 @@ fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, Sweep
     Ok(files)
 }
 
-/// Removes the temporary files (`.<name>.<pid>.<k>.tmp`) a killed run may have left in
-/// `dir` and `dir/chunks`. Only done by unsharded runs, which own their folder (shards
-/// may share one and be writing right now).
-fn remove_stale_temporaries(dir: &Path) {
-    for d in [dir.to_path_buf(), dir.join(CHUNKS_DIR)] {
-        let Ok(entries) = fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && name.ends_with(".tmp") {
-                let _ = fs::remove_file(e.path());
-            }
-        }
-    }
+/// The scorers of the groups a run's pending chunks touch: `built` and, per group, the
+/// index of its scorer in `built`.
+pub(crate) struct Scorers {
+    built: Vec<Scorer>,
+    of_group: Vec<Option<usize>>,
 }
 
-fn progress_bar(enabled: bool, jobs: usize) -> ProgressBar {
-    if !(enabled && std::io::stderr().is_terminal()) || jobs == 0 {
-        return ProgressBar::hidden();
+impl ChunkedJob for Sweep {
+    type Rows = Vec<ConfigMetrics>;
+    type Context = Scorers;
+    type Error = SweepError;
+    const PROGRESS_UNIT: &'static str = "jobs";
+
+    fn chunk_count(&self) -> usize {
+        Sweep::chunk_count(self)
     }
-    let bar = ProgressBar::with_draw_target(Some(jobs as u64), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template(
-        "{elapsed_precise} {wide_bar} {pos}/{len} jobs, {per_sec}, ETA {eta}",
-    ) {
-        bar.set_style(style);
+
+    fn manifest_path(&self, dir: &Path) -> PathBuf {
+        dir.join(MANIFEST_FILE)
     }
-    bar
+
+    fn jobs_hash(&self) -> String {
+        self.hash.clone()
+    }
+
+    fn recorded_hash(&self, dir: &Path) -> Result<Option<String>, SweepError> {
+        Ok(read_manifest(dir)?.map(|(_, m)| m.jobs_hash))
+    }
+
+    fn manifest_text(&self, dir: &Path) -> Result<String, SweepError> {
+        let mut text = serde_json::to_string_pretty(&self.manifest()).map_err(|e| {
+            SweepError::CorruptManifest {
+                path: dir.join(MANIFEST_FILE),
+                message: e.to_string(),
+            }
+        })?;
+        text.push('\n');
+        Ok(text)
+    }
+
+    fn different_jobs(&self, dir: &Path, found: String) -> SweepError {
+        SweepError::DifferentJobs {
+            dir: dir.to_path_buf(),
+            found,
+            expected: self.hash.clone(),
+        }
+    }
+
+    fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Vec<ConfigMetrics>> {
+        read_chunk(self, dir, chunk)
+    }
+
+    /// Baselines of every group a pending chunk touches, each once.
+    fn prepare(&self, pending: &[usize]) -> Result<(Scorers, Counters), SweepError> {
+        let mut needed = BTreeSet::new();
+        for &c in pending {
+            for job in self.chunk_jobs(c) {
+                needed.insert(self.job(job).0);
+            }
+        }
+        let needed: Vec<usize> = needed.into_iter().collect();
+        let built: Vec<Scorer> = needed
+            .par_iter()
+            .map(|&g| {
+                let group = &self.groups[g];
+                Scorer::new(&group.setup, group.n(), &follower_kinds(&group.configs))
+            })
+            .collect::<Result<_, _>>()?;
+        let mut of_group = vec![None; self.groups.len()];
+        for (k, &g) in needed.iter().enumerate() {
+            of_group[g] = Some(k);
+        }
+        let mut counters = Counters::default();
+        for s in &built {
+            counters += Counters {
+                simulations: s.baseline_runs().len() as u64,
+                steps: s.baseline_steps(),
+                vehicle_updates: s.baseline_steps() * s.n() as u64,
+            };
+        }
+        Ok((Scorers { built, of_group }, counters))
+    }
+
+    fn progress_len(&self, chunk: usize) -> u64 {
+        self.chunk_jobs(chunk).len() as u64
+    }
+
+    fn compute_chunk(
+        &self,
+        scorers: &Scorers,
+        dir: &Path,
+        chunk: usize,
+        bar: &ProgressBar,
+    ) -> Result<ComputedChunk<Vec<ConfigMetrics>>, SweepError> {
+        let scored: Vec<(ConfigMetrics, Counters)> = self
+            .chunk_jobs(chunk)
+            .into_par_iter()
+            .map(|job| {
+                let (g, config) = self.job(job);
+                let k = scorers.of_group[g].expect("scorer built for every pending group");
+                let scored = scorers.built[k].score(config)?;
+                let counters =
+                    scored
+                        .simulated_steps
+                        .map_or_else(Counters::default, |s| Counters {
+                            simulations: 1,
+                            steps: s,
+                            vehicle_updates: s * config.len() as u64,
+                        });
+                bar.inc(1);
+                Ok((scored.metrics, counters))
+            })
+            .collect::<Result<_, StudyError>>()?;
+        let mut counters = Counters::default();
+        let mut rows = Vec::with_capacity(scored.len());
+        for (m, k) in scored {
+            rows.push(m);
+            counters += k;
+        }
+        let (cp, vp) = chunk_paths(dir, chunk);
+        // vehicles first: a configs chunk never exists without its vehicles
+        let vehicles = report::vehicles_csv(&rows)?.into_bytes();
+        let configs = report::configs_csv(&rows)?.into_bytes();
+        Ok(ComputedChunk {
+            rows,
+            files: vec![(vp, vehicles), (cp, configs)],
+            counters,
+        })
+    }
 }
 
 /// Runs (or resumes) `sweep` into `dir` (see the module docs): reuses valid chunks,
@@ -759,105 +827,10 @@ pub fn run_sweep(
     options: &SweepOptions,
 ) -> Result<SweepOutcome, SweepError> {
     fs::create_dir_all(dir).map_err(io_err(dir))?;
-    if let Some((_, m)) = read_manifest(dir)? {
-        if m.jobs_hash != sweep.hash {
-            return Err(SweepError::DifferentJobs {
-                dir: dir.to_path_buf(),
-                found: m.jobs_hash,
-                expected: sweep.hash.clone(),
-            });
-        }
-    } else {
-        write_manifest(dir, sweep)?;
-    }
-    if options.shard.is_none() {
-        remove_stale_temporaries(dir);
-    }
+    let run = chunked::run_chunks(sweep, dir, options)?;
     let total = sweep.chunk_count();
-    let mut rows: Vec<Option<Vec<ConfigMetrics>>> = (0..total)
-        .into_par_iter()
-        .map(|c| match read_chunk(sweep, dir, c) {
-            ChunkState::Valid(r) => Some(r),
-            _ => None,
-        })
-        .collect();
-    let chunks_reused = rows.iter().filter(|r| r.is_some()).count();
+    let mut rows = run.rows;
     let mine = |c: usize| options.shard.is_none_or(|s| s.owns(c));
-    let mut pending: Vec<usize> = (0..total)
-        .filter(|&c| rows[c].is_none() && mine(c))
-        .collect();
-    if let Some(limit) = options.max_new_chunks {
-        pending.truncate(limit);
-    }
-
-    // baselines of every group a pending chunk touches, each once
-    let mut needed = BTreeSet::new();
-    for &c in &pending {
-        for job in sweep.chunk_jobs(c) {
-            needed.insert(sweep.job(job).0);
-        }
-    }
-    let needed: Vec<usize> = needed.into_iter().collect();
-    let built: Vec<Scorer> = needed
-        .par_iter()
-        .map(|&g| {
-            let group = &sweep.groups[g];
-            Scorer::new(&group.setup, group.n(), &follower_kinds(&group.configs))
-        })
-        .collect::<Result<_, _>>()?;
-    let mut scorers: Vec<Option<&Scorer>> = vec![None; sweep.groups.len()];
-    for (&g, s) in needed.iter().zip(&built) {
-        scorers[g] = Some(s);
-    }
-    let simulations = AtomicU64::new(0);
-    let steps = AtomicU64::new(0);
-    let vehicle_updates = AtomicU64::new(0);
-    for s in &built {
-        simulations.fetch_add(s.baseline_runs().len() as u64, Ordering::Relaxed);
-        steps.fetch_add(s.baseline_steps(), Ordering::Relaxed);
-        vehicle_updates.fetch_add(s.baseline_steps() * s.n() as u64, Ordering::Relaxed);
-    }
-
-    let bar = progress_bar(
-        options.progress,
-        pending.iter().map(|&c| sweep.chunk_jobs(c).len()).sum(),
-    );
-    let computed = Mutex::new(Vec::with_capacity(pending.len()));
-    let result = pending
-        .par_iter()
-        .try_for_each(|&c| -> Result<(), SweepError> {
-            let chunk_rows: Vec<ConfigMetrics> = sweep
-                .chunk_jobs(c)
-                .into_par_iter()
-                .map(|job| {
-                    let (g, config) = sweep.job(job);
-                    let scorer = scorers[g].expect("scorer built for every pending group");
-                    let scored = scorer.score(config)?;
-                    if let Some(s) = scored.simulated_steps {
-                        simulations.fetch_add(1, Ordering::Relaxed);
-                        steps.fetch_add(s, Ordering::Relaxed);
-                        vehicle_updates.fetch_add(s * config.len() as u64, Ordering::Relaxed);
-                    }
-                    bar.inc(1);
-                    Ok(scored.metrics)
-                })
-                .collect::<Result<_, StudyError>>()?;
-            let (cp, vp) = chunk_paths(dir, c);
-            // vehicles first: a configs chunk never exists without its vehicles
-            report::write_atomic(&vp, report::vehicles_csv(&chunk_rows)?.as_bytes())?;
-            report::write_atomic(&cp, report::configs_csv(&chunk_rows)?.as_bytes())?;
-            if let Ok(mut done) = computed.lock() {
-                done.push((c, chunk_rows));
-            }
-            Ok(())
-        });
-    bar.finish_and_clear();
-    result?;
-    let computed = computed.into_inner().unwrap_or_default();
-    let chunks_computed = computed.len();
-    for (c, r) in computed {
-        rows[c] = Some(r);
-    }
     // chunks of other shards may have appeared meanwhile (shards sharing one folder)
     for (c, slot) in rows.iter_mut().enumerate() {
         if slot.is_none() && !mine(c) {
@@ -884,11 +857,11 @@ pub fn run_sweep(
     };
     Ok(SweepOutcome {
         chunks_total: total,
-        chunks_computed,
-        chunks_reused,
-        simulations: simulations.into_inner(),
-        steps: steps.into_inner(),
-        vehicle_updates: vehicle_updates.into_inner(),
+        chunks_computed: run.computed,
+        chunks_reused: run.reused,
+        simulations: run.counters.simulations,
+        steps: run.counters.steps,
+        vehicle_updates: run.counters.vehicle_updates,
         rows,
         files,
     })
@@ -1008,17 +981,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         });
     }
     fs::create_dir_all(out).map_err(io_err(out))?;
-    if let Some((_, m)) = read_manifest(out)? {
-        if m.jobs_hash != sweep.hash {
-            return Err(SweepError::DifferentJobs {
-                dir: out.to_path_buf(),
-                found: m.jobs_hash,
-                expected: sweep.hash.clone(),
-            });
-        }
-    } else {
-        write_manifest(out, &sweep)?;
-    }
+    chunked::claim_folder(&sweep, out)?;
     let out_canonical = fs::canonicalize(out).map_err(io_err(out))?;
     for (c, (k, _)) in chunks.iter().enumerate() {
         if canonical[*k] == out_canonical {

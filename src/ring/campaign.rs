@@ -1,7 +1,7 @@
-//! Ring campaigns (SPEC §7: 380 experiments × 10 seeds, or any subset), on the sweep
-//! engine's conventions: [`SweepOptions`] (shard `K/M`, time-boxing, progress bar),
-//! [`Shard`] ownership of chunks, [`report::write_atomic`](crate::report::write_atomic)
-//! for every file.
+//! Ring campaigns (SPEC §7: 380 experiments × 10 seeds, or any subset), on the chunk
+//! engine the sweeps run on: [`SweepOptions`] (shard `K/M`, time-boxing, progress bar),
+//! [`Shard`](crate::sweep::Shard) ownership of chunks,
+//! [`report::write_atomic`](crate::report::write_atomic) for every file.
 //!
 //! ```text
 //! DIR/ring.json                              manifest: base set-up, job keys, hash
@@ -20,17 +20,27 @@
 //!   [`merge`] assembles the final files from the shard folders.
 
 use std::fs;
-use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::output::{self, RunRow, RUNS_HEADER, VOLATILITY_HEADER};
 use super::{Composition, Followers, RingError, RingSetup, RingSimulation};
+use crate::chunked::{
+    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, CHUNKS_DIR,
+};
 use crate::report::{write_atomic, OutputError};
-use crate::sweep::{Shard, SweepOptions};
+use crate::sweep::SweepOptions;
+
+/// Every composition label, in the figures' order.
+pub const COMPOSITION_LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
+
+/// The ten densities of SPEC §7 [veh/km].
+pub const SPEC_DENSITIES: [f64; 10] = [
+    10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
+];
 
 /// Jobs per chunk file by default (ring runs are long).
 pub const DEFAULT_RING_CHUNK: usize = 4;
@@ -206,12 +216,6 @@ struct Manifest {
     jobs: Vec<String>,
 }
 
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CampaignError + '_ {
     move |source| CampaignError::Io {
         path: path.to_path_buf(),
@@ -236,8 +240,7 @@ impl RingCampaign {
     }
 
     fn chunk_jobs(&self, c: usize) -> std::ops::Range<usize> {
-        let s = self.chunk_size.max(1);
-        c * s..((c + 1) * s).min(self.jobs.len())
+        chunk_range(c, self.chunk_size.max(1), self.jobs.len())
     }
 
     fn keys(&self) -> Vec<String> {
@@ -272,7 +275,7 @@ impl RingCampaign {
 }
 
 fn chunk_paths(dir: &Path, c: usize) -> (PathBuf, PathBuf) {
-    let d = dir.join("chunks");
+    let d = dir.join(CHUNKS_DIR);
     (
         d.join(format!("ring-{c:06}-runs.csv")),
         d.join(format!("ring-{c:06}-volatility.csv")),
@@ -297,59 +300,118 @@ fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> Option<Vec<RunRo
     (found == expected && again == text).then_some(rows)
 }
 
-fn compute_chunk(
-    campaign: &RingCampaign,
-    dir: &Path,
-    c: usize,
-) -> Result<(Vec<RunRow>, u64), CampaignError> {
-    let results: Vec<(RunRow, String, u64)> = campaign.jobs[campaign.chunk_jobs(c)]
-        .par_iter()
-        .enumerate()
-        .map(|(k, job)| {
-            let setup = job.setup(&campaign.base);
-            let sim = RingSimulation::new(&setup).map_err(|source| CampaignError::Setup {
-                job: campaign.chunk_jobs(c).start + k,
-                key: job.key(),
-                source,
-            })?;
-            let o = sim.run();
-            let vol = if campaign.volatility {
-                output::volatility_lines(&job.composition, job.density_per_km, job.seed, &o)
-            } else {
-                String::new()
-            };
-            Ok((
-                RunRow::new(&job.composition, job.density_per_km, job.seed, &o),
-                vol,
-                o.vehicle_updates,
-            ))
-        })
-        .collect::<Result<_, CampaignError>>()?;
-    let rows: Vec<RunRow> = results.iter().map(|r| r.0.clone()).collect();
-    let (runs_path, vol_path) = chunk_paths(dir, c);
-    if campaign.volatility {
-        let mut text = format!("{VOLATILITY_HEADER}\n");
-        for r in &results {
-            text.push_str(&r.1);
-        }
-        write_atomic(&vol_path, text.as_bytes())?;
-    }
-    let text = format!("{RUNS_HEADER}\n{}", output::runs_lines(&rows)?);
-    write_atomic(&runs_path, text.as_bytes())?;
-    Ok((rows, results.iter().map(|r| r.2).sum()))
-}
+impl ChunkedJob for RingCampaign {
+    type Rows = Vec<RunRow>;
+    type Context = ();
+    type Error = CampaignError;
+    const PROGRESS_UNIT: &'static str = "chunks";
 
-fn progress(enabled: bool, chunks: usize) -> ProgressBar {
-    if !(enabled && std::io::stderr().is_terminal()) || chunks == 0 {
-        return ProgressBar::hidden();
+    fn chunk_count(&self) -> usize {
+        RingCampaign::chunk_count(self)
     }
-    let bar = ProgressBar::with_draw_target(Some(chunks as u64), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template(
-        "{elapsed_precise} {wide_bar} {pos}/{len} chunks, {per_sec}, ETA {eta}",
-    ) {
-        bar.set_style(style);
+
+    fn manifest_path(&self, dir: &Path) -> PathBuf {
+        dir.join("ring.json")
     }
-    bar
+
+    fn jobs_hash(&self) -> String {
+        self.hash()
+    }
+
+    /// A manifest that cannot be read counts as absent; one that does not parse records
+    /// the hash `unreadable`.
+    fn recorded_hash(&self, dir: &Path) -> Result<Option<String>, CampaignError> {
+        Ok(fs::read_to_string(self.manifest_path(dir))
+            .ok()
+            .map(|text| {
+                serde_json::from_str::<Manifest>(&text)
+                    .map(|m| m.jobs_hash)
+                    .unwrap_or_else(|_| "unreadable".into())
+            }))
+    }
+
+    fn manifest_text(&self, _dir: &Path) -> Result<String, CampaignError> {
+        let m = Manifest {
+            jobs_hash: self.hash(),
+            base: self.base.clone(),
+            jobs: self.keys(),
+        };
+        Ok(serde_json::to_string_pretty(&m).unwrap_or_default())
+    }
+
+    fn different_jobs(&self, dir: &Path, found: String) -> CampaignError {
+        CampaignError::DifferentJobs {
+            dir: dir.to_path_buf(),
+            found,
+            expected: self.hash(),
+        }
+    }
+
+    fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Vec<RunRow>> {
+        read_chunk(self, dir, chunk).map_or(ChunkState::Missing, ChunkState::Valid)
+    }
+
+    fn prepare(&self, _pending: &[usize]) -> Result<((), Counters), CampaignError> {
+        Ok(((), Counters::default()))
+    }
+
+    fn progress_len(&self, _chunk: usize) -> u64 {
+        1
+    }
+
+    /// The chunk's runs (in parallel); `volatility` is written before `runs`.
+    fn compute_chunk(
+        &self,
+        _context: &(),
+        dir: &Path,
+        c: usize,
+        bar: &ProgressBar,
+    ) -> Result<ComputedChunk<Vec<RunRow>>, CampaignError> {
+        let results: Vec<(RunRow, String, u64)> = self.jobs[self.chunk_jobs(c)]
+            .par_iter()
+            .enumerate()
+            .map(|(k, job)| {
+                let setup = job.setup(&self.base);
+                let sim = RingSimulation::new(&setup).map_err(|source| CampaignError::Setup {
+                    job: self.chunk_jobs(c).start + k,
+                    key: job.key(),
+                    source,
+                })?;
+                let o = sim.run();
+                let vol = if self.volatility {
+                    output::volatility_lines(&job.composition, job.density_per_km, job.seed, &o)
+                } else {
+                    String::new()
+                };
+                Ok((
+                    RunRow::new(&job.composition, job.density_per_km, job.seed, &o),
+                    vol,
+                    o.vehicle_updates,
+                ))
+            })
+            .collect::<Result<_, CampaignError>>()?;
+        let rows: Vec<RunRow> = results.iter().map(|r| r.0.clone()).collect();
+        let (runs_path, vol_path) = chunk_paths(dir, c);
+        let mut files = Vec::with_capacity(2);
+        if self.volatility {
+            let mut text = format!("{VOLATILITY_HEADER}\n");
+            for r in &results {
+                text.push_str(&r.1);
+            }
+            files.push((vol_path, text.into_bytes()));
+        }
+        let text = format!("{RUNS_HEADER}\n{}", output::runs_lines(&rows)?);
+        files.push((runs_path, text.into_bytes()));
+        bar.inc(1);
+        Ok(ComputedChunk {
+            rows,
+            files,
+            counters: Counters {
+                vehicle_updates: results.iter().map(|r| r.2).sum(),
+                ..Counters::default()
+            },
+        })
+    }
 }
 
 /// Runs (or resumes) the campaign into `dir`; assembles `runs.csv` (and
@@ -360,91 +422,21 @@ pub fn run_campaign(
     options: &SweepOptions,
 ) -> Result<CampaignOutcome, CampaignError> {
     campaign.validate()?;
-    fs::create_dir_all(dir.join("chunks")).map_err(io(dir))?;
-    let hash = campaign.hash();
-    let manifest_path = dir.join("ring.json");
-    match fs::read_to_string(&manifest_path) {
-        Ok(text) => {
-            let found = serde_json::from_str::<Manifest>(&text)
-                .map(|m| m.jobs_hash)
-                .unwrap_or_else(|_| "unreadable".into());
-            if found != hash {
-                return Err(CampaignError::DifferentJobs {
-                    dir: dir.to_path_buf(),
-                    found,
-                    expected: hash,
-                });
-            }
-        }
-        Err(_) => {
-            let m = Manifest {
-                jobs_hash: hash,
-                base: campaign.base.clone(),
-                jobs: campaign.keys(),
-            };
-            let text = serde_json::to_string_pretty(&m).unwrap_or_default();
-            write_atomic(&manifest_path, text.as_bytes())?;
-        }
-    }
-    if options.shard.is_none() {
-        remove_stale_temporaries(dir);
-    }
-    let total = campaign.chunk_count();
-    let mut rows: Vec<Option<Vec<RunRow>>> =
-        (0..total).map(|c| read_chunk(campaign, dir, c)).collect();
-    let reused = rows.iter().filter(|r| r.is_some()).count();
-    let mine = |c: usize| options.shard.is_none_or(|s: Shard| s.owns(c));
-    let mut pending: Vec<usize> = (0..total)
-        .filter(|&c| rows[c].is_none() && mine(c))
-        .collect();
-    if let Some(limit) = options.max_new_chunks {
-        pending.truncate(limit);
-    }
-    let bar = progress(options.progress, pending.len());
-    let computed: Vec<(usize, Vec<RunRow>, u64)> = pending
-        .par_iter()
-        .map(|&c| {
-            let r = compute_chunk(campaign, dir, c).map(|(rows, u)| (c, rows, u));
-            bar.inc(1);
-            r
-        })
-        .collect::<Result<_, _>>()?;
-    bar.finish_and_clear();
-    let mut updates = 0;
-    let chunks_computed = computed.len();
-    for (c, r, u) in computed {
-        rows[c] = Some(r);
-        updates += u;
-    }
+    fs::create_dir_all(dir.join(CHUNKS_DIR)).map_err(io(dir))?;
+    let run = chunked::run_chunks(campaign, dir, options)?;
     let mut outcome = CampaignOutcome {
-        chunks_total: total,
-        chunks_computed,
-        chunks_reused: reused,
-        vehicle_updates: updates,
+        chunks_total: campaign.chunk_count(),
+        chunks_computed: run.computed,
+        chunks_reused: run.reused,
+        vehicle_updates: run.counters.vehicle_updates,
         rows: None,
         files: Vec::new(),
     };
-    if rows.iter().all(Option::is_some) {
+    if run.rows.iter().all(Option::is_some) {
         outcome.files = assemble(campaign, &[dir.to_path_buf()], dir)?;
-        outcome.rows = Some(rows.into_iter().flatten().flatten().collect());
+        outcome.rows = Some(run.rows.into_iter().flatten().flatten().collect());
     }
     Ok(outcome)
-}
-
-/// Removes the temporary files (`.<name>.<pid>.<k>.tmp`) a killed run left in `dir` and
-/// `dir/chunks`; only unsharded runs do it (shards may share a folder and be writing).
-fn remove_stale_temporaries(dir: &Path) {
-    for d in [dir.to_path_buf(), dir.join("chunks")] {
-        let Ok(entries) = fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && name.ends_with(".tmp") {
-                let _ = fs::remove_file(e.path());
-            }
-        }
-    }
 }
 
 fn assemble(

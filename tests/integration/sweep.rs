@@ -1,8 +1,7 @@
 //! The sweep engine: thread-count independence, resume, shards and merge.
 
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use mixplat::report::{configs_csv, vehicles_csv};
@@ -11,31 +10,7 @@ use mixplat::sweep::{merge, run_sweep, Shard, Sweep, SweepError, SweepGroup, Swe
 use mixplat::{PlatoonSetup, ScenarioKind};
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 
-/// A fresh folder under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "mixplat-sweep-{tag}-{}-{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        Self(dir)
-    }
-
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
+use crate::common::{quiet, with_threads, TempDir};
 
 /// Braking, N = 3 over {P, L, G} (9) and N = 4 over {P, L} (8), in chunks of 4 jobs:
 /// 17 jobs, 5 chunks, the third one spanning both groups.
@@ -54,13 +29,6 @@ fn sweep() -> Sweep {
     Sweep::new(groups, 4).unwrap()
 }
 
-fn quiet() -> SweepOptions {
-    SweepOptions {
-        progress: false,
-        ..SweepOptions::default()
-    }
-}
-
 /// `configs.csv` and `vehicles.csv` of a folder.
 fn outputs(dir: &Path) -> (String, String) {
     (
@@ -73,14 +41,8 @@ fn outputs(dir: &Path) -> (String, String) {
 fn reference() -> &'static (String, String) {
     static REFERENCE: OnceLock<(String, String)> = OnceLock::new();
     REFERENCE.get_or_init(|| {
-        let dir = TempDir::new("reference");
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        let outcome = pool
-            .install(|| run_sweep(&sweep(), dir.path(), &quiet()))
-            .unwrap();
+        let dir = TempDir::new("sweep", "reference");
+        let outcome = with_threads(2, || run_sweep(&sweep(), dir.path(), &quiet())).unwrap();
         assert!(outcome.is_complete());
         assert_eq!(outcome.chunks_total, 5);
         assert_eq!(outcome.chunks_computed, 5);
@@ -95,14 +57,8 @@ fn reference() -> &'static (String, String) {
 #[test]
 fn one_thread_equals_two_threads_and_the_study() {
     let (configs, vehicles) = reference();
-    let dir = TempDir::new("one-thread");
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let outcome = pool
-        .install(|| run_sweep(&sweep(), dir.path(), &quiet()))
-        .unwrap();
+    let dir = TempDir::new("sweep", "one-thread");
+    let outcome = with_threads(1, || run_sweep(&sweep(), dir.path(), &quiet())).unwrap();
     let (c1, v1) = outputs(dir.path());
     assert_eq!(&c1, configs);
     assert_eq!(&v1, vehicles);
@@ -123,7 +79,7 @@ fn one_thread_equals_two_threads_and_the_study() {
 
 #[test]
 fn an_interrupted_sweep_resumes_to_the_same_files() {
-    let dir = TempDir::new("resume");
+    let dir = TempDir::new("sweep", "resume");
     let stopped = SweepOptions {
         max_new_chunks: Some(1),
         ..quiet()
@@ -179,9 +135,9 @@ fn an_interrupted_sweep_resumes_to_the_same_files() {
 #[test]
 fn merged_shards_equal_the_unsharded_run() {
     let (s1, s2, s3) = (
-        TempDir::new("shard1"),
-        TempDir::new("shard2"),
-        TempDir::new("shard1-again"),
+        TempDir::new("sweep", "shard1"),
+        TempDir::new("sweep", "shard2"),
+        TempDir::new("sweep", "shard1-again"),
     );
     let shard = |k: usize| SweepOptions {
         shard: Some(Shard::new(k, 2).unwrap()),
@@ -195,7 +151,7 @@ fn merged_shards_equal_the_unsharded_run() {
     assert_eq!(b.chunks_computed, 2); // chunks 1, 3
 
     // a missing shard is named
-    let out = TempDir::new("merged");
+    let out = TempDir::new("sweep", "merged");
     let err = merge(&[s1.path().to_path_buf()], out.path()).unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, SweepError::MissingChunks { ref missing, .. } if missing == &[1, 3]));
@@ -237,7 +193,7 @@ fn merged_shards_equal_the_unsharded_run() {
     assert_eq!(&outputs(out.path()), reference());
 
     // shards sharing one folder complete it themselves
-    let shared = TempDir::new("shared");
+    let shared = TempDir::new("sweep", "shared");
     run_sweep(&sweep(), shared.path(), &shard(2)).unwrap();
     let last = run_sweep(&sweep(), shared.path(), &shard(1)).unwrap();
     assert!(last.is_complete());

@@ -1,0 +1,254 @@
+//! The chunk engine shared by [`crate::sweep`] and [`crate::ring::campaign`]: an ordered
+//! job list cut into chunks, each chunk's rows written as files (atomically, the last file
+//! written marks the chunk as complete), a manifest guarding the output folder against
+//! another job list, reuse of every chunk that parses back to its own bytes, shard
+//! ownership of chunks, time-boxing and a progress bar.
+//!
+//! A campaign implements [`ChunkedJob`] (how its manifest and chunks look, how one chunk is
+//! computed and parsed back); [`run_chunks`] does the rest and hands back every chunk's
+//! rows found or computed, from which the campaign assembles its final files.
+
+use std::fs;
+use std::io::IsTerminal as _;
+use std::ops::{AddAssign, Range};
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::report::{write_atomic, OutputError};
+use crate::sweep::SweepOptions;
+
+/// Folder of the chunk files inside an output folder.
+pub(crate) const CHUNKS_DIR: &str = "chunks";
+
+/// A chunk as found on disk.
+pub(crate) enum ChunkState<R> {
+    /// No file of the chunk exists.
+    Missing,
+    /// A file of the chunk exists but is not what the chunk's jobs would write.
+    Corrupt(PathBuf, String),
+    /// The chunk's files parse back to exactly these rows.
+    Valid(R),
+}
+
+/// Work counters of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Counters {
+    /// Simulations run.
+    pub simulations: u64,
+    /// Control steps simulated.
+    pub steps: u64,
+    /// Vehicle updates simulated.
+    pub vehicle_updates: u64,
+}
+
+impl AddAssign for Counters {
+    fn add_assign(&mut self, other: Self) {
+        self.simulations += other.simulations;
+        self.steps += other.steps;
+        self.vehicle_updates += other.vehicle_updates;
+    }
+}
+
+/// One chunk computed by [`ChunkedJob::compute_chunk`].
+pub(crate) struct ComputedChunk<R> {
+    /// Its rows.
+    pub rows: R,
+    /// Its files and their bytes, in write order (the last one marks the chunk complete).
+    pub files: Vec<(PathBuf, Vec<u8>)>,
+    /// The work it took.
+    pub counters: Counters,
+}
+
+/// A chunked, resumable, shardable campaign.
+pub(crate) trait ChunkedJob: Sync {
+    /// The rows of one chunk.
+    type Rows: Send;
+    /// What [`ChunkedJob::prepare`] builds for the chunks to compute.
+    type Context: Sync;
+    /// The campaign's error.
+    type Error: From<OutputError> + Send;
+    /// What the progress bar counts (`jobs`, `chunks`).
+    const PROGRESS_UNIT: &'static str;
+
+    /// Number of chunks.
+    fn chunk_count(&self) -> usize;
+    /// The manifest file of an output folder.
+    fn manifest_path(&self, dir: &Path) -> PathBuf;
+    /// The hash of the job list, as the manifest records it.
+    fn jobs_hash(&self) -> String;
+    /// The hash recorded in `dir`'s manifest, `None` if there is no manifest to check.
+    fn recorded_hash(&self, dir: &Path) -> Result<Option<String>, Self::Error>;
+    /// The manifest's text.
+    fn manifest_text(&self, dir: &Path) -> Result<String, Self::Error>;
+    /// The error for a folder holding another job list.
+    fn different_jobs(&self, dir: &Path, found: String) -> Self::Error;
+    /// Chunk `chunk` as found in `dir`.
+    fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Self::Rows>;
+    /// Builds what computing `pending` needs, with the work that took.
+    fn prepare(&self, pending: &[usize]) -> Result<(Self::Context, Counters), Self::Error>;
+    /// Progress bar units of chunk `chunk`.
+    fn progress_len(&self, chunk: usize) -> u64;
+    /// Computes chunk `chunk` (its files go into `dir`), advancing `bar`.
+    fn compute_chunk(
+        &self,
+        context: &Self::Context,
+        dir: &Path,
+        chunk: usize,
+        bar: &ProgressBar,
+    ) -> Result<ComputedChunk<Self::Rows>, Self::Error>;
+}
+
+/// What [`run_chunks`] found and did.
+pub(crate) struct ChunkRun<R> {
+    /// Every chunk's rows, `None` where the chunk is neither on disk nor computed now.
+    pub rows: Vec<Option<R>>,
+    /// Chunks found valid and reused.
+    pub reused: usize,
+    /// Chunks computed now.
+    pub computed: usize,
+    /// The work done now (preparation included).
+    pub counters: Counters,
+}
+
+/// The jobs of chunk `chunk` of `size` jobs out of `total`.
+pub(crate) fn chunk_range(chunk: usize, size: usize, total: usize) -> Range<usize> {
+    let start = (chunk * size).min(total);
+    start..(start + size).min(total)
+}
+
+/// FNV-1a, 64 bits: a hash that is stable across Rust versions and platforms.
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// Removes the temporary files (`.<name>.<pid>.<k>.tmp`) a killed run may have left in
+/// `dir` and `dir/chunks`. Only done by unsharded runs, which own their folder (shards
+/// may share one and be writing right now).
+pub(crate) fn remove_stale_temporaries(dir: &Path) {
+    for d in [dir.to_path_buf(), dir.join(CHUNKS_DIR)] {
+        let Ok(entries) = fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name.ends_with(".tmp") {
+                let _ = fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// A progress bar of `len` `unit`s on stderr, hidden unless `enabled`, stderr is a
+/// terminal and there is something to do.
+fn progress_bar(enabled: bool, len: u64, unit: &str) -> ProgressBar {
+    if !(enabled && std::io::stderr().is_terminal()) || len == 0 {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template(&format!(
+        "{{elapsed_precise}} {{wide_bar}} {{pos}}/{{len}} {unit}, {{per_sec}}, ETA {{eta}}"
+    )) {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Checks `dir`'s manifest against `job` (an error if it records another job list) or
+/// writes it if there is none.
+pub(crate) fn claim_folder<J: ChunkedJob>(job: &J, dir: &Path) -> Result<(), J::Error> {
+    let expected = job.jobs_hash();
+    match job.recorded_hash(dir)? {
+        Some(found) if found != expected => Err(job.different_jobs(dir, found)),
+        Some(_) => Ok(()),
+        None => {
+            let text = job.manifest_text(dir)?;
+            write_atomic(&job.manifest_path(dir), text.as_bytes())?;
+            Ok(())
+        }
+    }
+}
+
+/// Runs (or resumes) `job` into `dir` (which must exist): claims the folder
+/// ([`claim_folder`]), removes stale temporaries (unsharded runs), reuses every valid
+/// chunk, then computes the missing chunks of this shard (at most
+/// [`SweepOptions::max_new_chunks`] of them) in parallel on the current rayon pool and
+/// writes their files. Assembling the final files is the caller's.
+pub(crate) fn run_chunks<J: ChunkedJob>(
+    job: &J,
+    dir: &Path,
+    options: &SweepOptions,
+) -> Result<ChunkRun<J::Rows>, J::Error> {
+    claim_folder(job, dir)?;
+    if options.shard.is_none() {
+        remove_stale_temporaries(dir);
+    }
+    let total = job.chunk_count();
+    let mut rows: Vec<Option<J::Rows>> = (0..total)
+        .into_par_iter()
+        .map(|c| match job.read_chunk(dir, c) {
+            ChunkState::Valid(r) => Some(r),
+            _ => None,
+        })
+        .collect();
+    let reused = rows.iter().filter(|r| r.is_some()).count();
+    let mut pending: Vec<usize> = (0..total)
+        .filter(|&c| rows[c].is_none() && options.shard.is_none_or(|s| s.owns(c)))
+        .collect();
+    if let Some(limit) = options.max_new_chunks {
+        pending.truncate(limit);
+    }
+    let (context, mut counters) = job.prepare(&pending)?;
+    let bar = progress_bar(
+        options.progress,
+        pending.iter().map(|&c| job.progress_len(c)).sum(),
+        J::PROGRESS_UNIT,
+    );
+    let result = pending
+        .par_iter()
+        .map(|&c| -> Result<(usize, J::Rows, Counters), J::Error> {
+            let chunk = job.compute_chunk(&context, dir, c, &bar)?;
+            for (path, bytes) in &chunk.files {
+                write_atomic(path, bytes)?;
+            }
+            Ok((c, chunk.rows, chunk.counters))
+        })
+        .collect::<Result<Vec<_>, _>>();
+    bar.finish_and_clear();
+    let computed = result?;
+    let chunks_computed = computed.len();
+    for (c, r, k) in computed {
+        rows[c] = Some(r);
+        counters += k;
+    }
+    Ok(ChunkRun {
+        rows,
+        reused,
+        computed: chunks_computed,
+        counters,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a64_matches_the_reference_values() {
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+    }
+
+    #[test]
+    fn chunk_ranges_cover_the_jobs_once() {
+        assert_eq!(chunk_range(0, 4, 10), 0..4);
+        assert_eq!(chunk_range(2, 4, 10), 8..10);
+        assert_eq!(chunk_range(3, 4, 10), 10..10);
+    }
+}
