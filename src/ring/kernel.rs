@@ -29,7 +29,7 @@ use vehicles::{
     FirstOrderLag, RadarTarget, VehicleState,
 };
 
-use super::mobil::{Candidate, Direction};
+use super::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED};
 use super::population::{self, Population};
 use super::{RingError, RingSetup};
 
@@ -273,6 +273,12 @@ pub struct RingSimulation {
     // scratch
     gap: Vec<f64>,
     lead_speed: Vec<f64>,
+    /// Bumper gap to and speed of the leader on the lane to the left (∞ / 0: none or not
+    /// tracked), for no passing on the right.
+    left_gap: Vec<f64>,
+    left_speed: Vec<f64>,
+    /// No passing on the right is active: MOBIL on, several lanes, humans present.
+    no_passing_right: bool,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
     // beacons (platoon members only, by slot)
@@ -410,6 +416,7 @@ impl RingSimulation {
             let iv = steps_of(setup.detector_interval_s) * dt_ns;
             (end.as_nanos() - warmup.as_nanos()).div_ceil(iv) as usize
         };
+        let has_human = kind.contains(&VehicleKind::Human);
         let mut sim = Self {
             length: l,
             odo: vehicles.iter().map(|v| v.odometer).collect(),
@@ -426,6 +433,12 @@ impl RingSimulation {
             lanes,
             gap: vec![f64::INFINITY; n],
             lead_speed: vec![0.0; n],
+            left_gap: vec![f64::INFINITY; n],
+            left_speed: vec![0.0; n],
+            no_passing_right: setup.mobil.enabled
+                && setup.mobil.no_passing_right
+                && setup.lanes > 1
+                && has_human,
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
             slot_of,
@@ -677,7 +690,49 @@ impl RingSimulation {
                 }
             }
         }
+        if self.no_passing_right {
+            self.left_leader_pass();
+        }
         hit
+    }
+
+    /// Gap to and speed of every human driver's leader on the lane to its left: the first
+    /// vehicle there whose front is ahead of its front (the gap is negative while the two
+    /// overlap), as SUMO's `neighLead`. One merge of two sorted lanes per lane pair.
+    fn left_leader_pass(&mut self) {
+        let l = self.length;
+        if let Some(top) = self.lanes.last() {
+            for &i in top {
+                self.left_gap[i as usize] = f64::INFINITY;
+            }
+        }
+        for q in 0..self.lanes.len().saturating_sub(1) {
+            let (lo, hi) = self.lanes.split_at(q + 1);
+            let (ord, left) = (&lo[q], &hi[0]);
+            let m = left.len();
+            let mut k = 0;
+            for &i in ord {
+                let i = i as usize;
+                if !matches!(self.drivers[i], Driver::Human(_)) {
+                    continue;
+                }
+                let p = self.pos[i];
+                while k < m && self.pos[left[k] as usize] <= p {
+                    k += 1;
+                }
+                if m == 0 {
+                    self.left_gap[i] = f64::INFINITY;
+                    continue;
+                }
+                let (f, wrap) = if k < m {
+                    (left[k] as usize, 0.0)
+                } else {
+                    (left[0] as usize, l)
+                };
+                self.left_gap[i] = self.pos[f] + wrap - self.len[f] - p;
+                self.left_speed[i] = self.speed[f];
+            }
+        }
     }
 
     fn control_tick(&mut self, now: SimTime) {
@@ -720,7 +775,14 @@ impl RingSimulation {
                         leader: None,
                         follower: None,
                     };
-                    let a = e.desired_acceleration(&inputs);
+                    let advice = (self.left_gap[i] <= range
+                        && v >= NO_PASSING_RIGHT_MIN_SPEED
+                        && self.left_speed[i] < v)
+                        .then_some(RadarTarget {
+                            gap: self.left_gap[i],
+                            speed: self.left_speed[i],
+                        });
+                    let a = e.desired_acceleration_advised(&inputs, advice);
                     let a = if a.is_finite() { a } else { 0.0 };
                     let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
                     (x, v1, realised, a)

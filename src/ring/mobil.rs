@@ -21,8 +21,11 @@
 //!   right lane is capped by the one it would have behind the slower left-lane leader:
 //!   for a left change `a_c^eur = min(a_c, ã_c)` when the left leader is slower than `c`;
 //!   for a right change `ã_c^eur = min(ã_c, a_c)` when the current (then left) leader is
-//!   slower. This is applied to the decision only; the car-following law of every step is
-//!   not capped (a vehicle on the right may still drift past a slower left vehicle).
+//!   slower. Human drivers also obey the rule in their car-following of every step
+//!   ([`MobilParams::no_passing_right`], SUMO LC2013's default): above 60 km/h a human does
+//!   not get faster than a slower leader on the lane to its left once it comes close.
+//!   ACC vehicles and platoons are not capped (SUMO's Plexe car-following model does not
+//!   take lane-change speed advice).
 //!
 //! Only the follower in the lane the vehicle enters counts in the left rule and only the
 //! old follower in the right rule, as in the paper's asymmetric model.
@@ -55,7 +58,17 @@ pub struct MobilParams {
     pub period_s: f64,
     /// Lane changes on (false: every vehicle keeps its lane). Default true.
     pub enabled: bool,
+    /// No passing on the right in the car-following of every step (SUMO LC2013 with its
+    /// default `lcOvertakeRight = 0`): a human driver faster than
+    /// [`NO_PASSING_RIGHT_MIN_SPEED`] also keeps behind the leader on the lane to its left
+    /// when that leader is slower (see [`vehicles::Eidm::desired_acceleration_advised`]).
+    /// Default true. Only with `enabled` and more than one lane.
+    pub no_passing_right: bool,
 }
+
+/// Below this speed traffic counts as congested and passing on the right is allowed
+/// (SUMO `MSVehicle::congested`, 60 km/h; Kesting et al. 2007's `v_crit`) [m/s].
+pub const NO_PASSING_RIGHT_MIN_SPEED: f64 = 60.0 / 3.6;
 
 impl Default for MobilParams {
     fn default() -> Self {
@@ -68,6 +81,7 @@ impl Default for MobilParams {
             closing_time_s: 1.0,
             period_s: 0.5,
             enabled: true,
+            no_passing_right: true,
         }
     }
 }

@@ -115,6 +115,9 @@
 //!   distribution, different sequences.
 //! - The value of SUMO's `SPEED_EPS` (floor of the leader speed in the CAH) is taken as
 //!   0.001 m/s (not verified against SUMO's headers).
+//! - **Lane-change speed advice**: SUMO's lane-change model may lower the next speed
+//!   (`patchSpeed`); the only advice modelled is LC2013's "avoid overtaking on the right"
+//!   ([`Eidm::desired_acceleration_advised`]).
 //! - [`Eidm::lane_change_acceleration`] is a stateless evaluation (SUMO's
 //!   `CalcReason::LANE_CHANGE`: current perception with estimation errors, no reaction
 //!   time, no CAH, driving error, jerk limit or drive-off).
@@ -582,8 +585,31 @@ impl Eidm {
         self.w_error = decay_drive * self.w_error + gain_drive * standard_normal(&mut self.rng);
     }
 
+    /// One step with a lane-change speed advice (SUMO 1.28 `MSLCM_LC2013::_wantsChange`,
+    /// "avoid overtaking on the right", default `lcOvertakeRight = 0`): the next speed is
+    /// also at most `max(v_follow, v_l, v − b·dt)`, where `v_l` is the speed of
+    /// `slower_left_leader` (the leader on the lane to the left) and `v_follow` the speed
+    /// after one step of the stateless car-following evaluation behind it
+    /// ([`Self::lane_change_acceleration`]). So the driver does not get faster than the
+    /// slower left leader once it comes close, without braking below its speed. The advice
+    /// enters where SUMO's lane-change model patches the speed: after the driving error,
+    /// before the jerk limit (the braking it causes is jerk-limited, braking for the own
+    /// radar target is not). Simplification: SUMO lets the speed fall to
+    /// `max(v − b·dt, v_l − 10 km/h)` when its speed-gain wish to overtake on the left has
+    /// built up; that state is not modelled (the `v_l` floor always holds).
+    /// Whether the advice applies (the left leader is slower, the vehicle not congested)
+    /// is the caller's decision; `None` is [`Controller::desired_acceleration`].
+    /// Call exactly once per step instead of `desired_acceleration`.
+    pub fn desired_acceleration_advised(
+        &mut self,
+        inputs: &ControlInputs<'_>,
+        slower_left_leader: Option<RadarTarget>,
+    ) -> f64 {
+        self.step(inputs, slower_left_leader)
+    }
+
     /// One step of the model (see the module docs); returns the acceleration.
-    fn step(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+    fn step(&mut self, inputs: &ControlInputs<'_>, advice: Option<RadarTarget>) -> f64 {
         let dt = inputs.dt_s;
         if !(dt.is_finite() && dt > 0.0) {
             return 0.0;
@@ -692,6 +718,15 @@ impl Eidm {
             * (CRITICALITY_WEIGHT * CRITICALITY_WEIGHT * criticality * criticality + 1.0);
         let mut v_next = v_min.max(v_max + driving_error * dt);
 
+        // lane-change speed advice (SUMO 1.28 LC2013 "avoid overtaking on the right"): the
+        // speed following the left leader, but never below the left leader's speed nor
+        // below what the comfortable deceleration allows; then bounded below by `v_min`
+        if let Some(left) = advice {
+            let v_follow = (v + self.lane_change_acceleration(v, Some(left)) * dt).max(0.0);
+            let v_safe = v_follow.max(v - p.decel * dt).max(left.speed.max(0.0));
+            v_next = v_next.min(v_safe).max(v_min);
+        }
+
         // jerk limit
         let drive_off_over = self.t_off + p.t_acc_max_s + NUMERICAL_EPS < t;
         if v_next > v && v > 2.0 * CLUTCH_ENGAGE_SPEED && drive_off_over {
@@ -751,7 +786,7 @@ impl Eidm {
 
 impl Controller for Eidm {
     fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
-        self.step(inputs)
+        self.step(inputs, None)
     }
 
     fn data_needs(&self) -> DataNeeds {
@@ -1072,5 +1107,58 @@ mod tests {
         }
         let delay = (reacted_at.expect("the follower brakes") - start) as f64 * DT;
         assert!(delay < 0.5, "reaction after {delay} s");
+    }
+
+    #[test]
+    fn slower_left_leader_advice_caps_speed_without_hard_braking() {
+        let driver = || Eidm::new(EidmParams::default(), 130.0 / 3.6, 7).unwrap();
+        let inputs = |t: f64, v: f64, a: f64| ControlInputs {
+            time_s: t,
+            dt_s: 0.1,
+            ego: EgoState {
+                speed: v,
+                acceleration: a,
+                ..EgoState::default()
+            },
+            radar: None,
+            predecessor: None,
+            leader: None,
+            follower: None,
+        };
+        // no advice: identical to the plain controller, step by step
+        let (mut plain, mut advised) = (driver(), driver());
+        let (mut v, mut a) = (30.0, 0.0);
+        for k in 0..50 {
+            let i = inputs(f64::from(k) * 0.1, v, a);
+            let u = plain.desired_acceleration(&i);
+            assert_eq!(u, advised.desired_acceleration_advised(&i, None));
+            (v, a) = (v + u * 0.1, u);
+        }
+        // a slower left leader close ahead: the driver stops accelerating and brakes
+        // gently (jerk-limited), never harder than b, never below the leader's speed
+        let left = RadarTarget {
+            gap: 8.0,
+            speed: 29.0,
+        };
+        let mut d = driver();
+        let (mut v, mut a) = (30.0, 0.0);
+        for k in 0..100 {
+            let u = d.desired_acceleration_advised(&inputs(f64::from(k) * 0.1, v, a), Some(left));
+            assert!((-4.5 - 1e-9..=1e-9).contains(&u), "{u}");
+            (v, a) = (v + u * 0.1, u);
+            assert!(v >= 29.0 - 0.45 - 1e-9, "{v}");
+        }
+        assert!(v < 29.5, "{v}");
+        // far behind the slower left leader the advice does not bind
+        let far = RadarTarget {
+            gap: 240.0,
+            speed: 29.0,
+        };
+        let (mut plain, mut advised) = (driver(), driver());
+        let i = inputs(0.0, 30.0, 0.0);
+        assert_eq!(
+            plain.desired_acceleration(&i),
+            advised.desired_acceleration_advised(&i, Some(far))
+        );
     }
 }
