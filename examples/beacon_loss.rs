@@ -43,9 +43,10 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use clap::Parser;
+use mixplat::cli::thread_pool;
 use mixplat::metrics::{config_metrics, ConfigMetrics};
 use mixplat::net_models::{BernoulliParams, ChannelSpec, GilbertElliottParams, LossSpec};
-use mixplat::report::write_atomic;
+use mixplat::report::{write_atomic, PALETTE};
 use mixplat::study::{run_study, Scorer};
 use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
 use plotters::prelude::*;
@@ -248,15 +249,6 @@ fn summarise(rows: &[Row]) -> BTreeMap<(usize, ScenarioKind, usize), Cell> {
     cells
 }
 
-const COLORS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
-
 type Cells = BTreeMap<(usize, ScenarioKind, usize), Cell>;
 
 /// Four panels: mean Δd(c) (top) and collision share (bottom) vs loss, braking (left) and
@@ -330,7 +322,7 @@ fn render_figure(
                     ))?;
                 }
                 for (p, _) in picks.iter().enumerate() {
-                    let color = COLORS[p % COLORS.len()];
+                    let color = PALETTE[p % PALETTE.len()];
                     let line: Vec<(f64, f64)> = bernoulli
                         .iter()
                         .filter_map(|&c| {
@@ -365,7 +357,7 @@ fn render_figure(
         }
         // legend: one line per configuration
         for (p, pick) in picks.iter().enumerate() {
-            let color = COLORS[p % COLORS.len()];
+            let color = PALETTE[p % PALETTE.len()];
             let (col, row) = ((p / 3) as i32, (p % 3) as i32);
             let (x, y) = (40 + col * 740, 30 + row * 40);
             legend_area.draw(&PathElement::new(
@@ -385,13 +377,7 @@ fn render_figure(
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = cli.threads {
-            b = b.num_threads(t);
-        }
-        b.build()?
-    };
+    let pool = thread_pool(cli.threads)?;
     let started = Instant::now();
     let n = cli.n;
     anyhow::ensure!(n >= 2, "N must be at least 2");

@@ -30,18 +30,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let args = &cli.ring;
     args.init_threads();
-    let defaults = RingDefaults {
-        densities: vec![
-            10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
-        ],
-        compositions: ["eidm", "acc", "P", "L", "G", "mix"]
-            .map(String::from)
-            .to_vec(),
-        n: vec![4, 8, 16],
-        r: vec![0.25, 0.5, 0.75],
-        seeds: (1..=10).collect(),
-        base: RingSetup::default(),
-    };
+    let defaults = RingDefaults::spec((1..=10).collect(), RingSetup::default());
     let mut campaign = args.campaign(&defaults)?;
     campaign.volatility = !cli.no_volatility;
     let out = args.out_dir("ring_campaign");

@@ -15,7 +15,7 @@ use anyhow::{ensure, Context as _};
 use clap::Parser;
 use mixplat::ring::campaign::{jobs_for_pairs, run_campaign, RingCampaign};
 use mixplat::ring::cli::{RingArgs, RingDefaults};
-use mixplat::ring::{acc_capacity_vph, output, RingSetup};
+use mixplat::ring::{acc_capacity_vph, output};
 
 #[derive(Parser)]
 #[command(about = "Ring throughput vs density for three (N, R) panels")]
@@ -28,21 +28,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let args = &cli.ring;
     args.init_threads();
-    let defaults = RingDefaults {
-        densities: vec![
-            10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
-        ],
-        compositions: ["eidm", "acc", "P", "L", "G", "mix"]
-            .map(String::from)
-            .to_vec(),
-        n: vec![4, 8, 16],
-        r: vec![0.25, 0.5, 0.75],
-        seeds: vec![1],
-        base: RingSetup {
-            dt_s: 0.05,
-            ..RingSetup::default()
-        },
-    };
+    let defaults = RingDefaults::spec(vec![1], RingDefaults::coarse_base());
     let template = args.campaign(&defaults)?;
     let pairs: Vec<(usize, f64)> = match (&args.n, &args.r) {
         (None, None) => vec![(4, 0.25), (8, 0.5), (16, 0.75)],

@@ -12,7 +12,7 @@ use anyhow::Context as _;
 use clap::Parser;
 use mixplat::ring::campaign::run_campaign;
 use mixplat::ring::cli::{RingArgs, RingDefaults};
-use mixplat::ring::{output, RingSetup};
+use mixplat::ring::output;
 
 #[derive(Parser)]
 #[command(about = "Ring volatility box plots")]
@@ -27,16 +27,9 @@ fn main() -> anyhow::Result<()> {
     args.init_threads();
     let defaults = RingDefaults {
         densities: vec![60.0, 120.0],
-        compositions: ["eidm", "acc", "P", "L", "G", "mix"]
-            .map(String::from)
-            .to_vec(),
         n: vec![8],
         r: vec![0.5],
-        seeds: vec![1, 2, 3],
-        base: RingSetup {
-            dt_s: 0.05,
-            ..RingSetup::default()
-        },
+        ..RingDefaults::spec(vec![1, 2, 3], RingDefaults::coarse_base())
     };
     let campaign = args.campaign(&defaults)?;
     let out = args.out_dir("ring_volatility");

@@ -22,8 +22,9 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use clap::Parser;
+use mixplat::cli::thread_pool;
 use mixplat::metrics::ConfigMetrics;
-use mixplat::report::write_atomic;
+use mixplat::report::{worst_case_cells, worst_cases, write_atomic, MetricKey, WORST_CASES_HEADER};
 use mixplat::sweep::{merge, run_sweep, Shard, Sweep, SweepGroup, SweepOptions};
 use mixplat::{PlatoonSetup, ScenarioKind};
 use plotters::prelude::*;
@@ -135,29 +136,6 @@ fn plan(cli: &Cli) -> anyhow::Result<(Vec<SweepGroup>, Vec<Selection>)> {
     Ok((groups, selections))
 }
 
-/// A metric of a configuration.
-type Key = fn(&ConfigMetrics) -> f64;
-
-/// The row with the extreme `key` (NaN ignored; ties to the first in job order).
-fn extreme<'a>(rows: &[&'a ConfigMetrics], key: Key, lowest: bool) -> Option<&'a ConfigMetrics> {
-    let mut best: Option<&ConfigMetrics> = None;
-    for m in rows {
-        let v = key(m);
-        if v.is_nan() {
-            continue;
-        }
-        let better = match best {
-            None => true,
-            Some(b) if lowest => v < key(b),
-            Some(b) => v > key(b),
-        };
-        if better {
-            best = Some(m);
-        }
-    }
-    best
-}
-
 /// Number of GSBL followers.
 fn g_count(c: &Configuration) -> usize {
     c.kinds()
@@ -177,7 +155,7 @@ fn distribution_svg(
         let root = SVGBackend::with_string(&mut svg, (1200, 1200)).into_drawing_area();
         root.fill(&WHITE)?;
         let panels = root.split_evenly((3, 1));
-        let metrics: [(&str, &str, Key); 3] = [
+        let metrics: [(&str, &str, MetricKey); 3] = [
             ("Comfort Δa(c)", "Δa(c) [m/s²]", |m| m.delta_a),
             ("Safety Δd(c)", "Δd(c) [m]", |m| m.delta_d),
             ("Efficiency η_c", "η_c", |m| m.eta),
@@ -270,13 +248,7 @@ fn distribution_svg(
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = cli.threads {
-            b = b.num_threads(t);
-        }
-        b.build()?
-    };
+    let pool = thread_pool(cli.threads)?;
     let (groups, selections) = plan(&cli)?;
     let jobs: usize = groups.iter().map(|g| g.configs.len()).sum();
     let sweep = Sweep::new(groups, cli.chunk_size)?;
@@ -312,9 +284,7 @@ fn main() -> anyhow::Result<()> {
         return Ok(());
     };
 
-    let mut csv = String::from(
-        "scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta\n",
-    );
+    let mut csv = format!("{WORST_CASES_HEADER}\n");
     let mut written = vec![cli.out.join("configs.csv"), cli.out.join("vehicles.csv")];
     for sel in &selections {
         let picked: Vec<&ConfigMetrics> = rows
@@ -345,15 +315,7 @@ fn main() -> anyhow::Result<()> {
                 String::new()
             }
         );
-        let criteria: [(&str, Key, bool); 3] = [
-            ("worst_delta_a", |m| m.delta_a, true),
-            ("worst_delta_d", |m| m.delta_d, true),
-            ("best_eta", |m| m.eta, false),
-        ];
-        for (criterion, key, lowest) in criteria {
-            let Some(m) = extreme(&picked, key, lowest) else {
-                continue;
-            };
+        for (criterion, m) in worst_cases(picked.iter().copied()) {
             println!(
                 "  {criterion:<13} {:<17} Δa = {:>8.3} m/s² (V{:<2})  Δd = {:>8.3} m (V{:<2})  η = {:.3}{}",
                 m.config.to_string(),
@@ -364,19 +326,8 @@ fn main() -> anyhow::Result<()> {
                 m.eta,
                 if m.collided { "  COLLIDED" } else { "" }
             );
-            writeln!(
-                csv,
-                "{},{},{},{criterion},{},{},{},{},{},{}",
-                sel.scenario,
-                sel.n,
-                sel.alphabet,
-                m.config,
-                m.delta_a,
-                m.delta_a_vehicle,
-                m.delta_d,
-                m.delta_d_vehicle,
-                m.eta
-            )?;
+            let cells = worst_case_cells(sel.scenario, sel.n, &sel.alphabet, criterion, m);
+            writeln!(csv, "{cells}")?;
         }
     }
     let path = cli.out.join("worst_cases.csv");

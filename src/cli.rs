@@ -130,3 +130,15 @@ pub fn run_single_platoon_example(
     }
     Ok(ExampleOutcome { result, written })
 }
+
+/// A rayon pool of `threads` workers (default: one per core), for the examples'
+/// `--threads` flag.
+pub fn thread_pool(
+    threads: Option<usize>,
+) -> Result<rayon::ThreadPool, rayon::ThreadPoolBuildError> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        b = b.num_threads(t);
+    }
+    b.build()
+}

@@ -3,8 +3,8 @@
 //! A file is either one **experiment** (`kind = "sinusoidal"` or `kind = "braking"`: one
 //! set-up, a list of configurations, run by `mixplat run`) or a **campaign**
 //! (`kind = "campaign"`: a parameter grid × seeds on the [`crate::sweep`] engine, run by
-//! `mixplat sweep`). `kind = "ring"` is reserved for the ring-road experiments and is
-//! rejected as not yet supported.
+//! `mixplat sweep`), or a ring-road file (`kind = "ring"`: one ring run;
+//! `kind = "ring_campaign"`: a ring grid on the ring campaign engine; see [`ring`]).
 //!
 //! Every [`PlatoonSetup`] field is a top-level key of both kinds of file, with the same
 //! name, meaning and default (`cruise_speed_kmh`, `dt_s`, `election`, `seed`, the tables
@@ -79,6 +79,13 @@ use crate::scenario::{
 use crate::study::{self, StudyResult};
 use crate::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
 
+pub mod ring;
+
+pub use ring::{
+    run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunError, RingRunOutcome,
+    MAX_RING_JOBS, MAX_RING_VEHICLES,
+};
+
 /// Largest platoon a file may ask for (vehicles, V0 included).
 pub const MAX_VEHICLES: usize = 64;
 /// Most configurations one experiment may run (larger sets belong in a campaign with
@@ -88,6 +95,9 @@ pub const MAX_EXPERIMENT_CONFIGS: usize = 100_000;
 pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
 /// Most control steps one run may take ((start_s + manoeuvre duration) / dt_s).
 pub const MAX_STEPS_PER_RUN: f64 = 1.0e8;
+/// Most configurations an experiment with `output.trace = true` may hold (one trace file
+/// each).
+pub const MAX_TRACED_CONFIGS: usize = 64;
 
 /// Keys of an experiment file that are not [`PlatoonSetup`] fields.
 const EXPERIMENT_KEYS: [&str; 7] = [
@@ -185,9 +195,23 @@ pub enum ConfigFileError {
         #[source]
         source: Box<SetupError>,
     },
+    /// A ring set-up value outside the range [`crate::ring::RingSetup::validate`] (or
+    /// the ring's population) accepts; the message names the file's key and the range.
+    #[error("{at}: {message}")]
+    Ring {
+        /// Where the value is (the file alone if the value is a default).
+        at: Location,
+        /// The dotted path in the file.
+        key: String,
+        /// What is wrong, with the file's key path.
+        message: String,
+        /// The ring set-up's own error.
+        #[source]
+        source: Box<crate::ring::RingError>,
+    },
     /// The top-level `kind` key is missing.
     #[error(
-        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\")"
+        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\", \"ring\", \"ring_campaign\")"
     )]
     MissingKind {
         /// The file.
@@ -220,7 +244,9 @@ pub struct OutputSpec {
     pub csv: bool,
     /// The study's figure `figure_<scenario>_n<N>.svg`. Default true.
     pub svg: bool,
-    /// A per-step trace CSV. Default false; `true` is not yet supported.
+    /// A per-step trace CSV per configuration, `trace_<config>.csv` (columns
+    /// `time_s,vehicle,lane,x,v,a,u,gap`, see [`crate::trace`]), streamed to disk.
+    /// Default false; at most [`MAX_TRACED_CONFIGS`] configurations.
     pub trace: bool,
 }
 
@@ -245,8 +271,11 @@ pub enum FileKind {
     Braking,
     /// A campaign of single-platoon experiments (`[grid]`).
     Campaign,
-    /// Reserved: ring-road experiments (SPEC §7), not yet supported.
+    /// One ring-road run (SPEC §7).
     Ring,
+    /// A ring-road campaign (`[grid]` of densities, compositions, N, R, seeds).
+    #[serde(rename = "ring_campaign")]
+    RingCampaign,
 }
 
 /// The parameter grid of a campaign file (`[grid]`): one sweep group per
@@ -350,6 +379,8 @@ pub enum ScenarioFile {
     Experiment(Experiment),
     /// `kind = "campaign"`.
     Campaign(Campaign),
+    /// `kind = "ring"` or `"ring_campaign"`.
+    Ring(RingFile),
 }
 
 impl ScenarioFile {
@@ -358,6 +389,7 @@ impl ScenarioFile {
         match self {
             Self::Experiment(e) => &e.name,
             Self::Campaign(c) => &c.name,
+            Self::Ring(r) => &r.name,
         }
     }
 
@@ -367,9 +399,11 @@ impl ScenarioFile {
     }
 
     /// The job list `mixplat sweep` runs: a campaign's sweep, or an experiment as a
-    /// one-group sweep.
+    /// one-group sweep. A ring file has no single-platoon sweep ([`SweepError::Empty`]);
+    /// it runs with [`run_ring`].
     pub fn into_sweep(self) -> Result<Sweep, SweepError> {
         match self {
+            Self::Ring(_) => Err(SweepError::Empty),
             Self::Campaign(c) => Ok(c.sweep),
             Self::Experiment(e) => Sweep::new(
                 vec![SweepGroup::new(e.setup, e.configs)],
@@ -390,12 +424,16 @@ impl ScenarioFile {
                 e.configs[0].len(),
                 e.setup.seed,
                 e.setup.comm.mode,
-                [("csv", e.output.csv), ("svg", e.output.svg)]
-                    .iter()
-                    .filter(|(_, on)| *on)
-                    .map(|(s, _)| *s)
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                [
+                    ("csv", e.output.csv),
+                    ("svg", e.output.svg),
+                    ("trace", e.output.trace)
+                ]
+                .iter()
+                .filter(|(_, on)| *on)
+                .map(|(s, _)| *s)
+                .collect::<Vec<_>>()
+                .join(", ")
             ),
             Self::Campaign(c) => format!(
                 "campaign `{}`: {} jobs in {} groups, {} chunks of {}",
@@ -405,6 +443,7 @@ impl ScenarioFile {
                 c.sweep.chunk_count(),
                 c.sweep.chunk_size()
             ),
+            Self::Ring(r) => r.describe(),
         }
     }
 }
@@ -446,10 +485,8 @@ pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError
             .experiment(ScenarioKind::Braking, default_name)
             .map(ScenarioFile::Experiment),
         FileKind::Campaign => doc.campaign(default_name).map(ScenarioFile::Campaign),
-        FileKind::Ring => Err(ConfigFileError::NotYetSupported {
-            at: doc.at(Some(kind_value.span().start)),
-            what: "`kind = \"ring\"` (ring-road experiments; use the `ring_*` examples)".into(),
-        }),
+        FileKind::Ring => doc.ring(default_name).map(ScenarioFile::Ring),
+        FileKind::RingCampaign => doc.ring_campaign(default_name).map(ScenarioFile::Ring),
     }
 }
 
@@ -1016,11 +1053,15 @@ impl<'a> Doc<'a> {
                 all.collect()
             }
         };
-        if keys.output.trace {
-            return Err(ConfigFileError::NotYetSupported {
-                at: self.at(span_of(self.root, "output.trace").map(|(s, _)| s.start)),
-                what: "`output.trace = true` (the per-step trace CSV)".into(),
-            });
+        if keys.output.trace && configs.len() > MAX_TRACED_CONFIGS {
+            return Err(self.invalid(
+                "output.trace",
+                format!(
+                    "a trace per configuration: {} configurations, at most \
+                     {MAX_TRACED_CONFIGS} may be traced",
+                    configs.len()
+                ),
+            ));
         }
         self.check_setup(&setup, configs[0].len(), "scenario")?;
         let name = self.name(keys.name, default_name)?;
@@ -1315,10 +1356,22 @@ pub struct ExperimentOutcome {
 /// their baselines, then the outputs its `[output]` asks for in `out`: `configs.csv`,
 /// `vehicles.csv` (byte for byte those of the matching example) and
 /// `figure_<scenario>_n<N>.svg`. Every output is formatted before the first is
-/// written, and each is written atomically.
+/// written, and each is written atomically. With `output.trace`, each configuration is
+/// run once more (the same deterministic run) streaming `trace_<config>.csv` into a
+/// temporary file; the traces are renamed into place after the other outputs.
 pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome, ExampleError> {
     let result = study::run_study(&exp.setup, &exp.configs)?;
     let table = report::format_table(&result);
+    let mut traces = Vec::new();
+    if exp.output.trace {
+        for c in &exp.configs {
+            let file = crate::trace::TraceFile::create(&out.join(format!("trace_{c}.csv")))?;
+            let mut sim = PlatoonSimulation::new(&exp.setup, c)?;
+            sim.set_trace_sink(Box::new(file.clone()));
+            let _ = sim.run();
+            traces.push(file);
+        }
+    }
     let written = if exp.output.csv && exp.output.svg {
         report::write_study_outputs(out, std::slice::from_ref(&result))?
     } else {
@@ -1339,6 +1392,11 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome,
         }
         written
     };
+    let mut written = written;
+    for t in &traces {
+        t.finish()?;
+        written.push(t.path());
+    }
     Ok(ExperimentOutcome {
         result,
         table,
@@ -1352,12 +1410,6 @@ type Pick<'a> = (&'a Selection, &'static str, &'a ConfigMetrics);
 /// The extremes of every selection: worst Δa(c), worst Δd(c), best η_c (NaN ignored,
 /// ties to the first in job order). `rows` are the sweep's rows in job order.
 fn extremes<'a>(campaign: &'a Campaign, rows: &'a [ConfigMetrics]) -> Vec<Pick<'a>> {
-    type Key = fn(&ConfigMetrics) -> f64;
-    let criteria: [(&str, Key, bool); 3] = [
-        ("worst_delta_a", |m| m.delta_a, true),
-        ("worst_delta_d", |m| m.delta_d, true),
-        ("best_eta", |m| m.eta, false),
-    ];
     let mut starts = vec![0];
     for g in campaign.sweep.groups() {
         starts.push(starts[starts.len() - 1] + g.configs.len());
@@ -1368,28 +1420,11 @@ fn extremes<'a>(campaign: &'a Campaign, rows: &'a [ConfigMetrics]) -> Vec<Pick<'
             continue;
         };
         let group_rows = rows.get(a..b).unwrap_or(&[]);
-        for (criterion, key, lowest) in criteria {
-            let mut best: Option<&ConfigMetrics> = None;
-            for m in group_rows
-                .iter()
-                .filter(|m| sel.configs.contains(&m.config))
-            {
-                let v = key(m);
-                if v.is_nan() {
-                    continue;
-                }
-                let better = match best {
-                    None => true,
-                    Some(b) if lowest => v < key(b),
-                    Some(b) => v > key(b),
-                };
-                if better {
-                    best = Some(m);
-                }
-            }
-            if let Some(m) = best {
-                out.push((sel, criterion, m));
-            }
+        let picked = group_rows
+            .iter()
+            .filter(|m| sel.configs.contains(&m.config));
+        for (criterion, m) in report::worst_cases(picked) {
+            out.push((sel, criterion, m));
         }
     }
     out
@@ -1403,26 +1438,19 @@ fn extremes<'a>(campaign: &'a Campaign, rows: &'a [ConfigMetrics]) -> Vec<Pick<'
 /// (for `scenarios/worst_cases.toml`, the `worst_cases` example's file byte for byte),
 /// followed by `seed,comm,election` when the grid varies them.
 pub fn worst_cases_csv(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
-    let mut csv = String::from(
-        "scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta",
-    );
+    let mut csv = String::from(report::WORST_CASES_HEADER);
     if campaign.varied_axes {
         csv.push_str(",seed,comm,election");
     }
     csv.push('\n');
     for (sel, criterion, m) in extremes(campaign, rows) {
         let g = &campaign.sweep.groups()[sel.group];
-        csv.push_str(&format!(
-            "{},{},{},{criterion},{},{},{},{},{},{}",
+        csv.push_str(&report::worst_case_cells(
             g.setup.scenario.kind(),
             g.n(),
-            sel.alphabet,
-            m.config,
-            m.delta_a,
-            m.delta_a_vehicle,
-            m.delta_d,
-            m.delta_d_vehicle,
-            m.eta
+            &sel.alphabet,
+            criterion,
+            m,
         ));
         if campaign.varied_axes {
             let comm = match g.setup.comm.mode {

@@ -32,16 +32,19 @@
 #![forbid(unsafe_code)]
 
 pub mod analysis;
+mod chunked;
 pub mod cli;
 pub mod config_file;
 mod error;
 pub mod metrics;
 pub mod platoon;
+pub mod profile;
 pub mod report;
 pub mod ring;
 pub mod scenario;
 pub mod study;
 pub mod sweep;
+pub mod trace;
 
 pub use error::SetupError;
 pub use net_models;

@@ -47,7 +47,9 @@ use vehicles::{
 
 use crate::error::SetupError;
 use crate::metrics::{Collision, CommSummary, DeltaMeter, DeltaStats, MetricWindow, RunSummary};
+use crate::profile::LeaderProfile;
 use crate::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
+use crate::trace::TraceSink;
 
 const PHASE_SAMPLE: Phase = Phase(0);
 const PHASE_BEACON_SEND: Phase = Phase(1);
@@ -174,6 +176,11 @@ pub struct PlatoonSimulation {
     delta: Vec<DeltaMeter>,
     /// Compute GSBL's δ_i (default true; see [`PlatoonSimulation::set_delta_recording`]).
     record_delta: bool,
+    /// Streams every sample instant out (see [`PlatoonSimulation::set_trace_sink`]).
+    trace_sink: Option<Box<dyn TraceSink + Send>>,
+    /// V0's instructions replacing the scenario's (see
+    /// [`PlatoonSimulation::set_leader_profile`]).
+    leader_profile: Option<LeaderProfile>,
     states: Vec<VehicleState>,
     lengths: Vec<f64>,
     /// `inbox[i]` = (predecessor, leader, follower) slots of vehicle i.
@@ -296,6 +303,8 @@ impl PlatoonSimulation {
             synthetic_delta,
             delta: vec![DeltaMeter::default(); n],
             record_delta: true,
+            trace_sink: None,
+            leader_profile: None,
             dt,
             start,
             setup,
@@ -338,6 +347,22 @@ impl PlatoonSimulation {
     /// only observed, never fed back; the synthetic δ̄ is still applied).
     pub fn set_delta_recording(&mut self, on: bool) {
         self.record_delta = on;
+    }
+
+    /// Streams the state of every vehicle at each sample instant (every step from t = 0,
+    /// the instants of [`Trace::time_s`]) to `sink`, lane 0, without keeping it in memory
+    /// (e.g. a [`crate::trace::TraceFile`]). Nothing else changes.
+    pub fn set_trace_sink(&mut self, sink: Box<dyn TraceSink + Send>) {
+        self.trace_sink = Some(sink);
+    }
+
+    /// Drives V0 by a custom speed profile from the manoeuvre start `start_s` on (the
+    /// scenario's own leader instructions are not scheduled; its end rule still ends the
+    /// run): one [`Event::LeaderProfile`] per profile point, each a
+    /// [`LeaderMode::ProfileSegment`] (feed-forward of the profile's acceleration plus
+    /// a CC correction towards the interpolated speed; see [`crate::profile`]).
+    pub fn set_leader_profile(&mut self, profile: &LeaderProfile) {
+        self.leader_profile = Some(profile.clone());
     }
 
     /// The configuration being run.
@@ -472,9 +497,21 @@ impl PlatoonSimulation {
         }
         self.schedule(SimTime::ZERO, PHASE_SAMPLE, Event::Sample);
         self.schedule(SimTime::ZERO, PHASE_CONTROL_TICK, Event::ControlTick);
+        let custom = self.leader_profile.take();
+        if let Some(profile) = &custom {
+            for (t, mode) in profile.segments(t0.as_secs_f64()) {
+                if let Ok(d) = SimDuration::from_secs_f64(t) {
+                    self.schedule(
+                        SimTime::ZERO + d,
+                        PHASE_LEADER_PROFILE,
+                        Event::LeaderProfile(mode),
+                    );
+                }
+            }
+        }
         let (end_rule, stop_speed) = match self.setup.scenario {
             Scenario::Sinusoidal(p) => {
-                if p.leader == SinusoidLeader::Cc {
+                if p.leader == SinusoidLeader::Cc && custom.is_none() {
                     let update = SimDuration::from_secs_f64(p.cc_update_s).unwrap_or(dt);
                     let amp = p.amplitude_kmh * KMH;
                     let omega = 2.0 * std::f64::consts::PI * p.frequency_hz;
@@ -493,11 +530,13 @@ impl PlatoonSimulation {
                 (EndRule::After(p.duration_s), 0.0)
             }
             Scenario::Braking(p) => {
-                self.schedule(
-                    t0,
-                    PHASE_LEADER_PROFILE,
-                    Event::LeaderProfile(LeaderMode::FixedAcceleration(-p.deceleration)),
-                );
+                if custom.is_none() {
+                    self.schedule(
+                        t0,
+                        PHASE_LEADER_PROFILE,
+                        Event::LeaderProfile(LeaderMode::FixedAcceleration(-p.deceleration)),
+                    );
+                }
                 (EndRule::Stopped(p.max_duration_s), p.stop_speed_kmh * KMH)
             }
         };
@@ -523,6 +562,9 @@ impl PlatoonSimulation {
                         if i > 0 {
                             gaps[i] = self.gap(i);
                         }
+                    }
+                    if let Some(sink) = self.trace_sink.as_mut() {
+                        sink.sample(now.as_secs_f64(), &self.states, &gaps, &[]);
                     }
                     if let Some(tr) = trace.as_mut() {
                         tr.time_s.push(now.as_secs_f64());

@@ -330,12 +330,35 @@ pub(crate) fn parse_vehicles_record(
     })
 }
 
-/// Index of the row with the extreme value of `key` (NaN ignored; ties to the first).
-fn extreme_by(
-    rows: &[ConfigMetrics],
+/// The figures' series colours (the first six of matplotlib's `tab10`), cycled by series
+/// index.
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// A metric of a configuration's row (Δa(c), Δd(c), η_c…).
+pub type MetricKey = fn(&ConfigMetrics) -> f64;
+
+/// The criteria of `worst_cases.csv`, in its order: name, metric, and whether the lowest
+/// value is the pick (worst Δa(c), worst Δd(c)) or the highest (best η_c).
+pub const WORST_CASE_CRITERIA: [(&str, MetricKey, bool); 3] = [
+    ("worst_delta_a", |m| m.delta_a, true),
+    ("worst_delta_d", |m| m.delta_d, true),
+    ("best_eta", |m| m.eta, false),
+];
+
+/// The row with the extreme value of `key`: the lowest if `lowest`, else the highest
+/// (NaN ignored; ties to the first).
+pub fn extreme_by<'a>(
+    rows: impl IntoIterator<Item = &'a ConfigMetrics>,
     key: impl Fn(&ConfigMetrics) -> f64,
     lowest: bool,
-) -> Option<&ConfigMetrics> {
+) -> Option<&'a ConfigMetrics> {
     let mut best: Option<&ConfigMetrics> = None;
     for m in rows {
         let v = key(m);
@@ -352,6 +375,43 @@ fn extreme_by(
         }
     }
     best
+}
+
+/// The columns of `worst_cases.csv` (no line end).
+pub const WORST_CASES_HEADER: &str =
+    "scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta";
+
+/// The cells of one `worst_cases.csv` row under [`WORST_CASES_HEADER`] (no line end):
+/// the selection (scenario, N, alphabet), the criterion and the picked row's
+/// configuration, Δa(c) and its vehicle, Δd(c) and its vehicle, η_c.
+pub fn worst_case_cells(
+    scenario: impl std::fmt::Display,
+    n: usize,
+    alphabet: &str,
+    criterion: &str,
+    m: &ConfigMetrics,
+) -> String {
+    format!(
+        "{scenario},{n},{alphabet},{criterion},{},{},{},{},{},{}",
+        m.config, m.delta_a, m.delta_a_vehicle, m.delta_d, m.delta_d_vehicle, m.eta
+    )
+}
+
+/// The picks of [`WORST_CASE_CRITERIA`] among `rows`, in the criteria's order: the row
+/// with the worst Δa(c), the one with the worst Δd(c) and the one with the best η_c (NaN
+/// ignored, ties to the first; a criterion without a finite-or-infinite value is left out).
+pub fn worst_cases<'a, I>(rows: I) -> Vec<(&'static str, &'a ConfigMetrics)>
+where
+    I: IntoIterator<Item = &'a ConfigMetrics>,
+    I::IntoIter: Clone,
+{
+    let rows = rows.into_iter();
+    WORST_CASE_CRITERIA
+        .iter()
+        .filter_map(|&(criterion, key, lowest)| {
+            extreme_by(rows.clone(), key, lowest).map(|m| (criterion, m))
+        })
+        .collect()
 }
 
 /// A readable fixed-width table of a study: a header line naming the scenario and N, a

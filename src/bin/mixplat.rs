@@ -52,7 +52,10 @@ macro_rules! put {
                   single-platoon study: the configurations (`configs = [\"-PLP\", …]` or `n` \
                   and `alphabet`), every set-up parameter (defaults from the SPEC) and the \
                   outputs. A campaign file (`kind = \"campaign\"`) describes a parameter grid \
-                  run on the resumable, shardable sweep engine. See `scenarios/` for examples.",
+                  run on the resumable, shardable sweep engine. A ring file (`kind = \"ring\"`: \
+                  one ring-road run; `kind = \"ring_campaign\"`: densities × compositions × \
+                  (N, R) × seeds on the ring campaign engine) writes runs.csv and \
+                  volatility.csv. See `scenarios/` for examples.",
     after_help = "Examples:\n  \
                   mixplat run scenarios/braking_4cars.toml\n  \
                   mixplat sweep scenarios/worst_cases.toml --threads 8\n  \
@@ -67,11 +70,12 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run one experiment file: the study of its configurations with their baselines;
-    /// prints the table and writes configs.csv, vehicles.csv and the SVG figure.
+    /// prints the table and writes configs.csv, vehicles.csv and the SVG figure (a ring
+    /// file: one ring run, runs.csv and volatility.csv).
     Run(RunArgs),
     /// Run (or resume) a campaign file on the sweep engine, with a progress bar: writes
     /// configs.csv, vehicles.csv and worst_cases.csv (an experiment file runs as a
-    /// one-group campaign).
+    /// one-group campaign; a ring campaign writes runs.csv, volatility.csv and its figure).
     Sweep(SweepArgs),
     /// Merge the output folders of a sharded campaign into one.
     Merge(MergeArgs),
@@ -84,7 +88,7 @@ enum Command {
 /// `mixplat run`.
 #[derive(Debug, Args)]
 struct RunArgs {
-    /// The experiment file (`kind = "sinusoidal"` or `"braking"`).
+    /// The experiment file (`kind = "sinusoidal"`, `"braking"` or `"ring"`).
     scenario: PathBuf,
     /// Output folder (default `results/<name>/`, name = the file's `name` or its stem).
     #[arg(long)]
@@ -97,7 +101,8 @@ struct RunArgs {
 /// `mixplat sweep`.
 #[derive(Debug, Args)]
 struct SweepArgs {
-    /// The campaign file (`kind = "campaign"`), or an experiment file.
+    /// The campaign file (`kind = "campaign"` or `"ring_campaign"`), or an experiment
+    /// file.
     campaign: PathBuf,
     /// Output folder (default `results/<name>/`).
     #[arg(long)]
@@ -126,6 +131,10 @@ struct MergeArgs {
     /// vehicles.csv).
     #[arg(long)]
     out: PathBuf,
+    /// The ring campaign file the shards ran (required for ring shard folders, which hold
+    /// `ring.json`): the merged folder gets runs.csv and volatility.csv.
+    #[arg(long)]
+    campaign: Option<PathBuf>,
 }
 
 /// `mixplat topology`.
@@ -157,9 +166,72 @@ struct ValidateArgs {
 
 type Result<T> = std::result::Result<T, Box<dyn Error>>;
 
+/// Prints a finished ring run's rows and the files written.
+fn print_ring(outcome: &config_file::RingRunOutcome) {
+    let c = &outcome.campaign;
+    say!(
+        "{} chunks ({} computed, {} reused), {:.3e} vehicle-updates",
+        c.chunks_total,
+        c.chunks_computed,
+        c.chunks_reused,
+        c.vehicle_updates as f64
+    );
+    if let Some(rows) = &c.rows {
+        say!(
+            "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10} {:>8}",
+            "comp",
+            "n",
+            "r",
+            "D",
+            "seed",
+            "q [veh/h]",
+            "free flow",
+            "v [km/h]"
+        );
+        for r in rows {
+            say!(
+                "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10.0} {:>8}{}",
+                r.composition,
+                r.n.map(|x| x.to_string()).unwrap_or_default(),
+                r.r.map(|x| x.to_string()).unwrap_or_default(),
+                r.density,
+                r.seed,
+                r.throughput_vph
+                    .map(|x| format!("{x:.0}"))
+                    .unwrap_or_default(),
+                r.free_flow_vph,
+                r.mean_speed_kmh
+                    .map(|x| format!("{x:.1}"))
+                    .unwrap_or_default(),
+                if r.collided { "  COLLIDED" } else { "" }
+            );
+        }
+    }
+    for p in &outcome.files {
+        say!("wrote {}", p.display());
+    }
+}
+
 fn run(args: &RunArgs) -> Result<()> {
     let file = config_file::load_file(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
+    if let ScenarioFile::Ring(mut ring) = file {
+        if !ring.single {
+            return Err(format!(
+                "{}: a ring campaign file: run it with `mixplat sweep {}`",
+                args.scenario.display(),
+                args.scenario.display()
+            )
+            .into());
+        }
+        if let Some(seed) = args.seed {
+            ring.campaign.base.seed = seed;
+            ring.campaign.jobs[0].seed = seed;
+        }
+        let outcome = config_file::run_ring(&ring, &out, &SweepOptions::default())?;
+        print_ring(&outcome);
+        return Ok(());
+    }
     let ScenarioFile::Experiment(mut exp) = file else {
         return Err(format!(
             "{}: a campaign file: run it with `mixplat sweep {}`",
@@ -197,6 +269,42 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 fn sweep(args: &SweepArgs) -> Result<()> {
     let file = config_file::load_file(&args.campaign)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
+    if let ScenarioFile::Ring(ring) = &file {
+        if !args.resume && out.join("ring.json").exists() {
+            return Err(format!(
+                "`{}` already holds a ring campaign: pass --resume to continue it, or choose \
+                 another --out",
+                out.display()
+            )
+            .into());
+        }
+        let pool = thread_pool(args.threads)?;
+        let options = SweepOptions {
+            shard: args.shard,
+            ..SweepOptions::default()
+        };
+        let started = Instant::now();
+        let outcome = pool.install(|| config_file::run_ring(ring, &out, &options))?;
+        say!(
+            "{} ring runs on {} threads: {:.2} s wall",
+            ring.campaign.jobs.len(),
+            pool.current_num_threads(),
+            started.elapsed().as_secs_f64()
+        );
+        print_ring(&outcome);
+        if outcome.campaign.rows.is_none() {
+            let shard = args
+                .shard
+                .map_or_else(String::new, |s| format!("shard {s} "));
+            say!(
+                "{shard}done in `{}`; combine the shard folders with `mixplat merge DIR... \
+                 --out DIR --campaign {}`",
+                out.display(),
+                args.campaign.display()
+            );
+        }
+        return Ok(());
+    }
     let (sweep, campaign) = match file {
         ScenarioFile::Campaign(c) => (c.sweep.clone(), Some(c)),
         other => (other.into_sweep()?, None),
@@ -250,6 +358,24 @@ fn sweep(args: &SweepArgs) -> Result<()> {
 }
 
 fn merge_dirs(args: &MergeArgs) -> Result<()> {
+    if let Some(path) = &args.campaign {
+        let ScenarioFile::Ring(ring) = config_file::load_file(path)? else {
+            return Err(format!(
+                "{}: --campaign takes a ring file; single-platoon shards merge without it",
+                path.display()
+            )
+            .into());
+        };
+        let files = mixplat::ring::campaign::merge(&ring.campaign, &args.dirs, &args.out)?;
+        say!("merged {} ring folders", args.dirs.len());
+        for p in &files {
+            say!("wrote {}", p.display());
+        }
+        return Ok(());
+    }
+    if args.dirs.iter().any(|d| d.join("ring.json").exists()) {
+        return Err("ring campaign folders: pass the campaign file with --campaign FILE".into());
+    }
     let outcome = merge(&args.dirs, &args.out)?;
     say!(
         "merged {} chunks from {} folders",

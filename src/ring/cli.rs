@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::campaign::{self, RingCampaign, RingJob};
+use super::campaign::{self, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES};
 use super::{RingError, RingSetup, Start};
 use crate::sweep::{Shard, SweepOptions};
 
@@ -93,6 +93,29 @@ pub struct RingDefaults {
     pub seeds: Vec<u64>,
     /// Base set-up (durations, dt, ...).
     pub base: RingSetup,
+}
+
+impl RingDefaults {
+    /// SPEC §7's grid: its ten densities, every composition, N ∈ {4, 8, 16} and
+    /// R ∈ {0.25, 0.5, 0.75}, with these seeds and base set-up.
+    pub fn spec(seeds: Vec<u64>, base: RingSetup) -> Self {
+        Self {
+            densities: SPEC_DENSITIES.to_vec(),
+            compositions: COMPOSITION_LABELS.map(String::from).to_vec(),
+            n: vec![4, 8, 16],
+            r: vec![0.25, 0.5, 0.75],
+            seeds,
+            base,
+        }
+    }
+
+    /// The quick figures' base set-up: the default ring at dt = 0.05 s.
+    pub fn coarse_base() -> RingSetup {
+        RingSetup {
+            dt_s: 0.05,
+            ..RingSetup::default()
+        }
+    }
 }
 
 impl RingArgs {

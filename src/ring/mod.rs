@@ -41,7 +41,8 @@
 //!   vehicle between two members of one platoon (its new follower would be a platoon
 //!   member other than V0).
 //! - **No passing on the right** is applied inside the MOBIL incentive (the asymmetric
-//!   form's `a^eur`), not in the car-following law of every step (see [`mobil`]).
+//!   form's `a^eur`) and, for human drivers above 60 km/h, in the car-following of every
+//!   step as SUMO's LC2013 does it (see [`mobil`]).
 //! - **MOBIL safety** adds to the paper's criterion the changer's own `ã_c ≥ −b_safe` and
 //!   a closing-speed margin on both new gaps (see [`mobil`]); both removed rear-end
 //!   collisions that the bare criterion produced.
@@ -159,11 +160,13 @@ impl fmt::Display for Composition {
 pub enum Start {
     /// Everyone at 0 m/s (the SUMO harness `ring.py`).
     #[default]
+    #[serde(alias = "rest")]
     Rest,
     /// Every lane at one speed consistent with its spacing: the largest speed (at most the
     /// slowest desired speed in the lane) at which the free space in front of every unit
     /// (a vehicle or a platoon block at its equilibrium gaps) is at least the ACC
     /// equilibrium gap `s0 + H·v`.
+    #[serde(alias = "moving")]
     Moving,
 }
 

@@ -8,8 +8,9 @@ use std::fmt::Write as _;
 
 use plotters::prelude::*;
 
+use super::campaign::COMPOSITION_LABELS as COMPOSITIONS;
 use super::{Composition, RingOutcome};
-use crate::report::OutputError;
+use crate::report::{OutputError, PALETTE};
 
 /// Header of `runs.csv`.
 pub const RUNS_HEADER: &str = "composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh";
@@ -224,17 +225,8 @@ pub fn parse_volatility(text: &str) -> Result<Vec<VolatilityRow>, String> {
     Ok(rows)
 }
 
-const COMPOSITIONS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
-
 fn color(k: usize) -> RGBColor {
-    [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-    ][k % 6]
+    PALETTE[k % PALETTE.len()]
 }
 
 fn plot_err(path: &std::path::Path) -> impl Fn(String) -> OutputError + '_ {

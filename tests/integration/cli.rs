@@ -5,7 +5,6 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use clap::Parser;
 use mixplat::cli::{run_single_platoon_example, SinglePlatoonArgs};
@@ -13,37 +12,13 @@ use mixplat::config_file::{
     experiment_to_toml, load_file, parse_str, run_experiment, worst_cases_csv, ConfigFileError,
     Experiment, ScenarioFile,
 };
-use mixplat::sweep::{run_sweep, SweepOptions};
+use mixplat::sweep::run_sweep;
 use mixplat::{PlatoonSetup, ScenarioKind};
 use sim_core::rand::RngExt as _;
 use sim_core::{RngStreams, SimRng};
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
 
-/// A fresh folder under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "mixplat-cli-{tag}-{}-{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        Self(dir)
-    }
-
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
+use crate::common::{quiet, TempDir};
 
 fn scenarios_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
@@ -81,6 +56,10 @@ fn every_shipped_scenario_loads_and_validates() {
         "smoke.toml",
         "smoke_sweep.toml",
         "worst_cases.toml",
+        "ring_smoke.toml",
+        "ring_throughput.toml",
+        "ring_volatility.toml",
+        "ring_campaign.toml",
     ] {
         assert!(names.iter().any(|n| n == required), "missing {required}");
     }
@@ -117,8 +96,8 @@ struct ExampleCli {
 
 #[test]
 fn braking_4cars_toml_reproduces_the_example_byte_for_byte() {
-    let mine = TempDir::new("run");
-    let theirs = TempDir::new("example");
+    let mine = TempDir::new("cli", "run");
+    let theirs = TempDir::new("cli", "example");
     let exp = experiment("braking_4cars.toml");
     let outcome = run_experiment(&exp, mine.path()).expect("runs");
     let args = ExampleCli::parse_from([
@@ -154,7 +133,7 @@ fn braking_4cars_toml_reproduces_the_example_byte_for_byte() {
 
 #[test]
 fn smoke_toml_writes_only_what_output_asks_for() {
-    let dir = TempDir::new("smoke");
+    let dir = TempDir::new("cli", "smoke");
     let exp = experiment("smoke.toml");
     assert!(!exp.output.svg);
     let outcome = run_experiment(&exp, dir.path()).expect("runs");
@@ -212,16 +191,13 @@ fn worst_cases_toml_is_the_examples_job_list() {
 
 #[test]
 fn smoke_sweep_runs_resumes_and_matches_the_studies() {
-    let dir = TempDir::new("sweep");
+    let dir = TempDir::new("cli", "sweep");
     let Ok(ScenarioFile::Campaign(campaign)) = load_file(&scenario("smoke_sweep.toml")) else {
         panic!("a campaign");
     };
     let sweep = campaign.sweep.clone();
     assert_eq!(sweep.groups().len(), 4, "2 seeds × 2 comm modes");
-    let options = SweepOptions {
-        progress: false,
-        ..SweepOptions::default()
-    };
+    let options = quiet();
     let first = run_sweep(&sweep, dir.path(), &options).unwrap();
     assert!(first.is_complete());
     let rows = first.rows.clone().unwrap();
@@ -356,11 +332,14 @@ fn schema_errors_carry_line_and_column() {
     );
     let e = err("[output]\ncsv = true\n");
     assert!(e.contains("missing top-level key `kind`"), "{e}");
-    let e = err("kind = \"ring\"\n");
-    assert!(e.contains("not yet supported"), "{e}");
-    let e = err("kind = \"braking\"\n[output]\ntrace = true\n");
+    let e = err("kind = \"ring\"\ndensity_per_km = -3\n");
     assert!(
-        e.starts_with("t.toml:3:9:") && e.contains("not yet supported"),
+        e.starts_with("t.toml:2:18: invalid `density_per_km` = -3"),
+        "{e}"
+    );
+    let e = err("kind = \"braking\"\nn = 5\n[output]\ntrace = true\n");
+    assert!(
+        e.starts_with("t.toml:4:9: `output.trace`") && e.contains("at most 64"),
         "{e}"
     );
     let e = err("kind = \"braking\"\nconfigs = [\"-PLP\"]\nn = 4\n");
@@ -594,6 +573,15 @@ fn fuzz_two_thousand_mutations_never_panic() {
     .map(|n| (n.to_string(), fs::read_to_string(scenario(n)).unwrap()))
     .collect();
     bases.push(("rich.toml".into(), RICH.to_owned()));
+    bases.push((
+        "ring_smoke.toml".into(),
+        fs::read_to_string(scenario("ring_smoke.toml")).unwrap(),
+    ));
+    bases.push((
+        "ring_rich.toml".into(),
+        crate::cli_ring::RING_RICH.to_owned(),
+    ));
+    bases.push(("ring_one.toml".into(), crate::cli_ring::RING_ONE.to_owned()));
     for (name, text) in &bases {
         parse_str(text, name).unwrap_or_else(|e| panic!("base {name}: {e}"));
     }
@@ -603,7 +591,7 @@ fn fuzz_two_thousand_mutations_never_panic() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(6);
     let mut rng = RngStreams::new(seed).stream("cli-fuzz");
-    let (mut accepted, mut rejected, mut runs) = (0, 0, 0);
+    let (mut accepted, mut rejected, mut runs, mut ring_runs) = (0, 0, 0, 0);
     let mut kinds = std::collections::BTreeMap::<String, usize>::new();
     for case in 0..2000 {
         let (name, base) = pick(&mut rng, &bases);
@@ -632,6 +620,24 @@ fn fuzz_two_thousand_mutations_never_panic() {
                     let _ = sim.run();
                 }
             }
+            Ok(ScenarioFile::Ring(ring)) => {
+                accepted += 1;
+                assert!(!ring.campaign.jobs.is_empty());
+                for job in &ring.campaign.jobs {
+                    let setup = job.setup(&ring.campaign.base);
+                    setup.validate().expect("an accepted ring set-up validates");
+                    assert!(setup.vehicle_count() <= mixplat::config_file::MAX_RING_VEHICLES);
+                    // a few tiny ring runs: accepted set-ups must simulate
+                    let work = setup.vehicle_count() as f64 * (setup.warmup_s + setup.measure_s)
+                        / setup.dt_s;
+                    if ring_runs < 4 && work <= 1e4 {
+                        ring_runs += 1;
+                        let sim = mixplat::ring::RingSimulation::new(&setup)
+                            .unwrap_or_else(|e| panic!("case {case} ({name}): {e}\n{text}"));
+                        let _ = sim.run();
+                    }
+                }
+            }
             Ok(_) => accepted += 1,
             Err(e) => {
                 rejected += 1;
@@ -646,7 +652,10 @@ fn fuzz_two_thousand_mutations_never_panic() {
             }
         }
     }
-    println!("fuzz: {accepted} accepted ({runs} run), {rejected} rejected: {kinds:?}");
+    println!(
+        "fuzz: {accepted} accepted ({runs} platoon and {ring_runs} ring runs), {rejected} \
+         rejected: {kinds:?}"
+    );
     assert!(
         accepted > 50 && rejected > 500,
         "{accepted} accepted, {rejected} rejected"
@@ -706,7 +715,7 @@ fn topology_prints_c_and_c_prime() {
 
 #[test]
 fn validate_and_run_report_errors_without_writing() {
-    let dir = TempDir::new("bad");
+    let dir = TempDir::new("cli", "bad");
     fs::create_dir_all(dir.path()).unwrap();
     let bad = dir.path().join("bad.toml");
     fs::write(
@@ -746,7 +755,7 @@ fn validate_and_run_report_errors_without_writing() {
 
 #[test]
 fn sweep_command_writes_worst_cases_and_guards_its_folder() {
-    let dir = TempDir::new("cli-sweep");
+    let dir = TempDir::new("cli", "cli-sweep");
     let out = dir.path().to_str().unwrap();
     let first = mixplat(&[
         "sweep",

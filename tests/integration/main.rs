@@ -3,6 +3,8 @@
 mod analysis;
 mod channels;
 mod cli;
+mod cli_ring;
+mod common;
 mod determinism;
 mod physics;
 mod ring;

@@ -2,8 +2,6 @@
 //! and capacity, determinism and resumable campaigns. Tiny rings and short horizons.
 
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use mixplat::ring::campaign::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::ring::output::{runs_lines, RunRow};
@@ -13,29 +11,7 @@ use mixplat::ring::{
 use mixplat::sim_core::VehicleId;
 use mixplat::sweep::{Shard, SweepOptions};
 
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "mixplat-ring-{tag}-{}-{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        Self(dir)
-    }
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
+use crate::common::{quiet, with_threads, TempDir};
 
 fn small(composition: Composition, density: f64) -> RingSetup {
     RingSetup {
@@ -257,18 +233,15 @@ fn tiny_campaign() -> RingCampaign {
 fn campaigns_resume_shard_and_merge_to_the_same_bytes() {
     let campaign = tiny_campaign();
     assert_eq!(campaign.jobs.len(), 16);
-    let quiet = SweepOptions {
-        progress: false,
-        ..SweepOptions::default()
-    };
-    let full = TempDir::new("full");
+    let quiet = quiet();
+    let full = TempDir::new("ring", "full");
     let outcome = run_campaign(&campaign, full.path(), &quiet).unwrap();
     assert_eq!(outcome.chunks_computed, 6);
     let reference = fs::read(full.path().join("runs.csv")).unwrap();
     let vol_ref = fs::read(full.path().join("volatility.csv")).unwrap();
 
     // interrupted after 2 chunks, then resumed
-    let resumed = TempDir::new("resume");
+    let resumed = TempDir::new("ring", "resume");
     let first = run_campaign(
         &campaign,
         resumed.path(),
@@ -290,7 +263,11 @@ fn campaigns_resume_shard_and_merge_to_the_same_bytes() {
     );
 
     // two shards into their own folders, then merge
-    let (a, b, merged) = (TempDir::new("a"), TempDir::new("b"), TempDir::new("m"));
+    let (a, b, merged) = (
+        TempDir::new("ring", "a"),
+        TempDir::new("ring", "b"),
+        TempDir::new("ring", "m"),
+    );
     for (k, d) in [(1, &a), (2, &b)] {
         let o = run_campaign(
             &campaign,
@@ -357,19 +334,11 @@ fn platoons_keep_their_lane_stay_contiguous_and_exchange_beacons() {
 #[test]
 fn campaign_rows_do_not_depend_on_the_thread_count() {
     let campaign = tiny_campaign();
-    let quiet = SweepOptions {
-        progress: false,
-        ..SweepOptions::default()
-    };
+    let quiet = quiet();
     let mut bytes = Vec::new();
     for threads in [1, 3] {
-        let dir = TempDir::new("threads");
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| run_campaign(&campaign, dir.path(), &quiet))
-            .unwrap();
+        let dir = TempDir::new("ring", "threads");
+        with_threads(threads, || run_campaign(&campaign, dir.path(), &quiet)).unwrap();
         bytes.push(fs::read(dir.path().join("runs.csv")).unwrap());
     }
     assert_eq!(bytes[0], bytes[1]);

@@ -3,7 +3,7 @@
 //! bypasses the controller, SUMO's `ccfa`).
 
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
-use crate::controllers::acc::{Acc, AccParams};
+use crate::controllers::acc::{cruise_control, Acc, AccParams};
 
 /// What V0 is told to do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +23,21 @@ pub enum LeaderMode {
         amplitude: f64,
         /// Angular frequency ω [rad/s].
         omega: f64,
+    },
+    /// One segment of a piecewise-linear speed profile (a custom leader profile from a
+    /// time/speed table): the reference speed is `v_ref(t) = speed + slope·(t − start_s)`
+    /// and V0 commands the profile's acceleration plus a CC correction,
+    /// `u = slope + clamp(−k_p(v − v_ref(t)), −b_cc, a_cc)` (the CC of its ACC,
+    /// `acc.cc`), so it follows the profile without lag error building up and returns
+    /// to it after a bound or a saturation. Scenario events switch segments at the
+    /// table's breakpoints; after the last one the profile is held (`slope = 0`).
+    ProfileSegment {
+        /// Start of the segment \[s\].
+        start_s: f64,
+        /// Reference speed at `start_s` [m/s].
+        speed: f64,
+        /// Reference acceleration over the segment [m/s²].
+        slope: f64,
     },
 }
 
@@ -52,6 +67,14 @@ impl Controller for LeaderDriver {
                 } else {
                     0.0
                 }
+            }
+            LeaderMode::ProfileSegment {
+                start_s,
+                speed,
+                slope,
+            } => {
+                let reference = speed + slope * (inputs.time_s - start_s);
+                slope + cruise_control(&self.acc.cc, inputs.ego.speed, reference)
             }
         }
     }

@@ -1,0 +1,422 @@
+//! Ring files through `mixplat` (issue 6): the shipped ring scenarios are the ring
+//! examples' job lists, the tiny one reproduces the example engine's files byte for byte,
+//! errors are clean, and the commands dispatch, guard their folders and merge.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use clap::Parser;
+use mixplat::config_file::{load_file, parse_str, run_ring, RingFigure, RingFile, ScenarioFile};
+use mixplat::ring::campaign::{jobs_for_pairs, run_campaign};
+use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::ring::output::RunRow;
+use mixplat::ring::{Composition, Followers, RingSetup, RingSimulation};
+
+use crate::common::{quiet, TempDir};
+
+/// A valid ring campaign exercising the pairs, the model tables and the outputs (a fuzz
+/// base).
+pub const RING_RICH: &str = r#"
+kind = "ring_campaign"
+length_m = 600.0
+lanes = 2
+start = "moving"
+speed_classes_kmh = [90.0, 110.0]
+warmup_s = 2.0
+measure_s = 4.0
+dt_s = 0.1
+chunk_size = 2
+[grid]
+densities = [15.0, 30.0]
+compositions = ["eidm", "G", "mix"]
+pairs = [[3, 0.5]]
+seeds = [4]
+[mobil]
+politeness = 0.3
+[eidm]
+accel = 2.0
+[controllers.acc]
+headway_s = 1.4
+[channel.loss]
+model = "bernoulli"
+loss = 0.1
+[output]
+volatility = false
+"#;
+
+/// A valid single ring run (a fuzz base).
+pub const RING_ONE: &str = r#"
+kind = "ring"
+length_m = 800.0
+density_per_km = 25.0
+composition = "L"
+n = 5
+r = 0.5
+seed = 3
+warmup_s = 1.0
+measure_s = 3.0
+dt_s = 0.1
+[output]
+figure = "throughput"
+"#;
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+fn ring_file(name: &str) -> RingFile {
+    match load_file(&scenario(name)) {
+        Ok(ScenarioFile::Ring(r)) => r,
+        other => panic!("{name}: expected a ring file, got {other:?}"),
+    }
+}
+
+fn err(text: &str) -> String {
+    match parse_str(text, "t.toml") {
+        Ok(f) => panic!("accepted:\n{text}\n→ {f:?}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn mixplat(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mixplat"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the mixplat binary runs")
+}
+
+/// The ring examples' command line.
+#[derive(Parser)]
+struct RingCli {
+    #[command(flatten)]
+    ring: RingArgs,
+}
+
+/// The `ring_campaign` example's defaults.
+fn ring_campaign_defaults() -> RingDefaults {
+    RingDefaults {
+        densities: vec![
+            10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
+        ],
+        compositions: ["eidm", "acc", "P", "L", "G", "mix"]
+            .map(String::from)
+            .to_vec(),
+        n: vec![4, 8, 16],
+        r: vec![0.25, 0.5, 0.75],
+        seeds: (1..=10).collect(),
+        base: RingSetup::default(),
+    }
+}
+
+#[test]
+fn ring_smoke_reproduces_the_ring_example_engine_byte_for_byte() {
+    let mine = TempDir::new("cli-ring", "mine");
+    let theirs = TempDir::new("cli-ring", "example");
+    let ring = ring_file("ring_smoke.toml");
+    // the flags the file's header comment gives, on the ring_campaign example's engine
+    let args = RingCli::parse_from([
+        "ring_campaign",
+        "--length",
+        "1000",
+        "--warmup",
+        "5",
+        "--measure",
+        "10",
+        "--dt",
+        "0.1",
+        "--densities",
+        "20",
+        "--compositions",
+        "acc,P",
+        "--n",
+        "4",
+        "--r",
+        "0.5",
+        "--seeds",
+        "1,2",
+    ])
+    .ring;
+    let example = args.campaign(&ring_campaign_defaults()).unwrap();
+    assert_eq!(ring.campaign, example);
+    let outcome = run_ring(&ring, mine.path(), &quiet()).expect("runs");
+    let engine = run_campaign(&example, theirs.path(), &quiet()).expect("example engine");
+    assert_eq!(outcome.campaign.rows, engine.rows);
+    assert_eq!(outcome.campaign.rows.as_ref().map(Vec::len), Some(4));
+    for name in ["runs.csv", "volatility.csv", "ring.json"] {
+        let a = fs::read(mine.path().join(name)).unwrap();
+        let b = fs::read(theirs.path().join(name)).unwrap();
+        assert!(a == b, "{name} differs from the example engine's");
+    }
+    // resumable: a rerun reuses the chunk
+    let again = run_ring(&ring, mine.path(), &quiet()).unwrap();
+    assert_eq!(again.campaign.chunks_computed, 0);
+    assert_eq!(again.campaign.rows, outcome.campaign.rows);
+}
+
+#[test]
+fn a_single_ring_run_is_its_simulation() {
+    let dir = TempDir::new("cli-ring", "one");
+    let Ok(ScenarioFile::Ring(ring)) = parse_str(RING_ONE, "ring_one.toml") else {
+        panic!("a ring file");
+    };
+    assert!(ring.single);
+    let setup = RingSetup {
+        length_m: 800.0,
+        density_per_km: 25.0,
+        composition: Composition::Platoons {
+            n: 5,
+            r: 0.5,
+            followers: Followers::Ploeg,
+        },
+        seed: 3,
+        warmup_s: 1.0,
+        measure_s: 3.0,
+        dt_s: 0.1,
+        ..RingSetup::default()
+    };
+    assert_eq!(ring.campaign.jobs[0].setup(&ring.campaign.base), setup);
+    let outcome = run_ring(&ring, dir.path(), &quiet()).unwrap();
+    let o = RingSimulation::new(&setup).unwrap().run();
+    let row = RunRow::new(&setup.composition, 25.0, 3, &o);
+    assert_eq!(outcome.campaign.rows, Some(vec![row]));
+    let names: Vec<String> = outcome
+        .files
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["runs.csv", "volatility.csv", "figure_throughput.svg"]
+    );
+}
+
+#[test]
+fn shipped_ring_campaigns_are_the_examples_job_lists() {
+    let example = |defaults: &RingDefaults| {
+        RingCli::parse_from(["example"])
+            .ring
+            .campaign(defaults)
+            .unwrap()
+    };
+    // ring_campaign: the example's defaults
+    let full = ring_file("ring_campaign.toml");
+    assert_eq!(full.campaign, example(&ring_campaign_defaults()));
+    assert_eq!(full.campaign.jobs.len(), 3800);
+    // ring_volatility: N = 8, R = 0.5, D = 60, 120, seeds 1..3, dt 0.05
+    let vol = ring_file("ring_volatility.toml");
+    let defaults = RingDefaults {
+        densities: vec![60.0, 120.0],
+        n: vec![8],
+        r: vec![0.5],
+        seeds: vec![1, 2, 3],
+        base: RingSetup {
+            dt_s: 0.05,
+            ..RingSetup::default()
+        },
+        ..ring_campaign_defaults()
+    };
+    assert_eq!(vol.campaign, example(&defaults));
+    assert_eq!(vol.output.figure, RingFigure::Volatility);
+    // ring_throughput: the three panels
+    let thr = ring_file("ring_throughput.toml");
+    let pairs = [(4, 0.25), (8, 0.5), (16, 0.75)];
+    let d = ring_campaign_defaults();
+    let jobs = jobs_for_pairs(&d.densities, &d.compositions, &pairs, &[1]).unwrap();
+    assert_eq!(thr.campaign.jobs, jobs);
+    assert_eq!(
+        thr.campaign.base,
+        RingSetup {
+            dt_s: 0.05,
+            ..RingSetup::default()
+        }
+    );
+    assert_eq!(thr.panels, pairs);
+    assert_eq!(thr.output.figure, RingFigure::Throughput);
+}
+
+#[test]
+fn ring_files_reject_bad_values_cleanly() {
+    let e = err("kind = \"ring\"\ndensity_per_km = nan\n");
+    assert!(
+        e.starts_with("t.toml:2:18: invalid `density_per_km` = NaN"),
+        "{e}"
+    );
+    let e = err("kind = \"ring\"\ncomposition = \"p\"\n");
+    assert!(
+        e.starts_with("t.toml:2:15: `composition`") && e.contains("did you mean `P`?"),
+        "{e}"
+    );
+    let e = err("kind = \"ring_campaign\"\n[grid]\ncompositions = [\"acc\", \"mixx\"]\n");
+    assert!(
+        e.starts_with("t.toml:3:24: `grid.compositions[1]`") && e.contains("`mix`"),
+        "{e}"
+    );
+    // a platoon longer than the ring
+    let e = err(
+        "kind = \"ring\"\nlength_m = 50\ndensity_per_km = 200\ncomposition = \"P\"\nn = 10\nr = 1.0\n",
+    );
+    assert!(
+        e.starts_with("t.toml:5:5:") && e.contains("a platoon of 10 vehicles needs"),
+        "{e}"
+    );
+    // a platoon with more vehicles than the ring holds
+    let e = err(
+        "kind = \"ring_campaign\"\nlength_m = 1000\n[grid]\ndensities = [20]\ncompositions = [\"G\"]\nn = [64]\nr = [0.5]\n",
+    );
+    assert!(
+        e.contains("`grid.n`") && e.contains("longer than the ring's whole traffic"),
+        "{e}"
+    );
+    let e = err("kind = \"ring_campaign\"\n[grid]\ndensities = [20, -1]\n");
+    assert!(
+        e.contains("invalid `grid.densities` = -1") && e.contains("(run "),
+        "{e}"
+    );
+    let e = err("kind = \"ring\"\nlength_m = 1e300\n");
+    assert!(e.contains("at most 100000"), "{e}");
+    let e = err("kind = \"ring_campaign\"\ndensity_per_km = 20\n");
+    assert!(e.contains("did you mean `grid.densities`?"), "{e}");
+    let e = err("kind = \"ring\"\nlenght_m = 1000\n");
+    assert!(e.contains("did you mean `length_m`?"), "{e}");
+    let e = err("kind = \"ring\"\ncomposition = \"acc\"\nn = 4\n");
+    assert!(e.contains("applies to platoon compositions"), "{e}");
+    let e = err("kind = \"ring\"\n[mobil]\npoliteness = -1\n");
+    assert!(
+        e.starts_with("t.toml:3:14: invalid `mobil.politeness` = -1"),
+        "{e}"
+    );
+    let e = err("kind = \"ring\"\nstart = \"flying\"\n");
+    assert!(e.contains("`start`"), "{e}");
+}
+
+#[test]
+fn ring_commands_dispatch_guard_and_merge() {
+    let dir = TempDir::new("cli-ring", "cmd");
+    let a = dir.path().join("a");
+    let out = a.to_str().unwrap();
+    let refused = mixplat(&["run", "scenarios/ring_smoke.toml", "--out", out]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("mixplat sweep"));
+    assert!(!a.exists());
+    let first = mixplat(&["sweep", "scenarios/ring_smoke.toml", "--out", out]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert!(a.join("runs.csv").exists());
+    let again = mixplat(&["sweep", "scenarios/ring_smoke.toml", "--out", out]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    let merged = dir.path().join("m");
+    let m = mixplat(&["merge", out, "--out", merged.to_str().unwrap()]);
+    assert!(!m.status.success());
+    assert!(String::from_utf8_lossy(&m.stderr).contains("--campaign"));
+    let m = mixplat(&[
+        "merge",
+        out,
+        "--out",
+        merged.to_str().unwrap(),
+        "--campaign",
+        "scenarios/ring_smoke.toml",
+    ]);
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    assert_eq!(
+        fs::read(a.join("runs.csv")).unwrap(),
+        fs::read(merged.join("runs.csv")).unwrap()
+    );
+}
+
+#[test]
+fn trace_output_streams_every_sample_and_matches_the_in_memory_trace() {
+    let dir = TempDir::new("cli-ring", "trace");
+    let text = "kind = \"braking\"\nconfigs = [\"-PLP\"]\nstart_s = 2.0\n[scenario]\nmax_duration_s = 5.0\n[output]\nsvg = false\ntrace = true\n";
+    let Ok(ScenarioFile::Experiment(exp)) = parse_str(text, "traced.toml") else {
+        panic!("an experiment");
+    };
+    let outcome = mixplat::config_file::run_experiment(&exp, dir.path()).unwrap();
+    let path = dir.path().join("trace_-PLP.csv");
+    assert_eq!(outcome.written.last(), Some(&path));
+    let csv = fs::read_to_string(&path).unwrap();
+    // the in-memory trace of the same run
+    let mut setup = exp.setup.clone();
+    setup.record_trace = true;
+    let run = mixplat::PlatoonSimulation::new(&setup, &exp.configs[0])
+        .unwrap()
+        .run();
+    let tr = run.trace.unwrap();
+    let mut expected = String::from("time_s,vehicle,lane,x,v,a,u,gap\n");
+    for (k, t) in tr.time_s.iter().enumerate() {
+        for (i, s) in tr.states[k].iter().enumerate() {
+            let gap = tr.gaps[k][i];
+            let gap = if gap.is_nan() {
+                String::new()
+            } else {
+                gap.to_string()
+            };
+            expected.push_str(&format!(
+                "{t},{i},0,{},{},{},{},{gap}\n",
+                s.position, s.speed, s.acceleration, s.command
+            ));
+        }
+    }
+    assert!(csv == expected, "trace differs from the in-memory trace");
+    // no temporary file left behind
+    let names: Vec<String> = fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+}
+
+#[test]
+fn an_unfinished_trace_leaves_nothing_behind() {
+    let dir = TempDir::new("cli-ring", "trace-abandon");
+    let path = dir.path().join("t.csv");
+    {
+        let file = mixplat::trace::TraceFile::create(&path).unwrap();
+        let mut sink = file.clone();
+        mixplat::trace::TraceSink::sample(&mut sink, 0.0, &[Default::default()], &[f64::NAN], &[]);
+        // dropped without finish: an error path
+    }
+    assert!(!path.exists());
+    assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn v0_tracks_a_custom_leader_profile() {
+    use mixplat::profile::LeaderProfile;
+    let profile =
+        LeaderProfile::parse_csv("time_s,speed_kmh\n0,100\n10,80\n20,80\n30,110\n", "p.csv")
+            .unwrap();
+    let mut setup = mixplat::PlatoonSetup::new(mixplat::ScenarioKind::Sinusoidal);
+    setup.start_s = 5.0;
+    if let mixplat::Scenario::Sinusoidal(p) = &mut setup.scenario {
+        p.duration_s = 40.0;
+    }
+    setup.record_trace = true;
+    let mut sim = mixplat::PlatoonSimulation::new(&setup, &"-PLG".parse().unwrap()).unwrap();
+    sim.set_leader_profile(&profile);
+    let run = sim.run();
+    assert!(run.summary.collision.is_none());
+    let tr = run.trace.unwrap();
+    let (mut worst, mut plateau): (f64, f64) = (0.0, 0.0);
+    for (k, &t) in tr.time_s.iter().enumerate() {
+        let m = t - setup.start_s;
+        let err = (tr.states[k][0].speed - profile.speed_at(m)).abs();
+        if m >= 3.0 {
+            worst = worst.max(err);
+        }
+        if (16.0..=20.0).contains(&m) {
+            plateau = plateau.max(err);
+        }
+    }
+    // feed-forward + CC: the first-order lag (τ = 0.5 s) costs about slope·τ at a corner
+    // of the profile, and the CC term removes it within seconds
+    assert!(worst < 0.35, "worst tracking error {worst} m/s");
+    assert!(plateau < 0.05, "plateau tracking error {plateau} m/s");
+}
