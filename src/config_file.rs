@@ -16,7 +16,10 @@
 //! Experiment keys (besides the set-up): `configs = ["-PLP", …]` **or** `n` and
 //! `alphabet` (every configuration of N over the alphabet; default N = 4 over `PLG`),
 //! `name` (default: the file name; the output folder is `results/<name>/`) and
-//! `[output]` ([`OutputSpec`]). Campaign keys: `name`, `chunk_size` and `[grid]`
+//! `[output]` ([`OutputSpec`]). An experiment's `[scenario]` may also set
+//! `leader_profile = "profile.csv"`: V0 follows that CSV ([`crate::profile`]; the path is
+//! relative to the file's folder) from `start_s` on instead of the scenario's manoeuvre,
+//! whose end rule still ends the run ([`PlatoonSetup::leader_profile`]). Campaign keys: `name`, `chunk_size` and `[grid]`
 //! ([`CampaignGrid`]).
 //!
 //! ```
@@ -72,6 +75,7 @@ use crate::cli::ExampleError;
 use crate::error::SetupError;
 use crate::metrics::ConfigMetrics;
 use crate::platoon::PlatoonSimulation;
+use crate::profile::LeaderProfile;
 use crate::report;
 use crate::scenario::{
     BrakingParams, CommMode, PlatoonSetup, Scenario, ScenarioKind, SinusoidalParams,
@@ -103,6 +107,9 @@ pub const MAX_TRACED_CONFIGS: usize = 64;
 const EXPERIMENT_KEYS: [&str; 7] = [
     "kind", "name", "configs", "n", "alphabet", "output", "scenario",
 ];
+/// The `[scenario]` key of an experiment naming V0's custom speed profile (the
+/// [`PlatoonSetup::leader_profile`] field).
+const PROFILE_KEY: &str = "leader_profile";
 /// Keys of a campaign file that are not [`PlatoonSetup`] fields.
 const CAMPAIGN_KEYS: [&str; 6] = [
     "kind",
@@ -682,6 +689,7 @@ fn all_key_paths() -> Vec<String> {
     for g in ["configs", "seeds", "comm", "election"] {
         out.push(format!("grid.{g}"));
     }
+    out.push(format!("scenario.{PROFILE_KEY}"));
     out.retain(|p| p != "scenario.kind");
     out.sort();
     out.dedup();
@@ -870,8 +878,50 @@ impl<'a> Doc<'a> {
 
     /// The set-up keys of the root (everything but `file_keys`), as a [`PlatoonSetup`].
     fn base_setup(&self, file_keys: &[&str]) -> Result<PlatoonSetup, ConfigFileError> {
+        if let Some(v) = entry(self.root, PROFILE_KEY) {
+            // a set-up field, but a file gives it in `[scenario]`
+            return Err(ConfigFileError::UnknownKey {
+                at: self.at(Some(v.span().start)),
+                key: PROFILE_KEY.into(),
+                suggestion: Some(format!("scenario.{PROFILE_KEY}")),
+            });
+        }
         let rest = self.root_subset(|k| !file_keys.contains(&k));
         self.de(rest, file_keys)
+    }
+
+    /// `[scenario] leader_profile`: a CSV file (see [`crate::profile`]) relative to the
+    /// file's folder, or the profile's `[time_s, speed_mps]` points inline (as
+    /// [`experiment_to_toml`] writes them).
+    fn leader_profile(&self) -> Result<Option<LeaderProfile>, ConfigFileError> {
+        let key = format!("scenario.{PROFILE_KEY}");
+        let Some(DeValue::Table(scenario)) = entry(self.root, "scenario").map(|v| v.get_ref())
+        else {
+            return Ok(None);
+        };
+        let Some(v) = entry(scenario, PROFILE_KEY) else {
+            return Ok(None);
+        };
+        let invalid = |message: String| ConfigFileError::InvalidValue {
+            at: self.at(Some(v.span().start)),
+            key: key.clone(),
+            message,
+            suggestion: None,
+        };
+        match v.get_ref() {
+            DeValue::String(name) => {
+                let base = Path::new(self.file).parent().unwrap_or(Path::new(""));
+                LeaderProfile::load(&base.join(name.as_ref()))
+                    .map(Some)
+                    .map_err(|e| invalid(e.to_string()))
+            }
+            DeValue::Array(_) => self.de::<LeaderProfile>(v.clone(), &[]).map(Some),
+            _ => Err(invalid(
+                "expected the path of a CSV file (`time_s,speed_kmh` or `time_s,speed_mps`) \
+                 relative to this file's folder"
+                    .into(),
+            )),
+        }
     }
 
     fn scenario_params(
@@ -882,11 +932,18 @@ impl<'a> Doc<'a> {
         let Some(v) = entry(self.root, table) else {
             return Ok(Scenario::of_kind(kind));
         };
-        Ok(match kind {
-            ScenarioKind::Sinusoidal => {
-                Scenario::Sinusoidal(self.de::<SinusoidalParams>(v.clone(), &[])?)
+        // an experiment's `[scenario]` may also hold `leader_profile` (see `leader_profile`)
+        let v = match v.get_ref() {
+            DeValue::Table(t) if table == "scenario" => {
+                let mut t = t.clone();
+                t.remove(PROFILE_KEY);
+                Spanned::new(v.span(), DeValue::Table(t))
             }
-            ScenarioKind::Braking => Scenario::Braking(self.de::<BrakingParams>(v.clone(), &[])?),
+            _ => v.clone(),
+        };
+        Ok(match kind {
+            ScenarioKind::Sinusoidal => Scenario::Sinusoidal(self.de::<SinusoidalParams>(v, &[])?),
+            ScenarioKind::Braking => Scenario::Braking(self.de::<BrakingParams>(v, &[])?),
         })
     }
 
@@ -1001,6 +1058,7 @@ impl<'a> Doc<'a> {
         )?;
         let mut setup = self.base_setup(&EXPERIMENT_KEYS)?;
         setup.scenario = self.scenario_params(kind, "scenario")?;
+        setup.leader_profile = self.leader_profile()?;
         let configs = match (&keys.configs, keys.n, &keys.alphabet) {
             (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
                 return Err(self.invalid(
@@ -1512,8 +1570,12 @@ pub fn experiment_to_toml(exp: &Experiment) -> Result<String, toml::ser::Error> 
                 .collect(),
         ),
     );
+    let profile = setup.remove(PROFILE_KEY);
     if let Some(toml::Value::Table(mut scenario)) = setup.remove("scenario") {
         scenario.remove("kind");
+        if let Some(points) = profile {
+            scenario.insert(PROFILE_KEY.into(), points);
+        }
         out.insert("scenario".into(), toml::Value::Table(scenario));
     }
     out.insert("output".into(), toml::Value::try_from(exp.output)?);

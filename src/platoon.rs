@@ -228,7 +228,7 @@ impl PlatoonSimulation {
                 if let (Some(leader), Scenario::Sinusoidal(p)) =
                     (c.as_leader_mut(), &setup.scenario)
                 {
-                    if p.leader == SinusoidLeader::Acceleration {
+                    if p.leader == SinusoidLeader::Acceleration && setup.leader_profile.is_none() {
                         leader.mode = LeaderMode::Sinusoid {
                             start_s: setup.start_s,
                             amplitude: p.amplitude_kmh * KMH,
@@ -304,7 +304,7 @@ impl PlatoonSimulation {
             delta: vec![DeltaMeter::default(); n],
             record_delta: true,
             trace_sink: None,
-            leader_profile: None,
+            leader_profile: setup.leader_profile.clone(),
             dt,
             start,
             setup,

@@ -31,6 +31,7 @@
 
 use std::path::{Path, PathBuf};
 
+use serde::{Deserialize, Serialize};
 use vehicles::LeaderMode;
 
 /// Why a profile was rejected.
@@ -60,8 +61,10 @@ pub enum ProfileError {
     },
 }
 
-/// A piecewise-linear speed profile (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
+/// A piecewise-linear speed profile (see the module docs). Serialised as its list of
+/// `[time_s, speed_mps]` points (deserialising checks them as [`LeaderProfile::from_points`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<(f64, f64)>", into = "Vec<(f64, f64)>")]
 pub struct LeaderProfile {
     /// (time from the manoeuvre start \[s\], speed [m/s]), strictly increasing in time.
     points: Vec<(f64, f64)>,
@@ -236,6 +239,24 @@ impl LeaderProfile {
     /// Seconds from the manoeuvre start to the last point.
     pub fn duration_s(&self) -> f64 {
         self.points[self.points.len() - 1].0
+    }
+}
+
+impl TryFrom<Vec<(f64, f64)>> for LeaderProfile {
+    type Error = String;
+
+    fn try_from(points: Vec<(f64, f64)>) -> Result<Self, String> {
+        Self::from_points(points).ok_or_else(|| {
+            "expected a non-empty list of [time_s, speed_mps] points, times >= 0 and strictly \
+             increasing, speeds finite and >= 0"
+                .to_owned()
+        })
+    }
+}
+
+impl From<LeaderProfile> for Vec<(f64, f64)> {
+    fn from(p: LeaderProfile) -> Self {
+        p.points
     }
 }
 

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use vehicles::{ControllerParams, PowertrainParams};
 
 use crate::error::SetupError;
+use crate::profile::LeaderProfile;
 
 /// km/h → m/s.
 pub const KMH: f64 = 1.0 / 3.6;
@@ -191,6 +192,12 @@ pub struct PlatoonSetup {
     pub seed: u64,
     /// Keep a per-step trace of every vehicle. Default false.
     pub record_trace: bool,
+    /// A custom leader speed profile replacing V0's manoeuvre from `start_s` on (the
+    /// scenario's end rule still ends the run; see
+    /// [`crate::platoon::PlatoonSimulation::set_leader_profile`]). Default none. In an
+    /// experiment file: `[scenario] leader_profile = "profile.csv"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leader_profile: Option<LeaderProfile>,
 }
 
 impl Default for PlatoonSetup {
@@ -209,6 +216,7 @@ impl Default for PlatoonSetup {
             channel: ChannelSpec::default(),
             seed: 1,
             record_trace: false,
+            leader_profile: None,
         }
     }
 }

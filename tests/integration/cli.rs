@@ -60,6 +60,7 @@ fn every_shipped_scenario_loads_and_validates() {
         "ring_throughput.toml",
         "ring_volatility.toml",
         "ring_campaign.toml",
+        "leader_profile.toml",
     ] {
         assert!(names.iter().any(|n| n == required), "missing {required}");
     }
@@ -224,7 +225,12 @@ fn smoke_sweep_runs_resumes_and_matches_the_studies() {
 
 #[test]
 fn resolved_experiments_load_back_identically() {
-    for name in ["braking_4cars.toml", "sinusoidal_4cars.toml", "smoke.toml"] {
+    for name in [
+        "braking_4cars.toml",
+        "sinusoidal_4cars.toml",
+        "smoke.toml",
+        "leader_profile.toml",
+    ] {
         let exp = experiment(name);
         let text = experiment_to_toml(&exp).unwrap();
         match parse_str(&text, name) {
@@ -796,5 +802,118 @@ fn sweep_command_writes_worst_cases_and_guards_its_folder() {
     assert_eq!(
         fs::read(dir.path().join("configs.csv")).unwrap(),
         fs::read(merged.join("configs.csv")).unwrap()
+    );
+}
+
+/// The largest |V0 speed − profile| [m/s] more than `lag_s` after the manoeuvre start and
+/// after every corner of the profile, and the run's end time.
+fn profile_tracking(setup: &PlatoonSetup, config: &str, lag_s: f64) -> (f64, f64) {
+    let profile = setup.leader_profile.clone().expect("a profile");
+    let mut setup = setup.clone();
+    setup.record_trace = true;
+    let run = mixplat::PlatoonSimulation::new(&setup, &config.parse().unwrap())
+        .unwrap()
+        .run();
+    assert!(run.summary.collision.is_none(), "{config} collided");
+    let trace = run.trace.expect("a trace");
+    let corners: Vec<f64> = profile.points().iter().map(|p| p.0).collect();
+    let mut worst: f64 = 0.0;
+    for (k, &t) in trace.time_s.iter().enumerate() {
+        let m = t - setup.start_s;
+        if m < lag_s || corners.iter().any(|&c| (m - c) >= 0.0 && (m - c) < lag_s) {
+            continue;
+        }
+        worst = worst.max((trace.states[k][0].speed - profile.speed_at(m)).abs());
+    }
+    (worst, *trace.time_s.last().unwrap())
+}
+
+#[test]
+fn a_leader_profile_loads_runs_and_v0_follows_it() {
+    let mut exp = experiment("leader_profile.toml");
+    let profile = exp.setup.leader_profile.clone().expect("the CSV was read");
+    assert_eq!(profile.points().len(), 9);
+    assert!((profile.speed_at(8.0) - 20.0 / 3.6).abs() < 1e-12);
+    assert!((profile.speed_at(41.0) - 5.0 / 3.6).abs() < 1e-12);
+    exp.configs.truncate(2);
+    let dir = TempDir::new("cli", "leader-profile");
+    let out = run_experiment(&exp, dir.path()).unwrap();
+    assert_eq!(out.result.configs.len(), 2);
+    assert!(dir.path().join("configs.csv").exists());
+    let (worst, end) = profile_tracking(&exp.setup, "-PLG", 3.0);
+    assert!(worst < 0.5, "V0 tracking error {worst} m/s");
+    let mixplat::Scenario::Sinusoidal(p) = exp.setup.scenario else {
+        panic!("sinusoidal")
+    };
+    assert!(
+        (end - (exp.setup.start_s + p.duration_s)).abs() < 1e-6,
+        "{end}"
+    );
+
+    // braking: the profile brings V0 to a stop, the stop rule ends the run
+    fs::write(
+        dir.path().join("stop.csv"),
+        "time_s,speed_mps\n0,20\n10,10\n12,10\n20,0\n",
+    )
+    .unwrap();
+    let toml_path = dir.path().join("stop.toml");
+    fs::write(
+        &toml_path,
+        "kind = \"braking\"\nconfigs = [\"-PLG\"]\ncruise_speed_kmh = 72\n\
+         [scenario]\nleader_profile = \"stop.csv\"\nmax_duration_s = 60\n",
+    )
+    .unwrap();
+    let Ok(ScenarioFile::Experiment(stop)) = load_file(&toml_path) else {
+        panic!("stop.toml loads")
+    };
+    let (worst, end) = profile_tracking(&stop.setup, "-PLG", 3.0);
+    assert!(worst < 0.5, "V0 tracking error {worst} m/s");
+    assert!(
+        end > stop.setup.start_s + 19.0 && end < stop.setup.start_s + 40.0,
+        "{end}"
+    );
+}
+
+#[test]
+fn leader_profile_errors_name_the_key_and_the_csv_position() {
+    let dir = TempDir::new("cli", "leader-profile-errors");
+    fs::create_dir_all(dir.path()).unwrap();
+    let toml_path = dir.path().join("exp.toml");
+    let toml_name = toml_path.display().to_string();
+    let load = |csv: &str| {
+        fs::write(
+            &toml_path,
+            format!("kind = \"braking\"\n[scenario]\nleader_profile = \"{csv}\"\n"),
+        )
+        .unwrap();
+        load_file(&toml_path).unwrap_err().to_string()
+    };
+    let missing = dir.path().join("missing.csv").display().to_string();
+    let e = load("missing.csv");
+    assert!(
+        e.starts_with(&format!(
+            "{toml_name}:3:18: `scenario.leader_profile`: cannot read `{missing}`: "
+        )),
+        "{e}"
+    );
+    fs::write(
+        dir.path().join("bad.csv"),
+        "time_s,speed_kmh\n0,100\n10,fast\n",
+    )
+    .unwrap();
+    let bad = dir.path().join("bad.csv").display().to_string();
+    assert_eq!(
+        load("bad.csv"),
+        format!(
+            "{toml_name}:3:18: `scenario.leader_profile`: {bad}:3:4: `speed_kmh`: `fast` is \
+             not a number"
+        )
+    );
+    // not a path, and not at the top level
+    assert!(err("kind = \"braking\"\n[scenario]\nleader_profile = 3\n")
+        .starts_with("t.toml:3:18: `scenario.leader_profile`: expected the path of a CSV"));
+    assert_eq!(
+        err("kind = \"braking\"\nleader_profile = \"p.csv\"\n"),
+        "t.toml:2:18: unknown key `leader_profile` (did you mean `scenario.leader_profile`?)"
     );
 }
