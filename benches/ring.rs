@@ -4,6 +4,9 @@
 //! - `acc_d180`: all-ACC, D = 180 (1800 vehicles), moving start, 10 s at dt = 0.01 s.
 //! - `mix8_d60`: ACC traffic with N = 8 mixed platoons at R = 0.5 (beacons every 0.1 s,
 //!   MOBIL every 0.5 s per non-platoon vehicle), D = 60, 10 s at dt = 0.01 s.
+//! - `ring_step/acc_d180`: ONE control step (radar pass, every law, integration) of the
+//!   1800-vehicle all-ACC ring, advanced with `run_until(t + dt)` from a simulation
+//!   rebuilt and pre-warmed (0.1 s) in the untimed setup; one element = one vehicle.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use mixplat::ring::{Composition, Followers, RingSetup, RingSimulation, Start};
@@ -50,5 +53,33 @@ fn ring(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, ring);
+fn ring_step(c: &mut Criterion) {
+    let s = setup(Composition::Acc, 180.0);
+    let warm = 0.1;
+    let warmed = || {
+        let mut sim = RingSimulation::new(&s).expect("valid set-up");
+        sim.run_until(warm);
+        sim
+    };
+    let n = warmed().vehicle_count();
+    assert_eq!(n, 1800);
+    let mut group = c.benchmark_group("ring_step");
+    group.sample_size(10);
+    group.warm_up_time(std::time::Duration::from_millis(500));
+    group.measurement_time(std::time::Duration::from_secs(2));
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_function("acc_d180", |b| {
+        b.iter_batched(
+            warmed,
+            |mut sim| {
+                sim.run_until(warm + s.dt_s);
+                sim
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, ring, ring_step);
 criterion_main!(benches);

@@ -10,7 +10,8 @@
 //!   \[m/s²\], `u` stored controller output \[m/s²\], `gap` bumper-to-bumper distance to the
 //!   predecessor \[m\] (empty for V0); `lane` is 0 on a single-platoon road.
 //! - [`TraceSink`] is what a simulation calls at every sample instant
-//!   ([`crate::PlatoonSimulation::set_trace_sink`]); [`TraceFile`] is the CSV sink.
+//!   ([`crate::PlatoonSimulation::set_trace_sink`]; on the ring every control step,
+//!   [`crate::ring::RingSimulation::set_trace_sink`]); [`TraceFile`] is the CSV sink.
 //! - **Streamed**: rows go through a [`BufWriter`] to a temporary file next to the
 //!   target, never collected in memory.
 //! - **Atomic**: [`TraceFile::finish`] flushes, syncs and renames the temporary file onto

@@ -82,7 +82,10 @@ pub struct RingOutputSpec {
     pub volatility: bool,
     /// The figure. Default none.
     pub figure: RingFigure,
-    /// A per-step trace CSV. Default false; `true` is not yet supported for ring files.
+    /// A per-step trace CSV, `trace.csv` next to `runs.csv` (columns
+    /// `time_s,vehicle,lane,x,v,a,u,gap`, one row per vehicle and control step, see
+    /// [`crate::trace`] and [`crate::ring::RingSimulation::set_trace_sink`]). Default
+    /// false; only for `kind = "ring"` files (not yet supported for ring campaigns).
     pub trace: bool,
 }
 
@@ -190,9 +193,12 @@ pub enum RingRunError {
     /// The campaign engine failed.
     #[error(transparent)]
     Campaign(#[from] CampaignError),
-    /// Writing the figure failed.
+    /// Writing the figure or the trace failed.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The traced run could not be set up.
+    #[error("the traced ring run: {0}")]
+    Trace(#[source] RingError),
     /// `volatility.csv` could not be read back for the figure.
     #[error("cannot read `{path}` for the figure: {message}")]
     Volatility {
@@ -208,14 +214,15 @@ pub enum RingRunError {
 pub struct RingRunOutcome {
     /// The campaign engine's report (rows once every chunk exists).
     pub campaign: CampaignOutcome,
-    /// Every final file written: `runs.csv`, `volatility.csv`, the figure.
+    /// Every final file written: `runs.csv`, `volatility.csv`, the figure, `trace.csv`.
     pub files: Vec<PathBuf>,
 }
 
 /// Runs (or resumes) a ring file into `out` on the ring campaign engine
 /// ([`run_campaign`]): `runs.csv`, `volatility.csv` (if asked) and the figure once every
 /// chunk exists. The files are byte for byte those of the ring examples for the same
-/// parameters.
+/// parameters. With `output.trace` (single runs only), the run is then done once more
+/// (the same deterministic run) streaming `trace.csv` atomically into place.
 pub fn run_ring(
     file: &RingFile,
     out: &Path,
@@ -245,8 +252,23 @@ pub fn run_ring(
                 files.push(svg);
             }
         }
+        if file.single && file.output.trace {
+            files.push(write_trace(file, out)?);
+        }
     }
     Ok(RingRunOutcome { campaign, files })
+}
+
+/// Re-runs the single job of `file` with a [`crate::trace::TraceFile`] on `trace.csv`.
+fn write_trace(file: &RingFile, out: &Path) -> Result<PathBuf, RingRunError> {
+    let path = out.join("trace.csv");
+    let setup = file.campaign.jobs[0].setup(&file.campaign.base);
+    let mut sim = RingSimulation::new(&setup).map_err(RingRunError::Trace)?;
+    let trace = crate::trace::TraceFile::create(&path)?;
+    sim.set_trace_sink(Box::new(trace.clone()));
+    drop(sim.run());
+    trace.finish()?;
+    Ok(path)
 }
 
 /// The file-level keys of a `kind = "ring"` file.
@@ -489,11 +511,16 @@ impl<'a> Doc<'a> {
         self.de(rest, file_keys)
     }
 
-    fn trace_not_supported(&self, output: &RingOutputSpec) -> Result<(), ConfigFileError> {
-        if output.trace {
+    fn trace_not_supported(
+        &self,
+        output: &RingOutputSpec,
+        single: bool,
+    ) -> Result<(), ConfigFileError> {
+        if output.trace && !single {
             return Err(ConfigFileError::NotYetSupported {
                 at: self.at(span_of(self.root, "output.trace").map(|(s, _)| s.start)),
-                what: "`output.trace = true` for ring files (the per-step trace CSV)".into(),
+                what: "`output.trace = true` for ring campaign files (the per-step trace CSV)"
+                    .into(),
             });
         }
         if output.figure == RingFigure::Volatility && !output.volatility {
@@ -529,7 +556,7 @@ impl<'a> Doc<'a> {
                     self.invalid("composition", format!("unknown composition `{label}`"))
                 })?;
         setup.composition = composition;
-        self.trace_not_supported(&keys.output)?;
+        self.trace_not_supported(&keys.output, true)?;
         self.check_ring(&setup, Ctx::Single)?;
         let job = RingJob {
             composition,
@@ -569,7 +596,7 @@ impl<'a> Doc<'a> {
         if keys.chunk_size == 0 {
             return Err(self.invalid("chunk_size", "must be at least 1".into()));
         }
-        self.trace_not_supported(&keys.output)?;
+        self.trace_not_supported(&keys.output, false)?;
         let grid = &keys.grid;
         for (k, empty) in [
             ("grid.densities", grid.densities.is_empty()),

@@ -19,6 +19,7 @@
 //! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
 //! one sweep per lane per step.
 
+use crate::trace::TraceSink;
 use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, Link, LinkCounters};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
@@ -305,6 +306,15 @@ pub struct RingSimulation {
     vehicle_updates: u64,
     now: SimTime,
     finished: bool,
+    /// Streams every step out (see [`RingSimulation::set_trace_sink`]).
+    trace: Option<RingTrace>,
+}
+
+/// A trace sink and its scratch rows (allocated only once a sink is set).
+struct RingTrace {
+    sink: Box<dyn TraceSink + Send>,
+    states: Vec<VehicleState>,
+    gaps: Vec<f64>,
 }
 
 fn duration(field: &'static str, s: f64) -> Result<SimDuration, RingError> {
@@ -463,6 +473,7 @@ impl RingSimulation {
             vehicle_updates: 0,
             now: SimTime::ZERO,
             finished: false,
+            trace: None,
             setup: setup.clone(),
         };
 
@@ -504,6 +515,43 @@ impl RingSimulation {
         if let Err(e) = self.queue.schedule(time, phase, event) {
             debug_assert!(false, "ring kernel scheduled into the past: {e}");
         }
+    }
+
+    /// Streams the state of every vehicle at every control step (`t = 0, dt, …`, up
+    /// to the end or the collision step) to `sink` (e.g. a [`crate::trace::TraceFile`]):
+    /// lane, ring position `x` in `[0, L)`, speed, realised acceleration, stored command
+    /// `u` (for EIDM drivers the applied acceleration) and the bumper gap to the leader in
+    /// the lane (empty when alone in it), on the start-of-step state. Nothing else changes.
+    pub fn set_trace_sink(&mut self, sink: Box<dyn TraceSink + Send>) {
+        let n = self.pos.len();
+        self.trace = Some(RingTrace {
+            sink,
+            states: Vec::with_capacity(n),
+            gaps: vec![f64::NAN; n],
+        });
+    }
+
+    /// Hands the start-of-step state (gaps fresh from the radar pass) to the trace sink.
+    fn emit_trace(&mut self, now: SimTime) {
+        let Some(tr) = self.trace.as_mut() else {
+            return;
+        };
+        tr.states.clear();
+        tr.states.extend((0..self.pos.len()).map(|i| VehicleState {
+            position: self.pos[i],
+            speed: self.speed[i],
+            acceleration: self.accel[i],
+            command: self.command[i],
+        }));
+        for (i, g) in tr.gaps.iter_mut().enumerate() {
+            *g = if self.lanes[self.lane[i]].len() < 2 {
+                f64::NAN
+            } else {
+                self.gap[i]
+            };
+        }
+        tr.sink
+            .sample(now.as_secs_f64(), &tr.states, &tr.gaps, &self.lane);
     }
 
     /// Number of vehicles.
@@ -646,7 +694,11 @@ impl RingSimulation {
                 self.schedule(now + self.dt * k, PHASE_LANE_CHANGE, Event::LaneChange(v));
             }
             Event::ControlTick => {
-                if let Some(c) = self.radar_pass(now) {
+                let hit = self.radar_pass(now);
+                if self.trace.is_some() {
+                    self.emit_trace(now);
+                }
+                if let Some(c) = hit {
                     self.collision = Some(c);
                     self.finished = true;
                     return;

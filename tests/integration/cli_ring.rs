@@ -420,3 +420,66 @@ fn v0_tracks_a_custom_leader_profile() {
     assert!(worst < 0.35, "worst tracking error {worst} m/s");
     assert!(plateau < 0.05, "plateau tracking error {plateau} m/s");
 }
+
+#[test]
+fn a_single_ring_run_writes_its_trace_and_leaves_runs_csv_alone() {
+    let base = "kind = \"ring\"\nlength_m = 500.0\nlanes = 1\ndensity_per_km = 10.0\n\
+                warmup_s = 1.0\nmeasure_s = 1.0\ndt_s = 0.1\n[output]\nvolatility = false\n";
+    let plain_dir = TempDir::new("cli-ring", "trace-off");
+    let traced_dir = TempDir::new("cli-ring", "trace-on");
+    let Ok(ScenarioFile::Ring(plain)) = parse_str(base, "plain.toml") else {
+        panic!("a ring file");
+    };
+    let traced_text = format!("{base}trace = true\n");
+    let Ok(ScenarioFile::Ring(traced)) = parse_str(&traced_text, "traced.toml") else {
+        panic!("a ring file with a trace");
+    };
+    assert!(traced.output.trace);
+    let a = run_ring(&plain, plain_dir.path(), &quiet()).unwrap();
+    let b = run_ring(&traced, traced_dir.path(), &quiet()).unwrap();
+    assert!(!plain_dir.path().join("trace.csv").exists());
+    let trace_path = traced_dir.path().join("trace.csv");
+    assert!(b.files.contains(&trace_path), "{:?}", b.files);
+    assert_eq!(a.campaign.rows, b.campaign.rows);
+    assert_eq!(
+        fs::read(plain_dir.path().join("runs.csv")).unwrap(),
+        fs::read(traced_dir.path().join("runs.csv")).unwrap()
+    );
+
+    let setup = traced.campaign.jobs[0].setup(&traced.campaign.base);
+    let n = setup.vehicle_count();
+    assert_eq!(n, 5);
+    let o = RingSimulation::new(&setup).unwrap().run();
+    let csv = fs::read_to_string(&trace_path).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("time_s,vehicle,lane,x,v,a,u,gap"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len() as u64, n as u64 * (o.steps + 1));
+    for (k, block) in rows.chunks(n).enumerate() {
+        for (i, r) in block.iter().enumerate() {
+            assert_eq!(r.len(), 8, "{r:?}");
+            assert_eq!(r[0], block[0][0], "one time per sample");
+            assert_eq!(r[1], i.to_string());
+            assert_eq!(r[2], "0");
+            let x: f64 = r[3].parse().unwrap();
+            assert!((0.0..500.0).contains(&x), "x = {x}");
+            let gap: f64 = r[7].parse().unwrap();
+            assert!(gap > 0.0 && gap < 500.0, "gap = {gap}");
+        }
+        let t: f64 = block[0][0].parse().unwrap();
+        assert!((t - 0.1 * k as f64).abs() < 1e-9, "t = {t} at sample {k}");
+    }
+    // no temporary file left next to the outputs
+    let stray: Vec<_> = fs::read_dir(traced_dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(stray.is_empty(), "{stray:?}");
+    // ring campaigns still reject the trace
+    let e = err("kind = \"ring_campaign\"\n[output]\ntrace = true\n");
+    assert!(
+        e.contains("`output.trace = true`") && e.contains("not yet supported"),
+        "{e}"
+    );
+}
