@@ -602,6 +602,35 @@ fn path_at(value: &DeValue<'_>, span: &Range<usize>, prefix: &str) -> Option<Str
     }
 }
 
+/// The key to blame for a validation error among `candidates` (most specific first) and
+/// its byte offset in the file: the first candidate written in the file exactly, else the
+/// first candidate placed at the nearest enclosing table, else the first candidate with
+/// no position (`(file)` when there are none).
+fn locate_key(root: &DeTable<'_>, candidates: &[String]) -> (String, Option<usize>) {
+    let mut best: Option<(String, Range<usize>, bool)> = None;
+    for c in candidates {
+        if let Some((span, exact)) = span_of(root, c) {
+            if best.as_ref().is_none_or(|(_, _, e)| !e && exact) {
+                best = Some((c.clone(), span, exact));
+            }
+        }
+    }
+    match best {
+        Some((k, span, true)) => (k, Some(span.start)),
+        Some((_, span, false)) => (
+            candidates.first().cloned().unwrap_or_default(),
+            Some(span.start),
+        ),
+        None => (
+            candidates
+                .first()
+                .cloned()
+                .unwrap_or_else(|| "(file)".into()),
+            None,
+        ),
+    }
+}
+
 /// The span of the value (or the nearest present ancestor table) at a dotted path.
 fn span_of(root: &DeTable<'_>, dotted: &str) -> Option<(Range<usize>, bool)> {
     let mut table = root;
@@ -832,28 +861,7 @@ impl<'a> Doc<'a> {
             SetupError::Channel(_) => vec![format!("channel.loss.{last}")],
             _ => vec![],
         };
-        let mut best: Option<(String, Range<usize>, bool)> = None;
-        for c in &candidates {
-            if let Some((span, exact)) = span_of(self.root, c) {
-                if best.as_ref().is_none_or(|(_, _, e)| !e && exact) {
-                    best = Some((c.clone(), span, exact));
-                }
-            }
-        }
-        let (key, offset) = match best {
-            Some((k, span, true)) => (k, Some(span.start)),
-            Some((_, span, false)) => (
-                candidates.first().cloned().unwrap_or_default(),
-                Some(span.start),
-            ),
-            None => (
-                candidates
-                    .first()
-                    .cloned()
-                    .unwrap_or_else(|| "(file)".into()),
-                None,
-            ),
-        };
+        let (key, offset) = locate_key(self.root, &candidates);
         let message = match &e {
             SetupError::Invalid {
                 value, expected, ..

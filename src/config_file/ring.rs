@@ -37,7 +37,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{entry, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN};
+use super::{entry, locate_key, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN};
 use crate::report::OutputError;
 use crate::ring::campaign::{
     jobs, jobs_for_pairs, run_campaign, CampaignError, CampaignOutcome, RingCampaign, RingJob,
@@ -407,28 +407,7 @@ impl<'a> Doc<'a> {
             RingError::Channel(_) => vec![format!("channel.loss.{last}")],
             _ => vec![field.clone(), "length_m".into()],
         };
-        let mut best: Option<(String, std::ops::Range<usize>, bool)> = None;
-        for c in &candidates {
-            if let Some((span, exact)) = span_of(self.root, c) {
-                if best.as_ref().is_none_or(|(_, _, e)| !e && exact) {
-                    best = Some((c.clone(), span, exact));
-                }
-            }
-        }
-        let (key, offset) = match best {
-            Some((k, span, true)) => (k, Some(span.start)),
-            Some((_, span, false)) => (
-                candidates.first().cloned().unwrap_or_default(),
-                Some(span.start),
-            ),
-            None => (
-                candidates
-                    .first()
-                    .cloned()
-                    .unwrap_or_else(|| "(file)".into()),
-                None,
-            ),
-        };
+        let (key, offset) = locate_key(self.root, &candidates);
         let detail = match &e {
             RingError::Invalid {
                 value, expected, ..
