@@ -18,27 +18,12 @@ use sim_core::rand::RngExt as _;
 use sim_core::{RngStreams, SimRng};
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
 
-use crate::common::{quiet, TempDir};
-
-fn scenarios_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
-}
-
-fn scenario(name: &str) -> PathBuf {
-    scenarios_dir().join(name)
-}
+use crate::common::{config_error as err, quiet, scenario, scenarios_dir, TempDir};
 
 fn experiment(name: &str) -> Experiment {
     match load_file(&scenario(name)) {
         Ok(ScenarioFile::Experiment(e)) => e,
         other => panic!("{name}: expected an experiment, got {other:?}"),
-    }
-}
-
-fn err(text: &str) -> String {
-    match parse_str(text, "t.toml") {
-        Ok(f) => panic!("accepted:\n{text}\n→ {f:?}"),
-        Err(e) => e.to_string(),
     }
 }
 

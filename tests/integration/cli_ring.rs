@@ -3,7 +3,6 @@
 //! errors are clean, and the commands dispatch, guard their folders and merge.
 
 use std::fs;
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use clap::Parser;
@@ -13,7 +12,7 @@ use mixplat::ring::cli::{RingArgs, RingDefaults};
 use mixplat::ring::output::RunRow;
 use mixplat::ring::{Composition, Followers, RingSetup, RingSimulation};
 
-use crate::common::{quiet, TempDir};
+use crate::common::{config_error as err, quiet, scenario, TempDir};
 
 /// A valid ring campaign exercising the pairs, the model tables and the outputs (a fuzz
 /// base).
@@ -61,23 +60,10 @@ dt_s = 0.1
 figure = "throughput"
 "#;
 
-fn scenario(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name)
-}
-
 fn ring_file(name: &str) -> RingFile {
     match load_file(&scenario(name)) {
         Ok(ScenarioFile::Ring(r)) => r,
         other => panic!("{name}: expected a ring file, got {other:?}"),
-    }
-}
-
-fn err(text: &str) -> String {
-    match parse_str(text, "t.toml") {
-        Ok(f) => panic!("accepted:\n{text}\n→ {f:?}"),
-        Err(e) => e.to_string(),
     }
 }
 

@@ -50,3 +50,21 @@ pub fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R 
         .unwrap()
         .install(f)
 }
+
+/// The shipped `scenarios/` folder.
+pub fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+/// A file of the shipped `scenarios/` folder.
+pub fn scenario(name: &str) -> PathBuf {
+    scenarios_dir().join(name)
+}
+
+/// The error message a TOML text must produce (panics if it is accepted).
+pub fn config_error(text: &str) -> String {
+    match mixplat::config_file::parse_str(text, "t.toml") {
+        Ok(f) => panic!("accepted:\n{text}\n→ {f:?}"),
+        Err(e) => e.to_string(),
+    }
+}
