@@ -42,4 +42,7 @@ pub enum SetupError {
         "cannot replace the controller of vehicle {0}: only followers V1..V(N-1) can be replaced"
     )]
     NoSuchFollower(usize),
+    /// A controller replacement after the run has started.
+    #[error("cannot replace the controller of vehicle {0}: the run has already started")]
+    AlreadyStarted(usize),
 }

@@ -36,7 +36,7 @@
 //! Other vehicles (including user-written controllers) cost nothing and report 0.
 
 use net_models::{
-    AgeMeter, AgeStats, Beacon, BeaconSlot, ChannelModel, Delivery, Link, LinkCounters,
+    AgeMeter, AgeStats, Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, PerLinkRngs, Role,
 };
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
@@ -99,14 +99,6 @@ impl VehicleController {
     }
 }
 
-/// Which received-beacon slot of a receiver a sender fills.
-#[derive(Debug, Clone, Copy, Default)]
-struct ListenMask {
-    predecessor: bool,
-    leader: bool,
-    follower: bool,
-}
-
 /// Per-step trace of a run (`record_trace = true`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trace {
@@ -162,8 +154,8 @@ pub struct PlatoonSimulation {
     letters: Vec<char>,
     lag: FirstOrderLag,
     channel: Box<dyn ChannelModel + Send>,
-    /// `link_rngs[j * n + i]`: random stream of the directed link j → i.
-    link_rngs: Vec<SimRng>,
+    /// Random stream of each directed link j → i.
+    link_rngs: PerLinkRngs,
     /// `sources[i]` = senders of the (predecessor, leader, follower) slots of vehicle i.
     sources: Vec<[Option<usize>; 3]>,
     /// Senders whose true current state some built-in GSBL vehicle needs for δ_i.
@@ -183,10 +175,8 @@ pub struct PlatoonSimulation {
     leader_profile: Option<LeaderProfile>,
     states: Vec<VehicleState>,
     lengths: Vec<f64>,
-    /// `inbox[i]` = (predecessor, leader, follower) slots of vehicle i.
-    inbox: Vec<[BeaconSlot; 3]>,
-    /// `listeners[j]` = receivers of V_j's beacons and the slots they fill.
-    listeners: Vec<Vec<(usize, ListenMask)>>,
+    /// Who listens to whom (endpoint = vehicle index) and each vehicle's inbox.
+    router: BeaconRouter,
     ego_leaders: Vec<Option<usize>>,
     counters: Vec<LinkCounters>,
     ages: Vec<AgeMeter>,
@@ -195,6 +185,8 @@ pub struct PlatoonSimulation {
     queue: EventQueue<Event>,
     dt: SimDuration,
     start: SimTime,
+    /// Set by the first [`PlatoonSimulation::run_until`].
+    progress: Option<Progress>,
 }
 
 impl PlatoonSimulation {
@@ -270,9 +262,9 @@ impl PlatoonSimulation {
             }
         };
         let streams = RngStreams::new(setup.seed);
-        let link_rngs = (0..n * n)
-            .map(|k| streams.substream("channel", (((k / n) as u64) << 32) | (k % n) as u64))
-            .collect();
+        let link_rngs = PerLinkRngs::new(n, |j, i| {
+            streams.substream("channel", ((j as u64) << 32) | i as u64)
+        });
         let delta_bound = setup.controllers.gsbl.synthetic_delta_max;
         let synthetic_delta = (0..n)
             .map(|i| {
@@ -283,8 +275,7 @@ impl PlatoonSimulation {
         let mut sim = Self {
             lengths: vec![setup.length_m; n],
             states: vec![VehicleState::default(); n],
-            inbox: vec![[BeaconSlot::default(); 3]; n],
-            listeners: vec![Vec::new(); n],
+            router: BeaconRouter::new(n),
             ego_leaders: config.ego_leaders(setup.election),
             counters: vec![LinkCounters::default(); n],
             ages: vec![AgeMeter::default(); n],
@@ -308,13 +299,15 @@ impl PlatoonSimulation {
             dt,
             start,
             setup,
+            progress: None,
         };
         sim.rebuild_listeners();
         sim.place_at_equilibrium();
         Ok(sim)
     }
 
-    /// Replaces follower `vehicle`'s controller by a user-written one (before the run).
+    /// Replaces follower `vehicle`'s controller by a user-written one (before the first
+    /// [`PlatoonSimulation::run_until`]; afterwards it is an error).
     /// The configuration letter still decides the egoLeader election and the initial gap
     /// of the built-in it replaces is replaced by the new controller's equilibrium gap.
     pub fn replace_controller(
@@ -324,6 +317,9 @@ impl PlatoonSimulation {
     ) -> Result<(), SetupError> {
         if vehicle == 0 || vehicle >= self.controllers.len() {
             return Err(SetupError::NoSuchFollower(vehicle));
+        }
+        if self.progress.is_some() {
+            return Err(SetupError::AlreadyStarted(vehicle));
         }
         self.letters[vehicle] = controller.letter();
         self.controllers[vehicle] = VehicleController::Custom(controller);
@@ -360,7 +356,8 @@ impl PlatoonSimulation {
     /// scenario's own leader instructions are not scheduled; its end rule still ends the
     /// run): one [`Event::LeaderProfile`] per profile point, each a
     /// [`LeaderMode::ProfileSegment`] (feed-forward of the profile's acceleration plus
-    /// a CC correction towards the interpolated speed; see [`crate::profile`]).
+    /// a CC correction towards the interpolated speed; see [`crate::profile`]). It must be
+    /// set before the first [`PlatoonSimulation::run_until`]; later it has no effect.
     pub fn set_leader_profile(&mut self, profile: &LeaderProfile) {
         self.leader_profile = Some(profile.clone());
     }
@@ -377,38 +374,25 @@ impl PlatoonSimulation {
 
     fn rebuild_listeners(&mut self) {
         let n = self.controllers.len();
-        for l in &mut self.listeners {
-            l.clear();
-        }
+        self.router.clear_subscriptions();
         for s in &mut self.sources {
             *s = [None; 3];
         }
         for i in 0..n {
             let needs = self.controllers[i].get().data_needs();
-            let mut add = |j: usize, f: &dyn Fn(&mut ListenMask)| {
-                let list = &mut self.listeners[j];
-                match list.iter_mut().find(|(r, _)| *r == i) {
-                    Some((_, m)) => f(m),
-                    None => {
-                        let mut m = ListenMask::default();
-                        f(&mut m);
-                        list.push((i, m));
-                    }
+            let sources = [
+                (needs.predecessor_beacon && i > 0).then(|| i - 1),
+                self.ego_leaders[i].filter(|_| needs.leader_beacon),
+                (needs.follower_beacon && i + 1 < n).then_some(i + 1),
+            ];
+            for (role, source) in [Role::Predecessor, Role::Leader, Role::Follower]
+                .into_iter()
+                .zip(sources)
+            {
+                if let Some(j) = source {
+                    self.router.subscribe(j, i, role);
+                    self.sources[i][role.slot()] = Some(j);
                 }
-            };
-            if needs.predecessor_beacon && i > 0 {
-                add(i - 1, &|m| m.predecessor = true);
-                self.sources[i][0] = Some(i - 1);
-            }
-            if needs.leader_beacon {
-                if let Some(l) = self.ego_leaders[i] {
-                    add(l, &|m| m.leader = true);
-                    self.sources[i][1] = Some(l);
-                }
-            }
-            if needs.follower_beacon && i + 1 < n {
-                add(i + 1, &|m| m.follower = true);
-                self.sources[i][2] = Some(i + 1);
             }
         }
         let mut senders: Vec<usize> = (0..n)
@@ -463,19 +447,107 @@ impl PlatoonSimulation {
     }
 
     fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
-        // every event is scheduled at or after the current instant by construction
-        if let Err(e) = self.queue.schedule(time, phase, event) {
-            debug_assert!(false, "kernel scheduled into the past: {e}");
-        }
+        schedule_on(&mut self.queue, time, phase, event);
     }
 
     /// Runs to the end of the scenario (or the first collision).
     pub fn run(mut self) -> RunOutcome {
+        self.run_until(f64::INFINITY);
+        self.finish()
+    }
+
+    /// Runs every event up to and including the instant `t_s` \[s\] (or to the end of the
+    /// scenario / the first collision, whichever comes first), and stops there: the run
+    /// can go on with another `run_until` or [`PlatoonSimulation::finish`]. A control tick
+    /// at t moves the vehicles to t + dt, so after `run_until(t)` with t a tick instant
+    /// [`PlatoonSimulation::states`] holds the state at t + dt.
+    ///
+    /// Cutting a run into pieces changes nothing: any sequence of `run_until` calls
+    /// followed by `finish` gives the same outcome, bit for bit, as [`PlatoonSimulation::run`].
+    ///
+    /// ```
+    /// use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
+    /// let setup = PlatoonSetup::new(ScenarioKind::Braking);
+    /// let mut sim = PlatoonSimulation::new(&setup, &"-AA".parse()?)?;
+    /// sim.run_until(1.0);
+    /// assert!((sim.time_s() - 1.0).abs() < 1e-12);
+    /// assert!(!sim.is_finished());
+    /// let outcome = sim.finish();
+    /// assert!(outcome.summary.end_time_s > 1.0);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn run_until(&mut self, t_s: f64) {
+        if self.progress.is_none() {
+            self.progress = Some(self.start());
+        }
+        let horizon = if t_s.is_nan() {
+            SimTime::ZERO
+        } else {
+            SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX)
+        };
+        while self.progress.as_ref().is_some_and(|p| !p.finished) {
+            let Some(item) = self.queue.pop_at_or_before(horizon) else {
+                break;
+            };
+            self.dispatch(item.time, item.event);
+        }
+    }
+
+    /// Time of the last event run \[s\] (0 before the run starts).
+    pub fn time_s(&self) -> f64 {
+        self.progress.as_ref().map_or(0.0, |p| p.now.as_secs_f64())
+    }
+
+    /// Whether the run is over (its end rule met, or a collision).
+    pub fn is_finished(&self) -> bool {
+        self.progress.as_ref().is_some_and(|p| p.finished)
+    }
+
+    /// Runs what is left of the run and reduces it to its outcome.
+    pub fn finish(mut self) -> RunOutcome {
+        self.run_until(f64::INFINITY);
+        let n = self.controllers.len();
+        let Some(progress) = self.progress.take() else {
+            unreachable!("run_until starts the run");
+        };
+        let summary = RunSummary {
+            scenario: self.setup.scenario.kind(),
+            config: self.config.clone(),
+            vehicles: progress.window.vehicles().to_vec(),
+            max_total_gap: progress.window.max_total_gap(),
+            collision: progress.collision,
+            end_time_s: progress.end_time.as_secs_f64(),
+            steps: progress.steps,
+            comm: Vec::new(),
+        };
+        let data_age: Vec<AgeStats> = self.ages.iter().map(AgeMeter::stats).collect();
+        let delta: Vec<DeltaStats> = self.delta.iter().map(DeltaMeter::stats).collect();
+        let comm = (0..n)
+            .map(|i| CommSummary {
+                beacons_lost: self.counters[i].lost,
+                max_age_s: data_age[i].max_s,
+                delta_rms: delta[i].rms,
+                delta_max: delta[i].max_abs,
+            })
+            .collect();
+        RunOutcome {
+            summary: RunSummary { comm, ..summary },
+            beacons: self.counters,
+            data_age,
+            delta,
+            beacon_offsets: self.offsets,
+            trace: progress.trace,
+        }
+    }
+
+    /// Schedules the first events (beacons, samples, ticks, V0's instructions) and sets
+    /// up the recorders; called once, by the first `run_until`.
+    fn start(&mut self) -> Progress {
         let n = self.controllers.len();
         let dt = self.dt;
         let t0 = self.start;
         // beacons: perfect = every step from t = 0; plexe = first at (interval + 1 + o)·dt
-        let (first_beacon, interval) = match self.setup.comm.mode {
+        let (first_beacon, beacon_interval) = match self.setup.comm.mode {
             CommMode::Perfect => (vec![SimTime::ZERO; n], dt),
             CommMode::Plexe => {
                 let k = u64::from(self.setup.comm.interval_steps);
@@ -509,7 +581,7 @@ impl PlatoonSimulation {
                 }
             }
         }
-        let (end_rule, stop_speed) = match self.setup.scenario {
+        let end_rule = match self.setup.scenario {
             Scenario::Sinusoidal(p) => {
                 if p.leader == SinusoidLeader::Cc && custom.is_none() {
                     let update = SimDuration::from_secs_f64(p.cc_update_s).unwrap_or(dt);
@@ -527,7 +599,7 @@ impl PlatoonSimulation {
                         t += update;
                     }
                 }
-                (EndRule::After(p.duration_s), 0.0)
+                EndRule::After(p.duration_s)
             }
             Scenario::Braking(p) => {
                 if custom.is_none() {
@@ -537,117 +609,109 @@ impl PlatoonSimulation {
                         Event::LeaderProfile(LeaderMode::FixedAcceleration(-p.deceleration)),
                     );
                 }
-                (EndRule::Stopped(p.max_duration_s), p.stop_speed_kmh * KMH)
+                EndRule::Stopped {
+                    max_s: p.max_duration_s,
+                    stop_speed: p.stop_speed_kmh * KMH,
+                }
             }
         };
+        Progress {
+            beacon_interval,
+            end_rule,
+            window: MetricWindow::new(n),
+            trace: self.setup.record_trace.then(Trace::default),
+            collision: None,
+            now: SimTime::ZERO,
+            end_time: SimTime::ZERO,
+            steps: 0,
+            accelerations: vec![0.0; n],
+            gaps: vec![f64::NAN; n],
+            commands: vec![0.0; n],
+            deltas: vec![0.0; n],
+            braking_started: false,
+            finished: false,
+        }
+    }
 
-        let mut window = MetricWindow::new(n);
-        let mut trace = self.setup.record_trace.then(Trace::default);
-        let mut collision = None;
-        let mut end_time = SimTime::ZERO;
-        let mut steps = 0u64;
-        let mut accelerations = vec![0.0; n];
-        let mut gaps = vec![f64::NAN; n];
-        let mut commands = vec![0.0; n];
-        let mut deltas = vec![0.0; n];
-        let mut braking_started = false;
-
-        while let Some(item) = self.queue.pop() {
-            let now = item.time;
-            match item.event {
-                Event::Sample => {
-                    end_time = now;
-                    for i in 0..n {
-                        accelerations[i] = self.states[i].acceleration;
-                        if i > 0 {
-                            gaps[i] = self.gap(i);
+    /// Runs one event of a started run.
+    fn dispatch(&mut self, now: SimTime, event: Event) {
+        let Some(mut p) = self.progress.take() else {
+            return;
+        };
+        p.now = now;
+        let dt = self.dt;
+        let t0 = self.start;
+        match event {
+            Event::Sample => {
+                p.end_time = now;
+                for i in 0..self.states.len() {
+                    p.accelerations[i] = self.states[i].acceleration;
+                    if i > 0 {
+                        p.gaps[i] = self.gap(i);
+                    }
+                }
+                if let Some(sink) = self.trace_sink.as_mut() {
+                    sink.sample(now.as_secs_f64(), &self.states, &p.gaps, &[]);
+                }
+                if let Some(tr) = p.trace.as_mut() {
+                    tr.time_s.push(now.as_secs_f64());
+                    tr.states.push(self.states.clone());
+                    tr.gaps.push(p.gaps.clone());
+                }
+                let mut over = false;
+                if now >= t0 {
+                    p.window.observe(&p.accelerations, &p.gaps);
+                    let elapsed = (now.as_nanos() - t0.as_nanos()) as f64 * 1e-9;
+                    over = match p.end_rule {
+                        EndRule::After(d) => elapsed >= d - 1e-9,
+                        EndRule::Stopped { max_s, stop_speed } => {
+                            (p.braking_started && self.states.iter().all(|s| s.speed < stop_speed))
+                                || elapsed > max_s
                         }
-                    }
-                    if let Some(sink) = self.trace_sink.as_mut() {
-                        sink.sample(now.as_secs_f64(), &self.states, &gaps, &[]);
-                    }
-                    if let Some(tr) = trace.as_mut() {
-                        tr.time_s.push(now.as_secs_f64());
-                        tr.states.push(self.states.clone());
-                        tr.gaps.push(gaps.clone());
-                    }
-                    if now >= t0 {
-                        window.observe(&accelerations, &gaps);
-                        let elapsed = (now.as_nanos() - t0.as_nanos()) as f64 * 1e-9;
-                        let over = match end_rule {
-                            EndRule::After(d) => elapsed >= d - 1e-9,
-                            EndRule::Stopped(max) => {
-                                (braking_started
-                                    && self.states.iter().all(|s| s.speed < stop_speed))
-                                    || elapsed > max
-                            }
-                        };
-                        if over {
-                            break;
-                        }
-                        braking_started = true;
-                    }
+                    };
+                    p.braking_started = true;
+                }
+                if over {
+                    p.finished = true;
+                } else {
                     self.schedule(now + dt, PHASE_SAMPLE, Event::Sample);
                 }
-                Event::BeaconSend(sender) => {
-                    self.send_beacon(sender.index(), now);
-                    self.schedule(now + interval, PHASE_BEACON_SEND, Event::BeaconSend(sender));
-                }
-                Event::BeaconDelivery { receiver, beacon } => {
-                    self.deliver(receiver.index(), beacon);
-                }
-                Event::LeaderProfile(mode) => {
-                    if let VehicleController::Builtin(c) = &mut self.controllers[0] {
-                        if let Some(leader) = c.as_leader_mut() {
-                            leader.mode = mode;
-                        }
+            }
+            Event::BeaconSend(sender) => {
+                self.send_beacon(sender.index(), now);
+                self.schedule(
+                    now + p.beacon_interval,
+                    PHASE_BEACON_SEND,
+                    Event::BeaconSend(sender),
+                );
+            }
+            Event::BeaconDelivery { receiver, beacon } => {
+                self.deliver(receiver.index(), beacon);
+            }
+            Event::LeaderProfile(mode) => {
+                if let VehicleController::Builtin(c) = &mut self.controllers[0] {
+                    if let Some(leader) = c.as_leader_mut() {
+                        leader.mode = mode;
                     }
                 }
-                Event::ControlTick => {
-                    self.control_tick(now, now >= t0, &mut commands, &mut deltas);
-                    if let Some(tr) = trace.as_mut() {
-                        tr.delta.push(deltas.clone());
-                    }
-                    steps += 1;
-                    let next = now + dt;
-                    if let Some(c) = self.find_collision(next) {
-                        collision = Some(c);
-                        end_time = next;
-                        break;
-                    }
+            }
+            Event::ControlTick => {
+                self.control_tick(now, now >= t0, &mut p.commands, &mut p.deltas);
+                if let Some(tr) = p.trace.as_mut() {
+                    tr.delta.push(p.deltas.clone());
+                }
+                p.steps += 1;
+                let next = now + dt;
+                if let Some(c) = self.find_collision(next) {
+                    p.collision = Some(c);
+                    p.end_time = next;
+                    p.finished = true;
+                } else {
                     self.schedule(next, PHASE_CONTROL_TICK, Event::ControlTick);
                 }
             }
         }
-
-        let summary = RunSummary {
-            scenario: self.setup.scenario.kind(),
-            config: self.config.clone(),
-            vehicles: window.vehicles().to_vec(),
-            max_total_gap: window.max_total_gap(),
-            collision,
-            end_time_s: end_time.as_secs_f64(),
-            steps,
-            comm: Vec::new(),
-        };
-        let data_age: Vec<AgeStats> = self.ages.iter().map(AgeMeter::stats).collect();
-        let delta: Vec<DeltaStats> = self.delta.iter().map(DeltaMeter::stats).collect();
-        let comm = (0..n)
-            .map(|i| CommSummary {
-                beacons_lost: self.counters[i].lost,
-                max_age_s: data_age[i].max_s,
-                delta_rms: delta[i].rms,
-                delta_max: delta[i].max_abs,
-            })
-            .collect();
-        RunOutcome {
-            summary: RunSummary { comm, ..summary },
-            beacons: self.counters,
-            data_age,
-            delta,
-            beacon_offsets: self.offsets,
-            trace,
-        }
+        self.progress = Some(p);
     }
 
     /// The beacon V_j would broadcast at `now` (its current state, next sequence number).
@@ -670,49 +734,40 @@ impl PlatoonSimulation {
     }
 
     fn send_beacon(&mut self, j: usize, now: SimTime) {
-        let n = self.controllers.len();
-        let s = self.states[j];
         let beacon = self.beacon_of(j, now);
         self.sequence[j] += 1;
         self.counters[j].sent += 1;
-        for k in 0..self.listeners[j].len() {
-            let (receiver, _) = self.listeners[j][k];
-            let link = Link {
-                sender: beacon.sender,
-                receiver: VehicleId::from_index(receiver),
-                distance_m: (s.position - self.states[receiver].position).abs(),
-            };
-            let rng = &mut self.link_rngs[j * n + receiver];
-            match self.channel.transmit(&link, &beacon, rng) {
-                Delivery::Dropped => self.counters[receiver].lost += 1,
-                Delivery::Delivered { delay } if delay.is_zero() => self.deliver(receiver, beacon),
-                Delivery::Delivered { delay } => self.schedule(
+        let states = &self.states;
+        let counters = &mut self.counters;
+        let queue = &mut self.queue;
+        self.router.broadcast(
+            j,
+            &beacon,
+            &mut *self.channel,
+            &mut self.link_rngs,
+            |i| {
+                let distance = (states[j].position - states[i].position).abs();
+                (VehicleId::from_index(i), distance)
+            },
+            |i, fate| match fate {
+                Fate::Delivered => counters[i].received += 1,
+                Fate::Dropped => counters[i].lost += 1,
+                Fate::InFlight(delay) => schedule_on(
+                    queue,
                     now + delay,
                     PHASE_BEACON_DELIVERY,
                     Event::BeaconDelivery {
-                        receiver: link.receiver,
+                        receiver: VehicleId::from_index(i),
                         beacon,
                     },
                 ),
-            }
-        }
+            },
+        );
     }
 
     fn deliver(&mut self, receiver: usize, beacon: Beacon) {
-        let j = beacon.sender.index();
-        let Some(&(_, mask)) = self.listeners[j].iter().find(|(r, _)| *r == receiver) else {
-            return;
-        };
-        self.counters[receiver].received += 1;
-        let slots = &mut self.inbox[receiver];
-        if mask.predecessor {
-            slots[0].offer(beacon);
-        }
-        if mask.leader {
-            slots[1].offer(beacon);
-        }
-        if mask.follower {
-            slots[2].offer(beacon);
+        if self.router.deliver(beacon.sender.index(), receiver, beacon) {
+            self.counters[receiver].received += 1;
         }
     }
 
@@ -754,7 +809,7 @@ impl PlatoonSimulation {
             } else {
                 None
             };
-            let slots = &self.inbox[i];
+            let slots = self.router.inbox(i);
             // data age of each distinct sender used (the predecessor can also be the
             // egoLeader, e.g. V0 for V1; the follower is neither)
             let ages = &mut self.ages[i];
@@ -836,6 +891,39 @@ impl PlatoonSimulation {
 enum EndRule {
     /// Sinusoidal: end `d` seconds after t0.
     After(f64),
-    /// Braking: end when every vehicle is below the stop speed, or `max` s after t0.
-    Stopped(f64),
+    /// Braking: end when every vehicle is below `stop_speed` [m/s], or `max_s` s after t0.
+    Stopped { max_s: f64, stop_speed: f64 },
+}
+
+/// The state of a started run beyond the vehicles: what the next events need and what
+/// the recorders hold so far.
+struct Progress {
+    beacon_interval: SimDuration,
+    end_rule: EndRule,
+    window: MetricWindow,
+    trace: Option<Trace>,
+    collision: Option<Collision>,
+    /// Time of the last event run.
+    now: SimTime,
+    /// Time of the last sample (or of the collision).
+    end_time: SimTime,
+    steps: u64,
+    // scratch rows, reused at every sample / tick
+    accelerations: Vec<f64>,
+    gaps: Vec<f64>,
+    commands: Vec<f64>,
+    deltas: Vec<f64>,
+    /// The first sample of the metric window has been seen (braking's stop rule waits
+    /// for it).
+    braking_started: bool,
+    finished: bool,
+}
+
+/// Schedules a kernel event. The kernels (this one and the ring's) only schedule at or
+/// after the current instant, by construction; a violation is a bug, caught in debug
+/// builds and otherwise dropped rather than panicking.
+pub(crate) fn schedule_on<E>(queue: &mut EventQueue<E>, time: SimTime, phase: Phase, event: E) {
+    if let Err(e) = queue.schedule(time, phase, event) {
+        debug_assert!(false, "kernel scheduled into the past: {e}");
+    }
 }

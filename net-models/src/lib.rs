@@ -21,6 +21,9 @@
 //!     PDR ([`DistancePdrParams::pdr`]);
 //!   - delay ([`delay`]): constant or uniform jitter (jitter reorders packets; the
 //!     receiver's [`BeaconSlot`] never goes back to older data);
+//! - [`BeaconRouter`]: who listens to whom ([`Role`]: predecessor, leader, follower) and
+//!   each receiver's inbox; a broadcast crosses the channel once per receiver, each
+//!   directed link drawing from its own stream ([`PerLinkRngs`]) or one shared stream;
 //! - [`ChannelSpec`]: the same as plain serde data for scenario files (unknown fields
 //!   rejected), validated into a `Box<dyn ChannelModel + Send>` by [`ChannelSpec::build`];
 //!   its default is the ideal channel. Every `…Params` struct documents unit and default
@@ -59,6 +62,7 @@ mod composed;
 pub mod delay;
 mod error;
 pub mod loss;
+mod router;
 
 pub use beacon::{AgeMeter, AgeStats, Beacon, BeaconSlot, LinkCounters};
 pub use channel::{ChannelModel, Delivery, IdealChannel, Link};
@@ -69,3 +73,4 @@ pub use loss::{
     Bernoulli, BernoulliParams, DistancePdr, DistancePdrParams, GeState, GilbertElliott,
     GilbertElliottParams, LossModel,
 };
+pub use router::{BeaconRouter, Fate, LinkRngs, PerLinkRngs, Role};

@@ -19,8 +19,9 @@
 //! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
 //! one sweep per lane per step.
 
+use crate::platoon::schedule_on;
 use crate::trace::TraceSink;
-use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, Link, LinkCounters};
+use net_models::{Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, Role};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
 use vehicles::controllers::cruise_control;
@@ -220,14 +221,6 @@ enum Driver {
     Member(BuiltinController),
 }
 
-/// Which received-beacon slot of a receiver a sender fills.
-#[derive(Debug, Clone, Copy, Default)]
-struct ListenMask {
-    predecessor: bool,
-    leader: bool,
-    follower: bool,
-}
-
 /// Running mean and M2 (Welford).
 #[derive(Debug, Clone, Copy, Default)]
 struct Welford {
@@ -285,8 +278,8 @@ pub struct RingSimulation {
     // beacons (platoon members only, by slot)
     slot_of: Vec<u32>,
     slot_vehicle: Vec<u32>,
-    inbox: Vec<[BeaconSlot; 3]>,
-    listeners: Vec<Vec<(u32, ListenMask)>>,
+    /// Who listens to whom and each member's inbox (endpoint = slot).
+    router: BeaconRouter,
     sequence: Vec<u64>,
     beacons: LinkCounters,
     channel: Box<dyn ChannelModel + Send>,
@@ -385,32 +378,21 @@ impl RingSimulation {
             }
         }
         let slots = slot_vehicle.len();
-        let mut listeners: Vec<Vec<(u32, ListenMask)>> = vec![Vec::new(); slots];
+        let mut router = BeaconRouter::new(slots);
         for &[m, pred, leader, follower] in &member_egos {
             let Some(m) = m else { continue };
             let needs = match &drivers[m] {
                 Driver::Member(c) => c.data_needs(),
                 _ => continue,
             };
-            let mut add = |sender: usize, f: &dyn Fn(&mut ListenMask)| {
-                let list = &mut listeners[slot_of[sender] as usize];
-                match list.iter_mut().find(|(r, _)| *r == m as u32) {
-                    Some((_, mask)) => f(mask),
-                    None => {
-                        let mut mask = ListenMask::default();
-                        f(&mut mask);
-                        list.push((m as u32, mask));
-                    }
+            for (wanted, source, role) in [
+                (needs.predecessor_beacon, pred, Role::Predecessor),
+                (needs.leader_beacon, leader, Role::Leader),
+                (needs.follower_beacon, follower, Role::Follower),
+            ] {
+                if let (true, Some(j)) = (wanted, source) {
+                    router.subscribe(slot_of[j] as usize, slot_of[m] as usize, role);
                 }
-            };
-            if let (true, Some(p)) = (needs.predecessor_beacon, pred) {
-                add(p, &|mk| mk.predecessor = true);
-            }
-            if let (true, Some(e)) = (needs.leader_beacon, leader) {
-                add(e, &|mk| mk.leader = true);
-            }
-            if let (true, Some(f)) = (needs.follower_beacon, follower) {
-                add(f, &|mk| mk.follower = true);
             }
         }
 
@@ -453,8 +435,7 @@ impl RingSimulation {
             just_wrapped: vec![false; n],
             slot_of,
             slot_vehicle,
-            inbox: vec![[BeaconSlot::default(); 3]; slots],
-            listeners,
+            router,
             sequence: vec![0; slots],
             beacons: LinkCounters::default(),
             channel: setup.channel.build()?,
@@ -512,9 +493,7 @@ impl RingSimulation {
     }
 
     fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
-        if let Err(e) = self.queue.schedule(time, phase, event) {
-            debug_assert!(false, "ring kernel scheduled into the past: {e}");
-        }
+        schedule_on(&mut self.queue, time, phase, event);
     }
 
     /// Streams the state of every vehicle at every control step (`t = 0, dt, …`, up
@@ -846,7 +825,7 @@ impl RingSimulation {
                     (s.position, s.speed, s.acceleration, s.command)
                 }
                 Driver::Member(c) => {
-                    let slots = &self.inbox[self.slot_of[i] as usize];
+                    let slots = self.router.inbox(self.slot_of[i] as usize);
                     let inputs = ControlInputs {
                         time_s,
                         dt_s,
@@ -931,48 +910,43 @@ impl RingSimulation {
         };
         self.sequence[s] += 1;
         self.beacons.sent += 1;
-        for k in 0..self.listeners[s].len() {
-            let (receiver, _) = self.listeners[s][k];
-            let link = Link {
-                sender: beacon.sender,
-                receiver: VehicleId(receiver),
-                distance_m: (self.odo[j] - self.odo[receiver as usize]).abs(),
-            };
-            match self.channel.transmit(&link, &beacon, &mut self.channel_rng) {
-                Delivery::Dropped => self.beacons.lost += 1,
-                Delivery::Delivered { delay } if delay.is_zero() => {
-                    self.deliver(receiver as usize, beacon)
-                }
-                Delivery::Delivered { delay } => self.schedule(
+        let (odo, slot_vehicle) = (&self.odo, &self.slot_vehicle);
+        let (counters, queue) = (&mut self.beacons, &mut self.queue);
+        self.router.broadcast(
+            s,
+            &beacon,
+            &mut *self.channel,
+            &mut self.channel_rng,
+            |r| {
+                let receiver = slot_vehicle[r] as usize;
+                (
+                    VehicleId::from_index(receiver),
+                    (odo[j] - odo[receiver]).abs(),
+                )
+            },
+            |r, fate| match fate {
+                Fate::Delivered => counters.received += 1,
+                Fate::Dropped => counters.lost += 1,
+                Fate::InFlight(delay) => schedule_on(
+                    queue,
                     now + delay,
                     PHASE_BEACON_DELIVERY,
                     Event::BeaconDelivery {
-                        receiver: link.receiver,
+                        receiver: VehicleId::from_index(slot_vehicle[r] as usize),
                         beacon,
                     },
                 ),
-            }
-        }
+            },
+        );
     }
 
     fn deliver(&mut self, receiver: usize, beacon: Beacon) {
-        let sender_slot = self.slot_of[beacon.sender.index()] as usize;
-        let Some(&(_, mask)) = self.listeners[sender_slot]
-            .iter()
-            .find(|(r, _)| *r as usize == receiver)
-        else {
-            return;
-        };
-        self.beacons.received += 1;
-        let slots = &mut self.inbox[self.slot_of[receiver] as usize];
-        if mask.predecessor {
-            slots[0].offer(beacon);
-        }
-        if mask.leader {
-            slots[1].offer(beacon);
-        }
-        if mask.follower {
-            slots[2].offer(beacon);
+        let sender = self.slot_of[beacon.sender.index()] as usize;
+        if self
+            .router
+            .deliver(sender, self.slot_of[receiver] as usize, beacon)
+        {
+            self.beacons.received += 1;
         }
     }
 
