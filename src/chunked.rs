@@ -7,6 +7,10 @@
 //! A campaign implements [`ChunkedJob`] (how its manifest and chunks look, how one chunk is
 //! computed and parsed back); [`run_chunks`] does the rest and hands back every chunk's
 //! rows found or computed, from which the campaign assembles its final files.
+//!
+//! Merging shard folders is [`ShardSet`]'s: each folder given once, every manifest
+//! recording the same job list, every chunk intact in exactly one folder. It reports a
+//! [`MergeFailure`], which each campaign turns into its own error.
 
 use std::fs;
 use std::io::IsTerminal as _;
@@ -74,6 +78,8 @@ pub(crate) trait ChunkedJob: Sync {
 
     /// Number of chunks.
     fn chunk_count(&self) -> usize;
+    /// The jobs of chunk `chunk`.
+    fn chunk_jobs(&self, chunk: usize) -> Range<usize>;
     /// The manifest file of an output folder.
     fn manifest_path(&self, dir: &Path) -> PathBuf;
     /// The hash of the job list, as the manifest records it.
@@ -233,6 +239,207 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
         computed: chunks_computed,
         counters,
     })
+}
+
+/// Writes `files` (name, text) into `dir` atomically, in order; their paths.
+pub(crate) fn write_files<'a>(
+    dir: &Path,
+    files: impl IntoIterator<Item = (&'a str, String)>,
+) -> Result<Vec<PathBuf>, OutputError> {
+    let mut written = Vec::new();
+    for (name, text) in files {
+        let path = dir.join(name);
+        write_atomic(&path, text.as_bytes())?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Why shard folders do not merge; each campaign turns it into its own error. `E` is the
+/// campaign's error, for what its [`ChunkedJob`] methods report.
+#[derive(Debug)]
+pub(crate) enum MergeFailure<E> {
+    /// No input folders.
+    NoInputs,
+    /// This folder (as given) is given twice.
+    DuplicateFolder(PathBuf),
+    /// An input folder has no manifest (its path).
+    NoManifest(PathBuf),
+    /// An input folder's manifest records another job list.
+    Mismatch {
+        /// The folder.
+        dir: PathBuf,
+        /// The hash its manifest records.
+        found: String,
+        /// The hash of the job list being merged.
+        expected: String,
+    },
+    /// A chunk is intact in two input folders.
+    DuplicateChunk {
+        /// The chunk.
+        chunk: usize,
+        /// Its jobs.
+        jobs: Range<usize>,
+        /// The first folder holding it.
+        first: PathBuf,
+        /// The next one.
+        second: PathBuf,
+    },
+    /// A chunk file does not match its jobs.
+    CorruptChunk {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Chunks no input folder holds.
+    MissingChunks {
+        /// Their indices, ascending.
+        missing: Vec<usize>,
+        /// Number of chunks of the job list.
+        total: usize,
+    },
+    /// Reading a file or folder failed.
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The campaign's own error (a manifest that does not parse, a write that failed).
+    Job(E),
+}
+
+/// A chunk found by [`ShardSet::chunks`]: the index of the input folder holding it, and
+/// its rows.
+pub(crate) type Held<R> = (usize, R);
+
+/// The input folders of a merge, each given once.
+pub(crate) struct ShardSet<'a> {
+    dirs: &'a [PathBuf],
+    canonical: Vec<PathBuf>,
+}
+
+impl<'a> ShardSet<'a> {
+    /// The folders `dirs`; errors if there are none, one does not exist or one is given
+    /// twice (under any spelling).
+    pub fn open<E>(dirs: &'a [PathBuf]) -> Result<Self, MergeFailure<E>> {
+        if dirs.is_empty() {
+            return Err(MergeFailure::NoInputs);
+        }
+        let mut canonical = Vec::with_capacity(dirs.len());
+        for d in dirs {
+            let c = fs::canonicalize(d).map_err(|source| MergeFailure::Io {
+                path: d.clone(),
+                source,
+            })?;
+            if canonical.contains(&c) {
+                return Err(MergeFailure::DuplicateFolder(d.clone()));
+            }
+            canonical.push(c);
+        }
+        Ok(Self { dirs, canonical })
+    }
+
+    /// Checks that every folder's manifest records `job`'s job list.
+    pub fn check_jobs<J: ChunkedJob>(&self, job: &J) -> Result<(), MergeFailure<J::Error>> {
+        let expected = job.jobs_hash();
+        for d in self.dirs {
+            match job.recorded_hash(d).map_err(MergeFailure::Job)? {
+                None => return Err(MergeFailure::NoManifest(job.manifest_path(d))),
+                Some(found) if found != expected => {
+                    return Err(MergeFailure::Mismatch {
+                        dir: d.clone(),
+                        found,
+                        expected,
+                    })
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// Every chunk of `job`, in order, each intact in exactly one folder. Errors on the
+    /// first chunk (in chunk order) that is corrupt or held twice, else on the missing
+    /// chunks.
+    pub fn chunks<J: ChunkedJob>(
+        &self,
+        job: &J,
+    ) -> Result<Vec<Held<J::Rows>>, MergeFailure<J::Error>> {
+        let total = job.chunk_count();
+        let found: Vec<_> = (0..total)
+            .into_par_iter()
+            .map(|c| self.holder(job, c))
+            .collect();
+        let mut chunks = Vec::with_capacity(total);
+        let mut missing = Vec::new();
+        for (c, f) in found.into_iter().enumerate() {
+            match f? {
+                Some(h) => chunks.push(h),
+                None => missing.push(c),
+            }
+        }
+        if missing.is_empty() {
+            Ok(chunks)
+        } else {
+            Err(MergeFailure::MissingChunks { missing, total })
+        }
+    }
+
+    /// The folder holding chunk `c` and its rows, `None` if no folder holds it.
+    fn holder<J: ChunkedJob>(
+        &self,
+        job: &J,
+        c: usize,
+    ) -> Result<Option<Held<J::Rows>>, MergeFailure<J::Error>> {
+        let mut holder: Option<Held<J::Rows>> = None;
+        for (k, d) in self.dirs.iter().enumerate() {
+            match job.read_chunk(d, c) {
+                ChunkState::Missing => {}
+                ChunkState::Corrupt(path, reason) => {
+                    return Err(MergeFailure::CorruptChunk { path, reason })
+                }
+                ChunkState::Valid(rows) => {
+                    if let Some((j, _)) = holder {
+                        return Err(MergeFailure::DuplicateChunk {
+                            chunk: c,
+                            jobs: job.chunk_jobs(c),
+                            first: self.dirs[j].clone(),
+                            second: d.clone(),
+                        });
+                    }
+                    holder = Some((k, rows));
+                }
+            }
+        }
+        Ok(holder)
+    }
+
+    /// Copies the files (`files(dir, chunk)`, in write order) of every chunk of `held`
+    /// into `out` (which must exist), but for those `out` itself holds.
+    pub fn copy_chunks<R, E: From<OutputError>>(
+        &self,
+        held: &[Held<R>],
+        out: &Path,
+        files: impl Fn(&Path, usize) -> Vec<PathBuf>,
+    ) -> Result<(), MergeFailure<E>> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| MergeFailure::Io { path, source }
+        };
+        let out_canonical = fs::canonicalize(out).map_err(io(out))?;
+        for (c, &(k, _)) in held.iter().enumerate() {
+            if self.canonical[k] == out_canonical {
+                continue;
+            }
+            for (from, to) in files(&self.dirs[k], c).into_iter().zip(files(out, c)) {
+                let bytes = fs::read(&from).map_err(io(&from))?;
+                write_atomic(&to, &bytes).map_err(|e| MergeFailure::Job(e.into()))?;
+            }
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

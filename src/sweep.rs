@@ -60,7 +60,8 @@ use serde::{Deserialize, Serialize};
 use vehicles::Configuration;
 
 use crate::chunked::{
-    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, CHUNKS_DIR,
+    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
+    ShardSet, CHUNKS_DIR,
 };
 use crate::metrics::ConfigMetrics;
 use crate::report::{self, OutputError};
@@ -676,13 +677,10 @@ fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> 
 fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, SweepError> {
     let configs = report::configs_csv(rows)?;
     let vehicles = report::vehicles_csv(rows)?;
-    let mut files = Vec::with_capacity(2);
-    for (name, text) in [("configs.csv", configs), ("vehicles.csv", vehicles)] {
-        let path = dir.join(name);
-        report::write_atomic(&path, text.as_bytes())?;
-        files.push(path);
-    }
-    Ok(files)
+    Ok(chunked::write_files(
+        dir,
+        [("configs.csv", configs), ("vehicles.csv", vehicles)],
+    )?)
 }
 
 /// The scorers of the groups a run's pending chunks touch: `built` and, per group, the
@@ -700,6 +698,10 @@ impl ChunkedJob for Sweep {
 
     fn chunk_count(&self) -> usize {
         Sweep::chunk_count(self)
+    }
+
+    fn chunk_jobs(&self, chunk: usize) -> Range<usize> {
+        Sweep::chunk_jobs(self, chunk)
     }
 
     fn manifest_path(&self, dir: &Path) -> PathBuf {
@@ -882,8 +884,68 @@ fn shard_markers(dir: &Path) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// The input folder (index) holding a chunk and the chunk's rows.
-type Holder = Option<(usize, Vec<ConfigMetrics>)>;
+/// The sweep error for a merge of `dirs` that failed.
+fn merge_error(dirs: &[PathBuf]) -> impl Fn(MergeFailure<SweepError>) -> SweepError + '_ {
+    move |failure| match failure {
+        MergeFailure::NoInputs => SweepError::NoInputs,
+        MergeFailure::DuplicateFolder(d) => SweepError::DuplicateFolder(d),
+        MergeFailure::NoManifest(path) => no_manifest(path),
+        MergeFailure::Mismatch {
+            dir,
+            found,
+            expected,
+        } => SweepError::MergeMismatch {
+            first: dirs[0].clone(),
+            first_hash: expected,
+            second: dir,
+            second_hash: found,
+        },
+        MergeFailure::DuplicateChunk {
+            chunk,
+            jobs,
+            first,
+            second,
+        } => SweepError::DuplicateChunk {
+            chunk,
+            jobs,
+            first,
+            second,
+        },
+        MergeFailure::CorruptChunk { path, reason } => SweepError::CorruptChunk { path, reason },
+        MergeFailure::MissingChunks { missing, total } => SweepError::MissingChunks {
+            hint: missing_shards_hint(dirs, &missing),
+            missing,
+            total,
+        },
+        MergeFailure::Io { path, source } => SweepError::Io { path, source },
+        MergeFailure::Job(e) => e,
+    }
+}
+
+fn no_manifest(path: PathBuf) -> SweepError {
+    SweepError::Io {
+        path,
+        source: std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            "no sweep manifest (not a sweep output folder?)",
+        ),
+    }
+}
+
+/// ` (shard K/M missing or unfinished)` for the `missing` chunks when the
+/// `shard-K-of-M.done` markers in `dirs` agree on M, else nothing.
+fn missing_shards_hint(dirs: &[PathBuf], missing: &[usize]) -> String {
+    let markers: Vec<(usize, usize)> = dirs.iter().flat_map(|d| shard_markers(d)).collect();
+    let counts: BTreeSet<usize> = markers.iter().map(|&(_, m)| m).collect();
+    match counts.iter().next() {
+        Some(&m) if counts.len() == 1 => {
+            let shards: BTreeSet<usize> = missing.iter().map(|&c| Shard::of_chunk(c, m)).collect();
+            let names: Vec<String> = shards.iter().map(|k| format!("{k}/{m}")).collect();
+            format!(" (shard {} missing or unfinished)", names.join(", "))
+        }
+        _ => String::new(),
+    }
+}
 
 /// Combines the folders of a sharded sweep (or one folder the shards shared) into `out`:
 /// checks that they hold the same sweep, that every chunk is present in exactly one of
@@ -893,107 +955,21 @@ type Holder = Option<(usize, Vec<ConfigMetrics>)>;
 /// Errors name the duplicate folder or chunk, the corrupt chunk file, or the missing
 /// chunks (and, when the shards left `shard-K-of-M.done` markers, the missing shards).
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
-    if dirs.is_empty() {
-        return Err(SweepError::NoInputs);
-    }
-    let mut canonical = Vec::with_capacity(dirs.len());
-    for d in dirs {
-        let c = fs::canonicalize(d).map_err(io_err(d))?;
-        if canonical.contains(&c) {
-            return Err(SweepError::DuplicateFolder(d.clone()));
-        }
-        canonical.push(c);
-    }
-    let mut manifests = Vec::with_capacity(dirs.len());
-    for d in dirs {
-        let (path, m) = read_manifest(d)?.ok_or_else(|| SweepError::Io {
-            path: d.join(MANIFEST_FILE),
-            source: std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                "no sweep manifest (not a sweep output folder?)",
-            ),
-        })?;
-        manifests.push((path, m));
-    }
-    let (first_path, first) = &manifests[0];
-    for (d, (_, m)) in dirs.iter().zip(&manifests).skip(1) {
-        if m.jobs_hash != first.jobs_hash {
-            return Err(SweepError::MergeMismatch {
-                first: dirs[0].clone(),
-                first_hash: first.jobs_hash.clone(),
-                second: d.clone(),
-                second_hash: m.jobs_hash.clone(),
-            });
-        }
-    }
-    let sweep = Sweep::from_manifest(first_path, first.clone())?;
+    let set = ShardSet::open(dirs).map_err(merge_error(dirs))?;
+    let (path, manifest) =
+        read_manifest(&dirs[0])?.ok_or_else(|| no_manifest(dirs[0].join(MANIFEST_FILE)))?;
+    let sweep = Sweep::from_manifest(&path, manifest)?;
     let total = sweep.chunk_count();
-    let found: Vec<Result<Holder, SweepError>> = (0..total)
-        .into_par_iter()
-        .map(|c| {
-            let mut holder: Holder = None;
-            for (k, d) in dirs.iter().enumerate() {
-                match read_chunk(&sweep, d, c) {
-                    ChunkState::Missing => {}
-                    ChunkState::Corrupt(path, reason) => {
-                        return Err(SweepError::CorruptChunk { path, reason })
-                    }
-                    ChunkState::Valid(rows) => {
-                        if let Some((j, _)) = holder {
-                            return Err(SweepError::DuplicateChunk {
-                                chunk: c,
-                                jobs: sweep.chunk_jobs(c),
-                                first: dirs[j].clone(),
-                                second: d.clone(),
-                            });
-                        }
-                        holder = Some((k, rows));
-                    }
-                }
-            }
-            Ok(holder)
-        })
-        .collect();
-    let mut chunks = Vec::with_capacity(total);
-    let mut missing = Vec::new();
-    for (c, f) in found.into_iter().enumerate() {
-        match f? {
-            Some(h) => chunks.push(h),
-            None => missing.push(c),
-        }
-    }
-    if !missing.is_empty() {
-        let markers: Vec<(usize, usize)> = dirs.iter().flat_map(|d| shard_markers(d)).collect();
-        let counts: BTreeSet<usize> = markers.iter().map(|&(_, m)| m).collect();
-        let hint = match counts.iter().next() {
-            Some(&m) if counts.len() == 1 => {
-                let shards: BTreeSet<usize> =
-                    missing.iter().map(|&c| Shard::of_chunk(c, m)).collect();
-                let names: Vec<String> = shards.iter().map(|k| format!("{k}/{m}")).collect();
-                format!(" (shard {} missing or unfinished)", names.join(", "))
-            }
-            _ => String::new(),
-        };
-        return Err(SweepError::MissingChunks {
-            missing,
-            total,
-            hint,
-        });
-    }
+    set.check_jobs(&sweep).map_err(merge_error(dirs))?;
+    let chunks = set.chunks(&sweep).map_err(merge_error(dirs))?;
     fs::create_dir_all(out).map_err(io_err(out))?;
     chunked::claim_folder(&sweep, out)?;
-    let out_canonical = fs::canonicalize(out).map_err(io_err(out))?;
-    for (c, (k, _)) in chunks.iter().enumerate() {
-        if canonical[*k] == out_canonical {
-            continue;
-        }
-        let (from_c, from_v) = chunk_paths(&dirs[*k], c);
-        let (to_c, to_v) = chunk_paths(out, c);
-        for (from, to) in [(from_v, to_v), (from_c, to_c)] {
-            let bytes = fs::read(&from).map_err(io_err(&from))?;
-            report::write_atomic(&to, &bytes)?;
-        }
-    }
+    // vehicles first: a configs chunk never exists without its vehicles
+    set.copy_chunks(&chunks, out, |dir, c| {
+        let (configs, vehicles) = chunk_paths(dir, c);
+        vec![vehicles, configs]
+    })
+    .map_err(merge_error(dirs))?;
     let rows: Vec<ConfigMetrics> = chunks.into_iter().flat_map(|(_, r)| r).collect();
     let files = write_final(out, &rows)?;
     Ok(SweepOutcome {

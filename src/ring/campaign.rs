@@ -17,9 +17,11 @@
 //!   recomputed); a different job list or base set-up in the same folder is an error;
 //!   temporary files of a killed run are removed by the next unsharded run.
 //! - **Shardable**: with `shard = K/M` a run computes only the chunks `c mod M = K − 1`;
-//!   [`merge`] assembles the final files from the shard folders.
+//!   [`merge`] checks that the shard folders hold this campaign and every chunk exactly
+//!   once, then assembles the final files.
 
 use std::fs;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use indicatif::ProgressBar;
@@ -29,9 +31,10 @@ use serde::{Deserialize, Serialize};
 use super::output::{self, RunRow, RUNS_HEADER, VOLATILITY_HEADER};
 use super::{Composition, Followers, RingError, RingSetup, RingSimulation};
 use crate::chunked::{
-    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, CHUNKS_DIR,
+    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
+    ShardSet, CHUNKS_DIR,
 };
-use crate::report::{write_atomic, OutputError};
+use crate::report::OutputError;
 use crate::sweep::SweepOptions;
 
 /// Every composition label, in the figures' order.
@@ -190,6 +193,47 @@ pub enum CampaignError {
     /// Writing an output failed.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// Merge: no input folders.
+    #[error("merge needs at least one input folder")]
+    NoInputs,
+    /// Merge: the same folder given twice.
+    #[error("input folder `{0}` given twice")]
+    DuplicateFolder(PathBuf),
+    /// Merge: an input folder holds another campaign (another job list or base set-up).
+    #[error(
+        "`{dir}` holds another ring campaign (hash {found}, the campaign merged is {expected})"
+    )]
+    MergeMismatch {
+        /// The folder.
+        dir: PathBuf,
+        /// Hash recorded in its manifest.
+        found: String,
+        /// Hash of the campaign being merged.
+        expected: String,
+    },
+    /// Merge: a chunk is present in two input folders.
+    #[error(
+        "ring-{chunk:06} (jobs {}..{}) is present in both `{first}` and `{second}`: \
+         was a shard given twice?", jobs.start, jobs.end
+    )]
+    DuplicateChunk {
+        /// The chunk index.
+        chunk: usize,
+        /// Its jobs.
+        jobs: Range<usize>,
+        /// One folder holding it.
+        first: PathBuf,
+        /// Another folder holding it.
+        second: PathBuf,
+    },
+    /// Merge: a chunk file that does not match its jobs.
+    #[error("corrupt chunk `{path}`: {reason} (rerun that shard to recompute it)")]
+    CorruptChunk {
+        /// The chunk file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 /// What a campaign run did.
@@ -239,7 +283,7 @@ impl RingCampaign {
         self.jobs.len().div_ceil(self.chunk_size.max(1))
     }
 
-    fn chunk_jobs(&self, c: usize) -> std::ops::Range<usize> {
+    fn chunk_jobs(&self, c: usize) -> Range<usize> {
         chunk_range(c, self.chunk_size.max(1), self.jobs.len())
     }
 
@@ -282,22 +326,48 @@ fn chunk_paths(dir: &Path, c: usize) -> (PathBuf, PathBuf) {
     )
 }
 
-/// The chunk's rows if its files exist and match its jobs.
-fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> Option<Vec<RunRow>> {
+/// The chunk's rows if its files exist and match its jobs (the volatility file, written
+/// first, must exist; its rows are not parsed back).
+fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> ChunkState<Vec<RunRow>> {
     let (runs, vol) = chunk_paths(dir, c);
+    let text = match fs::read_to_string(&runs) {
+        Ok(text) => text,
+        // the volatility file alone: a chunk cut short between its two files
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return if campaign.volatility && vol.exists() {
+                ChunkState::Corrupt(runs, "missing".into())
+            } else {
+                ChunkState::Missing
+            };
+        }
+        Err(e) => return ChunkState::Corrupt(runs, e.to_string()),
+    };
     if campaign.volatility && !vol.exists() {
-        return None;
+        return ChunkState::Corrupt(vol, "missing".into());
     }
-    let text = fs::read_to_string(runs).ok()?;
-    let rows = output::parse_runs(&text).ok()?;
-    let expected: Vec<String> = campaign.jobs[campaign.chunk_jobs(c)]
+    let rows = match output::parse_runs(&text) {
+        Ok(rows) => rows,
+        Err(reason) => return ChunkState::Corrupt(runs, reason),
+    };
+    let jobs = campaign.chunk_jobs(c);
+    let expected: Vec<String> = campaign.jobs[jobs.clone()]
         .iter()
         .map(RingJob::key)
         .collect();
     let found: Vec<String> = rows.iter().map(RunRow::key).collect();
+    if found != expected {
+        let reason = format!(
+            "its rows are not those of jobs {}..{}",
+            jobs.start, jobs.end
+        );
+        return ChunkState::Corrupt(runs, reason);
+    }
     // exact bytes: the text must be what we would write for these rows
-    let again = format!("{RUNS_HEADER}\n{}", output::runs_lines(&rows).ok()?);
-    (found == expected && again == text).then_some(rows)
+    match output::runs_lines(&rows) {
+        Ok(lines) if format!("{RUNS_HEADER}\n{lines}") == text => ChunkState::Valid(rows),
+        Ok(_) => ChunkState::Corrupt(runs, "rows do not re-serialise to the file's bytes".into()),
+        Err(e) => ChunkState::Corrupt(runs, e.to_string()),
+    }
 }
 
 impl ChunkedJob for RingCampaign {
@@ -308,6 +378,10 @@ impl ChunkedJob for RingCampaign {
 
     fn chunk_count(&self) -> usize {
         RingCampaign::chunk_count(self)
+    }
+
+    fn chunk_jobs(&self, chunk: usize) -> Range<usize> {
+        RingCampaign::chunk_jobs(self, chunk)
     }
 
     fn manifest_path(&self, dir: &Path) -> PathBuf {
@@ -348,7 +422,7 @@ impl ChunkedJob for RingCampaign {
     }
 
     fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Vec<RunRow>> {
-        read_chunk(self, dir, chunk).map_or(ChunkState::Missing, ChunkState::Valid)
+        read_chunk(self, dir, chunk)
     }
 
     fn prepare(&self, _pending: &[usize]) -> Result<((), Counters), CampaignError> {
@@ -432,55 +506,95 @@ pub fn run_campaign(
         rows: None,
         files: Vec::new(),
     };
-    if run.rows.iter().all(Option::is_some) {
-        outcome.files = assemble(campaign, &[dir.to_path_buf()], dir)?;
-        outcome.rows = Some(run.rows.into_iter().flatten().flatten().collect());
+    if let Some(rows) = run.rows.into_iter().collect::<Option<Vec<_>>>() {
+        let dirs = [dir.to_path_buf()];
+        let chunks: Vec<_> = rows.into_iter().map(|r| (0, r)).collect();
+        outcome.files = write_final(campaign, &dirs, &chunks, dir)?;
+        outcome.rows = Some(chunks.into_iter().flat_map(|(_, r)| r).collect());
     }
     Ok(outcome)
 }
 
-fn assemble(
+/// Writes `runs.csv` (and `volatility.csv`, from the chunks' files in `dirs`) of the
+/// campaign's `chunks` into `out`.
+fn write_final(
     campaign: &RingCampaign,
     dirs: &[PathBuf],
+    chunks: &[chunked::Held<Vec<RunRow>>],
     out: &Path,
 ) -> Result<Vec<PathBuf>, CampaignError> {
     let mut runs = format!("{RUNS_HEADER}\n");
-    let mut vol = format!("{VOLATILITY_HEADER}\n");
-    let mut missing = Vec::new();
-    for c in 0..campaign.chunk_count() {
-        let Some(d) = dirs.iter().find(|d| read_chunk(campaign, d, c).is_some()) else {
-            missing.push(c);
-            continue;
-        };
-        let (rp, vp) = chunk_paths(d, c);
-        let text = fs::read_to_string(&rp).map_err(io(&rp))?;
-        runs.extend(text.lines().skip(1).map(|l| format!("{l}\n")));
-        if campaign.volatility {
+    for (_, rows) in chunks {
+        runs.push_str(&output::runs_lines(rows)?);
+    }
+    let mut files = vec![("runs.csv", runs)];
+    if campaign.volatility {
+        let mut vol = format!("{VOLATILITY_HEADER}\n");
+        for (c, &(k, _)) in chunks.iter().enumerate() {
+            let (_, vp) = chunk_paths(&dirs[k], c);
             let text = fs::read_to_string(&vp).map_err(io(&vp))?;
             vol.extend(text.lines().skip(1).map(|l| format!("{l}\n")));
         }
+        files.push(("volatility.csv", vol));
     }
-    if !missing.is_empty() {
-        return Err(CampaignError::MissingChunks(missing));
-    }
-    let mut files = vec![out.join("runs.csv")];
-    write_atomic(&files[0], runs.as_bytes())?;
-    if campaign.volatility {
-        files.push(out.join("volatility.csv"));
-        write_atomic(&files[1], vol.as_bytes())?;
-    }
-    Ok(files)
+    Ok(chunked::write_files(out, files)?)
 }
 
-/// Assembles the final files of a sharded campaign from the shard folders into `out`;
-/// errors naming the chunks no folder holds.
+/// The campaign error for a merge that failed.
+fn merge_error(failure: MergeFailure<CampaignError>) -> CampaignError {
+    match failure {
+        MergeFailure::NoInputs => CampaignError::NoInputs,
+        MergeFailure::DuplicateFolder(d) => CampaignError::DuplicateFolder(d),
+        MergeFailure::NoManifest(path) => CampaignError::Io {
+            path,
+            source: std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "no ring campaign manifest (not a ring campaign folder?)",
+            ),
+        },
+        MergeFailure::Mismatch {
+            dir,
+            found,
+            expected,
+        } => CampaignError::MergeMismatch {
+            dir,
+            found,
+            expected,
+        },
+        MergeFailure::DuplicateChunk {
+            chunk,
+            jobs,
+            first,
+            second,
+        } => CampaignError::DuplicateChunk {
+            chunk,
+            jobs,
+            first,
+            second,
+        },
+        MergeFailure::CorruptChunk { path, reason } => CampaignError::CorruptChunk { path, reason },
+        MergeFailure::MissingChunks { missing, .. } => CampaignError::MissingChunks(missing),
+        MergeFailure::Io { path, source } => CampaignError::Io { path, source },
+        MergeFailure::Job(e) => e,
+    }
+}
+
+/// Assembles the final files of a sharded campaign from the shard folders into `out`,
+/// after checking that every folder holds this campaign (its `ring.json`) and that every
+/// chunk is intact in exactly one of them.
+///
+/// Errors name the folder given twice or holding another campaign, the chunk held twice,
+/// the corrupt chunk file, or the chunks no folder holds.
 pub fn merge(
     campaign: &RingCampaign,
     dirs: &[PathBuf],
     out: &Path,
 ) -> Result<Vec<PathBuf>, CampaignError> {
+    let set = ShardSet::open(dirs).map_err(merge_error)?;
+    set.check_jobs(campaign).map_err(merge_error)?;
+    let chunks = set.chunks(campaign).map_err(merge_error)?;
     fs::create_dir_all(out).map_err(io(out))?;
-    assemble(campaign, dirs, out)
+    write_final(campaign, dirs, &chunks, out)
 }
 
 /// The job list for explicit (N, R) pairs (the throughput figure's panels): for each

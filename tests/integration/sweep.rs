@@ -1,10 +1,13 @@
-//! The sweep engine: thread-count independence, resume, shards and merge.
+//! The sweep engine: thread-count independence, resume, shards and merge (of sweep and of
+//! ring campaign shard folders, which share the merge checks).
 
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use mixplat::report::{configs_csv, vehicles_csv};
+use mixplat::ring::campaign::{self, jobs, run_campaign, CampaignError, RingCampaign};
+use mixplat::ring::RingSetup;
 use mixplat::study::run_study;
 use mixplat::sweep::{merge, run_sweep, Shard, Sweep, SweepError, SweepGroup, SweepOptions};
 use mixplat::{PlatoonSetup, ScenarioKind};
@@ -221,4 +224,174 @@ fn shard_strings_are_checked() {
         Sweep::new(vec![SweepGroup::new(PlatoonSetup::default(), vec![])], 4),
         Err(SweepError::EmptyGroup(0))
     ));
+}
+
+/// Shard `k` of 2.
+fn half(k: usize) -> SweepOptions {
+    SweepOptions {
+        shard: Some(Shard::new(k, 2).unwrap()),
+        ..quiet()
+    }
+}
+
+/// Braking, N = 3 over {P, L}: 4 jobs in chunks of `chunk_size`.
+fn small_sweep(chunk_size: usize) -> Sweep {
+    let configs = AllConfigurations::new(3, &parse_alphabet("PL").unwrap()).collect();
+    let group = SweepGroup::new(PlatoonSetup::new(ScenarioKind::Braking), configs);
+    Sweep::new(vec![group], chunk_size).unwrap()
+}
+
+#[test]
+fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
+    let (a, b, c, out) = (
+        TempDir::new("sweep", "mix-a"),
+        TempDir::new("sweep", "mix-b"),
+        TempDir::new("sweep", "mix-c"),
+        TempDir::new("sweep", "mix-out"),
+    );
+    run_sweep(&small_sweep(2), a.path(), &half(1)).unwrap();
+    // another chunking is another job list
+    run_sweep(&small_sweep(1), b.path(), &half(2)).unwrap();
+    let dirs: Vec<PathBuf> = vec![a.path().into(), b.path().into()];
+    let err = merge(&dirs, out.path()).unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, SweepError::MergeMismatch { .. }), "{err:?}");
+    assert!(
+        msg.contains("different sweeps")
+            && msg.contains(&a.path().display().to_string())
+            && msg.contains(&b.path().display().to_string())
+            && msg.contains(small_sweep(1).jobs_hash())
+            && msg.contains(small_sweep(2).jobs_hash()),
+        "{msg}"
+    );
+
+    // a torn chunk is named, with what to do
+    run_sweep(&small_sweep(2), c.path(), &half(2)).unwrap();
+    let torn = c.path().join("chunks/chunk-000001.csv");
+    let text = fs::read_to_string(&torn).unwrap();
+    fs::write(&torn, &text[..text.len() / 2]).unwrap();
+    let dirs: Vec<PathBuf> = vec![a.path().into(), c.path().into()];
+    let err = merge(&dirs, out.path()).unwrap_err();
+    assert!(
+        matches!(&err, SweepError::CorruptChunk { path, .. } if path == &torn),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("rerun that shard"), "{err}");
+
+    // a folder without a manifest is not a sweep folder
+    fs::remove_file(c.path().join("sweep.json")).unwrap();
+    let err = merge(&dirs, out.path()).unwrap_err();
+    assert!(
+        matches!(&err, SweepError::Io { path, .. } if path == &c.path().join("sweep.json")),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("no sweep manifest"), "{err}");
+    assert!(matches!(merge(&[], out.path()), Err(SweepError::NoInputs)));
+    assert!(!out.path().join("configs.csv").exists());
+
+    // rerun, the shard is whole again and the merge goes through
+    run_sweep(&small_sweep(2), c.path(), &half(2)).unwrap();
+    let merged = merge(&dirs, out.path()).unwrap();
+    assert_eq!(merged.rows.map(|r| r.len()), Some(4));
+}
+
+/// eidm and acc at 20 veh/km, seeds 1 to 3, on a short ring: 6 jobs in 3 chunks of 2.
+fn small_campaign(dt_s: f64) -> RingCampaign {
+    let base = RingSetup {
+        length_m: 1000.0,
+        warmup_s: 2.0,
+        measure_s: 4.0,
+        dt_s,
+        ..RingSetup::default()
+    };
+    let comps = ["eidm", "acc"].map(String::from);
+    let mut c = RingCampaign::new(base, jobs(&[20.0], &comps, &[], &[], &[1, 2, 3]).unwrap());
+    c.chunk_size = 2;
+    c
+}
+
+#[test]
+fn ring_shard_folders_merge_under_the_sweep_checks() {
+    let campaign = small_campaign(0.1);
+    let (full, a, b, again, other, out) = (
+        TempDir::new("sweep", "ring-full"),
+        TempDir::new("sweep", "ring-a"),
+        TempDir::new("sweep", "ring-b"),
+        TempDir::new("sweep", "ring-a-again"),
+        TempDir::new("sweep", "ring-other"),
+        TempDir::new("sweep", "ring-out"),
+    );
+    run_campaign(&campaign, full.path(), &quiet()).unwrap();
+    for (dir, k) in [(&a, 1), (&b, 2), (&again, 1)] {
+        run_campaign(&campaign, dir.path(), &half(k)).unwrap();
+    }
+    let merge = |dirs: &[&TempDir]| {
+        let dirs: Vec<PathBuf> = dirs.iter().map(|d| d.path().to_path_buf()).collect();
+        campaign::merge(&campaign, &dirs, out.path())
+    };
+
+    // a missing shard: its chunks are named
+    let err = merge(&[&a]).unwrap_err();
+    assert!(
+        matches!(&err, CampaignError::MissingChunks(m) if m == &[1]),
+        "{err:?}"
+    );
+    // the same folder twice, or the same shard in two folders
+    let err = merge(&[&a, &b, &a]).unwrap_err();
+    assert!(matches!(err, CampaignError::DuplicateFolder(_)), "{err:?}");
+    let err = merge(&[&a, &b, &again]).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(err, CampaignError::DuplicateChunk { chunk: 0, .. }),
+        "{err:?}"
+    );
+    assert!(
+        msg.contains("ring-000000") && msg.contains("given twice"),
+        "{msg}"
+    );
+    // the same jobs under another base set-up are another campaign, named as such
+    run_campaign(&small_campaign(0.05), other.path(), &half(2)).unwrap();
+    let err = merge(&[&a, &other]).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(&err, CampaignError::MergeMismatch { dir, .. } if dir == other.path()),
+        "{err:?}"
+    );
+    assert!(
+        msg.contains("another ring campaign") && msg.contains(&other.path().display().to_string()),
+        "{msg}"
+    );
+    assert!(matches!(merge(&[]), Err(CampaignError::NoInputs)));
+    assert!(!out.path().join("runs.csv").exists());
+
+    // both shards: the unsharded bytes
+    let files = merge(&[&a, &b]).unwrap();
+    assert_eq!(
+        files,
+        ["runs.csv", "volatility.csv"].map(|f| out.path().join(f))
+    );
+    for f in ["runs.csv", "volatility.csv"] {
+        assert_eq!(
+            fs::read(out.path().join(f)).unwrap(),
+            fs::read(full.path().join(f)).unwrap(),
+            "{f}"
+        );
+    }
+
+    // a chunk cut short between its two files, or torn, is named
+    let runs = b.path().join("chunks/ring-000001-runs.csv");
+    let text = fs::read_to_string(&runs).unwrap();
+    fs::remove_file(&runs).unwrap();
+    let err = merge(&[&a, &b]).unwrap_err();
+    assert!(
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
+        "{err:?}"
+    );
+    fs::write(&runs, &text[..text.len() - 3]).unwrap();
+    let err = merge(&[&a, &b]).unwrap_err();
+    assert!(
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("rerun that shard"), "{err}");
 }
