@@ -12,21 +12,12 @@
 //! product.
 
 use anyhow::{ensure, Context as _};
-use clap::Parser;
 use mixplat::ring::campaign::{jobs_for_pairs, run_campaign, RingCampaign};
-use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::ring::cli::{RingCli, RingDefaults};
 use mixplat::ring::{acc_capacity_vph, output};
 
-#[derive(Parser)]
-#[command(about = "Ring throughput vs density for three (N, R) panels")]
-struct Cli {
-    #[command(flatten)]
-    ring: RingArgs,
-}
-
 fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
-    let args = &cli.ring;
+    let args = &RingCli::parse_about("Ring throughput vs density for three (N, R) panels");
     args.init_threads();
     let defaults = RingDefaults::spec(vec![1], RingDefaults::coarse_base());
     let template = args.campaign(&defaults)?;
@@ -71,27 +62,7 @@ fn main() -> anyhow::Result<()> {
         println!("shard done; merge the shard folders for the final files");
         return Ok(());
     };
-    println!(
-        "{:>5} {:>6} {:>4} {:>5} {:>10} {:>10} {:>8}",
-        "comp", "n", "r", "D", "q [veh/h]", "free flow", "v [km/h]"
-    );
-    for r in &rows {
-        println!(
-            "{:>5} {:>6} {:>4} {:>5} {:>10} {:>10.0} {:>8}{}",
-            r.composition,
-            r.n.map(|x| x.to_string()).unwrap_or_default(),
-            r.r.map(|x| x.to_string()).unwrap_or_default(),
-            r.density,
-            r.throughput_vph
-                .map(|x| format!("{x:.0}"))
-                .unwrap_or_default(),
-            r.free_flow_vph,
-            r.mean_speed_kmh
-                .map(|x| format!("{x:.1}"))
-                .unwrap_or_default(),
-            if r.collided { "  COLLIDED" } else { "" }
-        );
-    }
+    print!("{}", output::format_runs_table(&rows));
     let svg = out.join("figure_throughput.svg");
     output::write_throughput_svg(&svg, &rows, &pairs)?;
     for f in outcome.files.iter().chain([&svg]) {

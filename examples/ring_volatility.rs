@@ -9,21 +9,12 @@
 //! Defaults: seeds 1..3, 300 s + 600 s at dt = 0.05 s.
 
 use anyhow::Context as _;
-use clap::Parser;
 use mixplat::ring::campaign::run_campaign;
-use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::ring::cli::{RingCli, RingDefaults};
 use mixplat::ring::output;
 
-#[derive(Parser)]
-#[command(about = "Ring volatility box plots")]
-struct Cli {
-    #[command(flatten)]
-    ring: RingArgs,
-}
-
 fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
-    let args = &cli.ring;
+    let args = &RingCli::parse_about("Ring volatility box plots");
     args.init_threads();
     let defaults = RingDefaults {
         densities: vec![60.0, 120.0],

@@ -59,6 +59,8 @@
 //! syntax, unknown keys (with the key's dotted path and the nearest valid key), types,
 //! every range [`PlatoonSetup::validate`] checks, the configurations, the beacon
 //! offsets against N, and the size limits below. Errors carry the line and column.
+//! [`ScenarioFile::to_toml`] writes a loaded file back with every key spelled out
+//! (`mixplat validate --resolved`), a complete file that loads back to the same value.
 
 use std::collections::BTreeSet;
 use std::fmt;
@@ -86,8 +88,8 @@ use crate::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
 pub mod ring;
 
 pub use ring::{
-    run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunError, RingRunOutcome,
-    MAX_RING_JOBS, MAX_RING_VEHICLES,
+    ring_to_toml, run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunError,
+    RingRunOutcome, MAX_RING_JOBS, MAX_RING_VEHICLES,
 };
 
 /// Largest platoon a file may ask for (vehicles, V0 included).
@@ -356,6 +358,10 @@ pub struct Campaign {
     /// Whether the grid varies the seed, the comm mode or the election (then the
     /// worst-case table gets `seed,comm,election` columns).
     pub varied_axes: bool,
+    /// The grid as resolved: `scenarios` and `n` without repeats, `seeds`, `comm` and
+    /// `election` filled in (from the file's `seed`, `comm.mode` and `election` when not
+    /// given). What [`campaign_to_toml`] writes.
+    pub grid: CampaignGrid,
 }
 
 /// One reported selection of a campaign: the configurations of one alphabet (or the
@@ -451,6 +457,17 @@ impl ScenarioFile {
                 c.sweep.chunk_size()
             ),
             Self::Ring(r) => r.describe(),
+        }
+    }
+
+    /// The file with every key spelled out (what `mixplat validate --resolved` prints): a
+    /// complete file that loads back to the same value ([`experiment_to_toml`],
+    /// [`campaign_to_toml`], [`ring_to_toml`]).
+    pub fn to_toml(&self) -> Result<String, toml::ser::Error> {
+        match self {
+            Self::Experiment(e) => experiment_to_toml(e),
+            Self::Campaign(c) => campaign_to_toml(c),
+            Self::Ring(r) => ring_to_toml(r),
         }
     }
 }
@@ -1353,6 +1370,14 @@ impl<'a> Doc<'a> {
             sweep,
             selections,
             varied_axes: seeds.len() > 1 || comms.len() > 1 || elections.len() > 1,
+            grid: CampaignGrid {
+                scenarios,
+                n: sizes,
+                seeds: Some(seeds),
+                comm: Some(comms),
+                election: Some(elections),
+                ..grid
+            },
         })
     }
 }
@@ -1561,14 +1586,36 @@ pub fn worst_cases_summary(campaign: &Campaign, rows: &[ConfigMetrics]) -> Strin
     out
 }
 
+/// The `kind` and `name` keys of a resolved file ([`experiment_to_toml`],
+/// [`campaign_to_toml`], [`ring_to_toml`]).
+fn file_header(kind: FileKind, name: &str) -> Result<toml::Table, toml::ser::Error> {
+    let mut out = toml::Table::new();
+    out.insert("kind".into(), toml::Value::try_from(kind)?);
+    out.insert("name".into(), toml::Value::String(name.to_owned()));
+    Ok(out)
+}
+
+/// Takes the manoeuvre parameters out of a serialised [`PlatoonSetup`]: the `scenario`
+/// table without its `kind` (a file gives the kind at the top level or in `grid.scenarios`).
+fn take_scenario(setup: &mut toml::Table) -> Option<toml::Table> {
+    match setup.remove("scenario") {
+        Some(toml::Value::Table(mut scenario)) => {
+            scenario.remove("kind");
+            Some(scenario)
+        }
+        _ => None,
+    }
+}
+
 /// The experiment as a complete file (every set-up field spelled out, the
 /// configurations listed), which loads back to the same experiment.
 pub fn experiment_to_toml(exp: &Experiment) -> Result<String, toml::ser::Error> {
     let mut setup = toml::Table::try_from(&exp.setup)?;
-    let mut out = toml::Table::new();
-    let kind = exp.setup.scenario.kind().to_string();
-    out.insert("kind".into(), toml::Value::String(kind));
-    out.insert("name".into(), toml::Value::String(exp.name.clone()));
+    let kind = match exp.setup.scenario.kind() {
+        ScenarioKind::Sinusoidal => FileKind::Sinusoidal,
+        ScenarioKind::Braking => FileKind::Braking,
+    };
+    let mut out = file_header(kind, &exp.name)?;
     out.insert(
         "configs".into(),
         toml::Value::Array(
@@ -1579,8 +1626,7 @@ pub fn experiment_to_toml(exp: &Experiment) -> Result<String, toml::ser::Error> 
         ),
     );
     let profile = setup.remove(PROFILE_KEY);
-    if let Some(toml::Value::Table(mut scenario)) = setup.remove("scenario") {
-        scenario.remove("kind");
+    if let Some(mut scenario) = take_scenario(&mut setup) {
         if let Some(points) = profile {
             scenario.insert(PROFILE_KEY.into(), points);
         }
@@ -1588,6 +1634,40 @@ pub fn experiment_to_toml(exp: &Experiment) -> Result<String, toml::ser::Error> 
     }
     out.insert("output".into(), toml::Value::try_from(exp.output)?);
     out.extend(setup);
+    toml::to_string(&out)
+}
+
+/// The campaign as a complete file (every set-up field, the resolved `[grid]`, the
+/// `[sinusoidal]` and `[braking]` parameters of the scenarios it runs spelled out), which
+/// loads back to the same campaign.
+pub fn campaign_to_toml(campaign: &Campaign) -> Result<String, toml::ser::Error> {
+    let groups = campaign.sweep.groups();
+    let mut out = file_header(FileKind::Campaign, &campaign.name)?;
+    out.insert(
+        "chunk_size".into(),
+        toml::Value::try_from(campaign.sweep.chunk_size())?,
+    );
+    let mut grid = toml::Table::try_from(&campaign.grid)?;
+    if campaign.grid.configs.is_some() {
+        // either the explicit list or the sizes and alphabets
+        grid.remove("n");
+        grid.remove("alphabets");
+    }
+    out.insert("grid".into(), toml::Value::Table(grid));
+    for kind in &campaign.grid.scenarios {
+        if let Some(g) = groups.iter().find(|g| g.setup.scenario.kind() == *kind) {
+            let mut setup = toml::Table::try_from(&g.setup)?;
+            if let Some(scenario) = take_scenario(&mut setup) {
+                out.insert(kind.to_string(), toml::Value::Table(scenario));
+            }
+        }
+    }
+    // every group shares the set-up but for what the grid varies (which it lists)
+    if let Some(first) = groups.first() {
+        let mut setup = toml::Table::try_from(&first.setup)?;
+        take_scenario(&mut setup);
+        out.extend(setup);
+    }
     toml::to_string(&out)
 }
 

@@ -158,8 +158,8 @@ struct ValidateArgs {
     /// Files to check.
     #[arg(required = true)]
     files: Vec<PathBuf>,
-    /// Also print each experiment with every parameter spelled out (a complete file that
-    /// loads back to the same experiment).
+    /// Also print each file with every parameter spelled out (a complete file that loads
+    /// back to the same experiment, campaign or ring set-up).
     #[arg(long)]
     resolved: bool,
 }
@@ -177,35 +177,7 @@ fn print_ring(outcome: &config_file::RingRunOutcome) {
         c.vehicle_updates as f64
     );
     if let Some(rows) = &c.rows {
-        say!(
-            "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10} {:>8}",
-            "comp",
-            "n",
-            "r",
-            "D",
-            "seed",
-            "q [veh/h]",
-            "free flow",
-            "v [km/h]"
-        );
-        for r in rows {
-            say!(
-                "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10.0} {:>8}{}",
-                r.composition,
-                r.n.map(|x| x.to_string()).unwrap_or_default(),
-                r.r.map(|x| x.to_string()).unwrap_or_default(),
-                r.density,
-                r.seed,
-                r.throughput_vph
-                    .map(|x| format!("{x:.0}"))
-                    .unwrap_or_default(),
-                r.free_flow_vph,
-                r.mean_speed_kmh
-                    .map(|x| format!("{x:.1}"))
-                    .unwrap_or_default(),
-                if r.collided { "  COLLIDED" } else { "" }
-            );
-        }
+        put!("{}", mixplat::ring::output::format_runs_table(rows));
     }
     for p in &outcome.files {
         say!("wrote {}", p.display());
@@ -216,7 +188,7 @@ fn run(args: &RunArgs) -> Result<()> {
     let file = config_file::load_file(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
     if let ScenarioFile::Ring(mut ring) = file {
-        if !ring.single {
+        if !ring.is_single() {
             return Err(format!(
                 "{}: a ring campaign file: run it with `mixplat sweep {}`",
                 args.scenario.display(),
@@ -453,8 +425,8 @@ fn validate(args: &ValidateArgs) -> Result<()> {
         match config_file::load_file(f) {
             Ok(file) => {
                 say!("ok   {}: {}", f.display(), file.describe());
-                if let (true, ScenarioFile::Experiment(exp)) = (args.resolved, &file) {
-                    say!("{}", config_file::experiment_to_toml(exp)?);
+                if args.resolved {
+                    say!("{}", file.to_toml()?);
                 }
             }
             Err(e) => {

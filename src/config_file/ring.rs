@@ -16,6 +16,8 @@
 //!   [`DEFAULT_RING_CHUNK`]), `name`, `[output]`. `composition`, `density_per_km` and
 //!   `seed` belong in the grid (`grid.compositions`, `grid.densities`, `grid.seeds`).
 //!
+//! [`ring_to_toml`] writes a loaded file back with every key spelled out.
+//!
 //! ```
 //! use mixplat::config_file::{parse_str, ScenarioFile};
 //!
@@ -37,7 +39,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{entry, locate_key, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN};
+use super::{
+    entry, file_header, locate_key, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN,
+};
 use crate::report::OutputError;
 use crate::ring::campaign::{
     jobs, jobs_for_pairs, run_campaign, CampaignError, CampaignOutcome, RingCampaign, RingJob,
@@ -141,8 +145,10 @@ impl Default for RingGrid {
 pub struct RingFile {
     /// Its name (the default output folder is `results/<name>/`).
     pub name: String,
-    /// `kind = "ring"` (one run) rather than `"ring_campaign"`.
-    pub single: bool,
+    /// The grid of a `kind = "ring_campaign"` file as written, defaults filled in (what
+    /// [`ring_to_toml`] writes); `None` for `kind = "ring"` (one run, see
+    /// [`RingFile::is_single`]).
+    pub grid: Option<RingGrid>,
     /// The runs.
     pub campaign: RingCampaign,
     /// What to write.
@@ -152,9 +158,14 @@ pub struct RingFile {
 }
 
 impl RingFile {
+    /// `kind = "ring"` (one run) rather than `"ring_campaign"`.
+    pub fn is_single(&self) -> bool {
+        self.grid.is_none()
+    }
+
     /// One paragraph for `mixplat validate`.
     pub fn describe(&self) -> String {
-        if self.single {
+        if self.is_single() {
             let j = &self.campaign.jobs[0];
             let s = j.setup(&self.campaign.base);
             format!(
@@ -252,7 +263,7 @@ pub fn run_ring(
                 files.push(svg);
             }
         }
-        if file.single && file.output.trace {
+        if file.is_single() && file.output.trace {
             files.push(write_trace(file, out)?);
         }
     }
@@ -269,6 +280,48 @@ fn write_trace(file: &RingFile, out: &Path) -> Result<PathBuf, RingRunError> {
     drop(sim.run());
     trace.finish()?;
     Ok(path)
+}
+
+/// The ring file as a complete file (every [`RingSetup`] field spelled out; a campaign's
+/// `[grid]` with its defaults), which loads back to the same [`RingFile`].
+pub fn ring_to_toml(file: &RingFile) -> Result<String, toml::ser::Error> {
+    let base = &file.campaign.base;
+    let mut setup = toml::Table::try_from(base)?;
+    // a file names the composition by its label (and `n`, `r`, or the grid's lists)
+    setup.remove("composition");
+    let mut out = match &file.grid {
+        None => {
+            let mut out = file_header(FileKind::Ring, &file.name)?;
+            let label = base.composition.label();
+            out.insert("composition".into(), toml::Value::String(label.into()));
+            if let Some((n, r)) = base.composition.platoon_shape() {
+                out.insert("n".into(), toml::Value::try_from(n)?);
+                out.insert("r".into(), toml::Value::Float(r));
+            }
+            out
+        }
+        Some(grid) => {
+            let mut out = file_header(FileKind::RingCampaign, &file.name)?;
+            out.insert(
+                "chunk_size".into(),
+                toml::Value::try_from(file.campaign.chunk_size)?,
+            );
+            let mut table = toml::Table::try_from(grid)?;
+            if grid.pairs.is_some() {
+                // either the pairs or the sizes and penetrations
+                table.remove("n");
+                table.remove("r");
+            }
+            out.insert("grid".into(), toml::Value::Table(table));
+            // the grid's `densities` and `seeds`
+            setup.remove("density_per_km");
+            setup.remove("seed");
+            out
+        }
+    };
+    out.insert("output".into(), toml::Value::try_from(file.output)?);
+    out.extend(setup);
+    toml::to_string(&out)
 }
 
 /// The file-level keys of a `kind = "ring"` file.
@@ -546,7 +599,7 @@ impl<'a> Doc<'a> {
         campaign.volatility = keys.output.volatility;
         Ok(RingFile {
             name: self.name(keys.name, default_name)?,
-            single: true,
+            grid: None,
             campaign,
             output: keys.output,
             panels: composition.platoon_shape().into_iter().collect(),
@@ -664,10 +717,10 @@ impl<'a> Doc<'a> {
         campaign.volatility = keys.output.volatility;
         Ok(RingFile {
             name: self.name(keys.name, default_name)?,
-            single: false,
             campaign,
             output: keys.output,
             panels,
+            grid: Some(keys.grid),
         })
     }
 }

@@ -1,9 +1,11 @@
 //! Flags shared by the ring examples (`ring_throughput`, `ring_volatility`,
 //! `ring_campaign`). Unset flags take the example's own defaults ([`RingDefaults`]).
+//! [`RingCli`] is the whole command line of an example with no flags of its own; one with
+//! more flattens [`RingArgs`] into its own parser (`ring_campaign`).
 
 use std::path::PathBuf;
 
-use clap::Args;
+use clap::{Args, CommandFactory as _, FromArgMatches as _, Parser};
 
 use super::campaign::{self, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES};
 use super::{RingError, RingSetup, Start};
@@ -76,6 +78,25 @@ pub struct RingArgs {
     /// Jobs per chunk file.
     #[arg(long)]
     pub chunk: Option<usize>,
+}
+
+/// The command line of a ring example that takes just the shared flags.
+#[derive(Debug, Clone, Parser)]
+pub struct RingCli {
+    /// The shared flags.
+    #[command(flatten)]
+    pub ring: RingArgs,
+}
+
+impl RingCli {
+    /// The shared flags from the process's arguments, with `about` as the `--help`
+    /// summary; exits with the usage on `--help` or a bad flag, as [`Parser::parse`].
+    pub fn parse_about(about: &'static str) -> RingArgs {
+        let matches = Self::command().about(about).get_matches();
+        Self::from_arg_matches(&matches)
+            .unwrap_or_else(|e| e.exit())
+            .ring
+    }
 }
 
 /// An example's defaults for unset flags.

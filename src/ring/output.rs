@@ -123,6 +123,37 @@ pub fn runs_lines(rows: &[RunRow]) -> Result<String, OutputError> {
     Ok(out)
 }
 
+/// The rows as the aligned table `mixplat` and the `ring_throughput` example print: one
+/// line per run (`q` and `v` empty and `COLLIDED` appended for a collided run), header
+/// first.
+///
+/// ```text
+///  comp    n     r      D  seed  q [veh/h]  free flow v [km/h]
+///     P    4  0.25     30     1       3360       3413    112.0
+/// ```
+pub fn format_runs_table(rows: &[RunRow]) -> String {
+    let mut out = format!(
+        "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10} {:>8}\n",
+        "comp", "n", "r", "D", "seed", "q [veh/h]", "free flow", "v [km/h]"
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10.0} {:>8}{}",
+            r.composition,
+            opt(r.n),
+            opt(r.r),
+            r.density,
+            r.seed,
+            opt(r.throughput_vph.map(|x| format!("{x:.0}"))),
+            r.free_flow_vph,
+            opt(r.mean_speed_kmh.map(|x| format!("{x:.1}"))),
+            if r.collided { "  COLLIDED" } else { "" }
+        );
+    }
+    out
+}
+
 /// `volatility.csv` lines of one run (no header): one per vehicle with a volatility; none
 /// for a collided run (SPEC §7: collided runs are excluded from the statistics; `runs.csv`
 /// counts them).
@@ -497,6 +528,12 @@ mod tests {
         assert_eq!(parse_runs(&text).unwrap(), rows);
         let svg = throughput_svg(&rows, &[(8, 0.5)]).unwrap();
         assert!(svg.contains("N = 8, R = 0.5"));
+        assert_eq!(
+            format_runs_table(&rows),
+            " comp    n     r      D  seed  q [veh/h]  free flow v [km/h]\n  \
+             acc                20     3       2266       2301    113.5\n    \
+               P    8   0.5     60     1                  6900           COLLIDED\n"
+        );
     }
 
     #[test]

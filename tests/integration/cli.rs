@@ -4,13 +4,12 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use clap::Parser;
 use mixplat::cli::{run_single_platoon_example, SinglePlatoonArgs};
 use mixplat::config_file::{
-    experiment_to_toml, load_file, parse_str, run_experiment, worst_cases_csv, ConfigFileError,
-    Experiment, ScenarioFile,
+    load_file, parse_str, run_experiment, worst_cases_csv, ConfigFileError, Experiment,
+    ScenarioFile,
 };
 use mixplat::sweep::run_sweep;
 use mixplat::{PlatoonSetup, ScenarioKind};
@@ -18,7 +17,11 @@ use sim_core::rand::RngExt as _;
 use sim_core::{RngStreams, SimRng};
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
 
-use crate::common::{config_error as err, quiet, scenario, scenarios_dir, TempDir};
+use crate::common::{
+    assert_rejected, assert_resolved_round_trip, assert_validate_prints_resolved,
+    config_error as err, file_names, mixplat, mixplat_fails, mixplat_ok, quiet, scenario,
+    shipped_scenarios, TempDir,
+};
 
 fn experiment(name: &str) -> Experiment {
     match load_file(&scenario(name)) {
@@ -29,12 +32,7 @@ fn experiment(name: &str) -> Experiment {
 
 #[test]
 fn every_shipped_scenario_loads_and_validates() {
-    let mut names: Vec<String> = fs::read_dir(scenarios_dir())
-        .expect("scenarios/ exists")
-        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".toml"))
-        .collect();
-    names.sort();
+    let names = shipped_scenarios();
     for required in [
         "braking_4cars.toml",
         "sinusoidal_4cars.toml",
@@ -95,18 +93,12 @@ fn braking_4cars_toml_reproduces_the_example_byte_for_byte() {
     let example = run_single_platoon_example(ScenarioKind::Braking, "braking_4cars", &args)
         .expect("example runs");
     assert_eq!(outcome.result, example.result);
-    let names = |files: &[PathBuf]| -> Vec<String> {
-        files
-            .iter()
-            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
-            .collect()
-    };
     assert_eq!(
-        names(&outcome.written),
+        file_names(&outcome.written),
         ["configs.csv", "vehicles.csv", "figure_braking_n4.svg"]
     );
-    assert_eq!(names(&outcome.written), names(&example.written));
-    for name in names(&outcome.written) {
+    assert_eq!(file_names(&outcome.written), file_names(&example.written));
+    for name in file_names(&outcome.written) {
         let a = fs::read(mine.path().join(&name)).unwrap();
         let b = fs::read(theirs.path().join(&name)).unwrap();
         assert!(a == b, "{name} differs from the example's");
@@ -209,20 +201,27 @@ fn smoke_sweep_runs_resumes_and_matches_the_studies() {
 }
 
 #[test]
-fn resolved_experiments_load_back_identically() {
-    for name in [
-        "braking_4cars.toml",
-        "sinusoidal_4cars.toml",
-        "smoke.toml",
-        "leader_profile.toml",
-    ] {
-        let exp = experiment(name);
-        let text = experiment_to_toml(&exp).unwrap();
-        match parse_str(&text, name) {
-            Ok(ScenarioFile::Experiment(back)) => assert_eq!(back, exp, "{name}"),
-            other => panic!("{name}: {other:?}\n{text}"),
-        }
+fn resolved_experiments_and_campaigns_load_back_identically() {
+    let names: Vec<String> = shipped_scenarios()
+        .into_iter()
+        .filter(|n| !n.starts_with("ring_"))
+        .collect();
+    assert!(names.len() >= 6, "{names:?}");
+    for name in &names {
+        let file = load_file(&scenario(name)).unwrap();
+        let text = assert_resolved_round_trip(&file, name);
+        assert!(
+            text.contains("[controllers.acc]"),
+            "{name}: every table spelled out"
+        );
     }
+    // a campaign with explicit configurations, varied axes and manoeuvre tables
+    let text = "kind = \"campaign\"\nseed = 9\nchunk_size = 3\n[grid]\nscenarios = \
+                [\"braking\", \"braking\"]\nconfigs = [\"-PL\", \"-PLG\", \"-GG\"]\nseeds = [2, 1]\n\
+                election = [true, false]\n[braking]\ndeceleration = 5.0\n";
+    let file = parse_str(text, "explicit.toml").unwrap();
+    let resolved = assert_resolved_round_trip(&file, "explicit.toml");
+    assert!(resolved.contains("[braking]") && !resolved.contains("[sinusoidal]"));
 }
 
 #[test]
@@ -232,69 +231,72 @@ fn unknown_keys_name_their_path_and_the_nearest_key() {
         e,
         "t.toml:3:1: unknown key `controllers.ploeg.headway` (did you mean `headway_s`?)"
     );
-    let e = err("kind = \"braking\"\n[scenario]\nheadway_s = 1\n");
-    assert!(
-        e.contains("unknown key `scenario.headway_s`")
-            && e.contains("did you mean `controllers.acc.headway_s`?"),
-        "{e}"
+    assert_rejected(
+        "kind = \"braking\"\n[scenario]\nheadway_s = 1\n",
+        "",
+        &[
+            "unknown key `scenario.headway_s`",
+            "did you mean `controllers.acc.headway_s`?",
+        ],
     );
-    let e = err("kind = \"sinusoidal\"\nconfig = [\"-PLP\"]\n");
     assert_eq!(
-        e,
+        err("kind = \"sinusoidal\"\nconfig = [\"-PLP\"]\n"),
         "t.toml:2:1: unknown key `config` (did you mean `configs`?)"
     );
-    let e = err("kind = \"braking\"\n\n[scenario]\ndeceleraton = 8.0\n");
     assert_eq!(
-        e,
+        err("kind = \"braking\"\n\n[scenario]\ndeceleraton = 8.0\n"),
         "t.toml:4:1: unknown key `scenario.deceleraton` (did you mean `deceleration`?)"
     );
-    let e = err("kind = \"campaign\"\n[grid]\nalphabet = [\"PL\"]\n");
-    assert!(
-        e.contains("`grid.alphabet`") && e.contains("`alphabets`"),
-        "{e}"
+    assert_rejected(
+        "kind = \"campaign\"\n[grid]\nalphabet = [\"PL\"]\n",
+        "",
+        &["`grid.alphabet`", "`alphabets`"],
     );
-    let e = err("kind = \"braking\"\nzzzzzzzzzz = 1\n");
-    assert_eq!(e, "t.toml:2:1: unknown key `zzzzzzzzzz`");
-    let e = err("kind = \"brakng\"\n");
-    assert!(e.starts_with("t.toml:1:8: `kind`") && e.contains("did you mean `braking`?"));
-    let e = err("kind = \"braking\"\n[comm]\nmode = \"perfekt\"\n");
-    assert!(
-        e.starts_with("t.toml:3:8: `comm.mode`") && e.contains("`perfect`"),
-        "{e}"
+    assert_eq!(
+        err("kind = \"braking\"\nzzzzzzzzzz = 1\n"),
+        "t.toml:2:1: unknown key `zzzzzzzzzz`"
+    );
+    assert_rejected(
+        "kind = \"brakng\"\n",
+        "t.toml:1:8: `kind`",
+        &["did you mean `braking`?"],
+    );
+    assert_rejected(
+        "kind = \"braking\"\n[comm]\nmode = \"perfekt\"\n",
+        "t.toml:3:8: `comm.mode`",
+        &["`perfect`"],
     );
 }
 
 #[test]
 fn out_of_range_values_name_the_field_and_the_range() {
-    let e = err("kind = \"braking\"\ncruise_speed_kmh = -5.0\n");
     assert_eq!(
-        e,
+        err("kind = \"braking\"\ncruise_speed_kmh = -5.0\n"),
         "t.toml:2:20: invalid `cruise_speed_kmh` = -5: expected finite and > 0"
     );
-    let e = err("kind = \"braking\"\n[controllers.acc]\nheadway_s = nan\n");
     assert_eq!(
-        e,
+        err("kind = \"braking\"\n[controllers.acc]\nheadway_s = nan\n"),
         "t.toml:3:13: invalid `controllers.acc.headway_s` = NaN: must be finite and > 0"
     );
-    let e = err("kind = \"sinusoidal\"\n[scenario]\nduration_s = 0\n");
-    assert!(
-        e.starts_with("t.toml:3:14: invalid `scenario.duration_s` = 0"),
-        "{e}"
+    assert_rejected(
+        "kind = \"sinusoidal\"\n[scenario]\nduration_s = 0\n",
+        "t.toml:3:14: invalid `scenario.duration_s` = 0",
+        &[],
     );
-    let e = err("kind = \"braking\"\n[channel.loss]\nmodel = \"bernoulli\"\nloss = 1.5\n");
     assert_eq!(
-        e,
+        err("kind = \"braking\"\n[channel.loss]\nmodel = \"bernoulli\"\nloss = 1.5\n"),
         "t.toml:4:8: invalid `channel.loss.loss` = 1.5: expected a probability in [0, 1]"
     );
-    let e = err("kind = \"braking\"\n[comm]\noffsets = [1, 2]\n");
-    assert!(
-        e.contains("`comm.offsets`") && e.contains("2 offsets given for 4"),
-        "{e}"
+    assert_rejected(
+        "kind = \"braking\"\n[comm]\noffsets = [1, 2]\n",
+        "",
+        &["`comm.offsets`", "2 offsets given for 4"],
     );
-    let e = err(
+    assert_rejected(
         "kind = \"campaign\"\n[grid]\nscenarios = [\"braking\"]\n[braking]\ndeceleration = -1\n",
+        "",
+        &["invalid `braking.deceleration` = -1"],
     );
-    assert!(e.contains("invalid `braking.deceleration` = -1"), "{e}");
     match parse_str("kind = \"braking\"\nstart_s = -1\n", "t.toml") {
         Err(ConfigFileError::OutOfRange { key, .. }) => assert_eq!(key, "start_s"),
         other => panic!("{other:?}"),
@@ -303,38 +305,62 @@ fn out_of_range_values_name_the_field_and_the_range() {
 
 #[test]
 fn schema_errors_carry_line_and_column() {
-    let e = err("kind = \"braking\"\n[scenario\n");
-    assert!(e.starts_with("t.toml:2:10: TOML syntax error"), "{e}");
-    let e = err("kind = \"braking\"\nseed = 1.5\n");
-    assert!(e.starts_with("t.toml:2:8: `seed`: invalid type"), "{e}");
-    let e = err("kind = \"braking\"\nconfigs = [\"-PLP\", \"-PXP\"]\n");
-    assert!(
-        e.starts_with("t.toml:2:20: `configs[1]`") && e.contains("`X` at position 2"),
-        "{e}"
-    );
-    let e = err("kind = \"braking\"\nconfigs = []\n");
-    assert!(e.contains("`configs`: the list is empty"), "{e}");
-    let e = err("kind = \"braking\"\nalphabet = \"\"\n");
-    assert!(e.contains("empty alphabet"), "{e}");
-    let e = err("kind = \"braking\"\nn = 40\n");
-    assert!(
-        e.starts_with("t.toml:2:5: `n`") && e.contains("at most 100000"),
-        "{e}"
-    );
-    let e = err("[output]\ncsv = true\n");
-    assert!(e.contains("missing top-level key `kind`"), "{e}");
-    let e = err("kind = \"ring\"\ndensity_per_km = -3\n");
-    assert!(
-        e.starts_with("t.toml:2:18: invalid `density_per_km` = -3"),
-        "{e}"
-    );
-    let e = err("kind = \"braking\"\nn = 5\n[output]\ntrace = true\n");
-    assert!(
-        e.starts_with("t.toml:4:9: `output.trace`") && e.contains("at most 64"),
-        "{e}"
-    );
-    let e = err("kind = \"braking\"\nconfigs = [\"-PLP\"]\nn = 4\n");
-    assert!(e.contains("either `configs` or `n`"), "{e}");
+    // (text, the message's start, what else it says)
+    let cases: [(&str, &str, &[&str]); 10] = [
+        (
+            "kind = \"braking\"\n[scenario\n",
+            "t.toml:2:10: TOML syntax error",
+            &[],
+        ),
+        (
+            "kind = \"braking\"\nseed = 1.5\n",
+            "t.toml:2:8: `seed`: invalid type",
+            &[],
+        ),
+        (
+            "kind = \"braking\"\nconfigs = [\"-PLP\", \"-PXP\"]\n",
+            "t.toml:2:20: `configs[1]`",
+            &["`X` at position 2"],
+        ),
+        (
+            "kind = \"braking\"\nconfigs = []\n",
+            "",
+            &["`configs`: the list is empty"],
+        ),
+        (
+            "kind = \"braking\"\nalphabet = \"\"\n",
+            "",
+            &["empty alphabet"],
+        ),
+        (
+            "kind = \"braking\"\nn = 40\n",
+            "t.toml:2:5: `n`",
+            &["at most 100000"],
+        ),
+        (
+            "[output]\ncsv = true\n",
+            "",
+            &["missing top-level key `kind`"],
+        ),
+        (
+            "kind = \"ring\"\ndensity_per_km = -3\n",
+            "t.toml:2:18: invalid `density_per_km` = -3",
+            &[],
+        ),
+        (
+            "kind = \"braking\"\nn = 5\n[output]\ntrace = true\n",
+            "t.toml:4:9: `output.trace`",
+            &["at most 64"],
+        ),
+        (
+            "kind = \"braking\"\nconfigs = [\"-PLP\"]\nn = 4\n",
+            "",
+            &["either `configs` or `n`"],
+        ),
+    ];
+    for (text, start, parts) in cases {
+        assert_rejected(text, start, parts);
+    }
 }
 
 /// Values the fuzzer plants: wrong types, huge, negative, NaN, empty.
@@ -587,18 +613,17 @@ fn fuzz_two_thousand_mutations_never_panic() {
     for case in 0..2000 {
         let (name, base) = pick(&mut rng, &bases);
         let text = mutate(&mut rng, base);
-        match parse_str(&text, "fuzz.toml") {
+        let parsed = parse_str(&text, "fuzz.toml");
+        if let Ok(file) = &parsed {
+            // the resolved file loads back to the same file
+            assert_resolved_round_trip(file, &format!("case {case} ({name})"));
+        }
+        match parsed {
             Ok(ScenarioFile::Experiment(exp)) => {
                 accepted += 1;
                 exp.setup.validate().expect("an accepted set-up validates");
                 assert!(!exp.configs.is_empty());
                 assert!(exp.configs.iter().all(|c| c.len() == exp.configs[0].len()));
-                // the resolved file loads back to the same experiment
-                let resolved = experiment_to_toml(&exp).expect("serialises");
-                match parse_str(&resolved, "resolved.toml") {
-                    Ok(ScenarioFile::Experiment(back)) => assert_eq!(back, exp, "case {case}"),
-                    other => panic!("case {case}: {other:?}\n{resolved}"),
-                }
                 // a handful of tiny runs: accepted set-ups must simulate
                 if runs < 4 && exp.configs[0].len() <= 4 {
                     runs += 1;
@@ -653,27 +678,15 @@ fn fuzz_two_thousand_mutations_never_panic() {
     );
 }
 
-fn mixplat(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mixplat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the mixplat binary runs")
-}
-
 #[test]
 fn help_is_complete_for_every_subcommand() {
-    let out = mixplat(&["--help"]);
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = mixplat_ok(&["--help"]);
     for sub in ["run", "sweep", "merge", "topology", "validate"] {
         assert!(text.contains(sub), "--help lists `{sub}`:\n{text}");
-        let out = mixplat(&[sub, "--help"]);
-        assert!(out.status.success(), "{sub} --help");
-        let help = String::from_utf8_lossy(&out.stdout);
+        let help = mixplat_ok(&[sub, "--help"]);
         assert!(help.contains("Usage: mixplat"), "{help}");
     }
-    let help = String::from_utf8_lossy(&mixplat(&["sweep", "--help"]).stdout).into_owned();
+    let help = mixplat_ok(&["sweep", "--help"]);
     for flag in ["--threads", "--shard", "--resume", "--out"] {
         assert!(help.contains(flag), "sweep --help lists {flag}");
     }
@@ -681,27 +694,18 @@ fn help_is_complete_for_every_subcommand() {
 
 #[test]
 fn topology_prints_c_and_c_prime() {
-    let out = mixplat(&["topology", "-GGPP"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = mixplat_ok(&["topology", "-GGPP"]);
     // SPEC §4 test vector of `-GGPP`
     assert!(
         text.contains("rows: 10000 / 11100 / 11110 / 00110 / 00111"),
         "{text}"
     );
-    let out = mixplat(&["topology", "GGGGG"]);
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = mixplat_ok(&["topology", "GGGGG"]);
     assert!(
         text.contains("rows: 111000 / 111100 / 101110 / 100111 / 100011"),
         "{text}"
     );
-    let out = mixplat(&["topology", "-PXP"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("position 2"));
+    assert!(mixplat_fails(&["topology", "-PXP"]).contains("position 2"));
 }
 
 #[test]
@@ -714,53 +718,40 @@ fn validate_and_run_report_errors_without_writing() {
         "kind = \"braking\"\n[controllers.ploeg]\nheadway = 0.5\n",
     )
     .unwrap();
-    let out = mixplat(&["validate", bad.to_str().unwrap()]);
+    let bad = bad.to_str().unwrap();
+    let out = mixplat(&["validate", bad]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("did you mean `headway_s`?"));
     let target = dir.path().join("out");
-    let out = mixplat(&[
-        "run",
-        bad.to_str().unwrap(),
-        "--out",
-        target.to_str().unwrap(),
-    ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.toml:3:1"));
+    let target_dir = target.to_str().unwrap();
+    assert!(mixplat_fails(&["run", bad, "--out", target_dir]).contains("bad.toml:3:1"));
     assert!(!target.exists(), "nothing written for a rejected file");
-    let out = mixplat(&[
-        "run",
-        "scenarios/worst_cases.toml",
-        "--out",
-        target.to_str().unwrap(),
-    ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("mixplat sweep"));
+    let campaign = "scenarios/worst_cases.toml";
+    assert!(mixplat_fails(&["run", campaign, "--out", target_dir]).contains("mixplat sweep"));
     assert!(!target.exists());
-    let out = mixplat(&[
+    mixplat_ok(&[
         "validate",
         "scenarios/smoke.toml",
         "scenarios/smoke_sweep.toml",
     ]);
-    assert!(out.status.success());
+}
+
+#[test]
+fn validate_resolved_prints_experiments_and_campaigns_loadably() {
+    let files: Vec<PathBuf> = shipped_scenarios()
+        .iter()
+        .filter(|n| !n.starts_with("ring_"))
+        .map(|n| scenario(n))
+        .collect();
+    assert_validate_prints_resolved(&files);
 }
 
 #[test]
 fn sweep_command_writes_worst_cases_and_guards_its_folder() {
     let dir = TempDir::new("cli", "cli-sweep");
     let out = dir.path().to_str().unwrap();
-    let first = mixplat(&[
-        "sweep",
-        "scenarios/smoke_sweep.toml",
-        "--out",
-        out,
-        "--threads",
-        "2",
-    ]);
-    assert!(
-        first.status.success(),
-        "{}",
-        String::from_utf8_lossy(&first.stderr)
-    );
+    let file = "scenarios/smoke_sweep.toml";
+    mixplat_ok(&["sweep", file, "--out", out, "--threads", "2"]);
     for f in [
         "configs.csv",
         "vehicles.csv",
@@ -769,21 +760,11 @@ fn sweep_command_writes_worst_cases_and_guards_its_folder() {
     ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }
-    let again = mixplat(&["sweep", "scenarios/smoke_sweep.toml", "--out", out]);
-    assert!(!again.status.success());
-    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
-    let resumed = mixplat(&[
-        "sweep",
-        "scenarios/smoke_sweep.toml",
-        "--out",
-        out,
-        "--resume",
-    ]);
-    assert!(resumed.status.success());
-    assert!(String::from_utf8_lossy(&resumed.stdout).contains("(0 computed, 4 reused)"));
+    assert!(mixplat_fails(&["sweep", file, "--out", out]).contains("--resume"));
+    let resumed = mixplat_ok(&["sweep", file, "--out", out, "--resume"]);
+    assert!(resumed.contains("(0 computed, 4 reused)"), "{resumed}");
     let merged = dir.path().join("merged");
-    let m = mixplat(&["merge", out, "--out", merged.to_str().unwrap()]);
-    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    mixplat_ok(&["merge", out, "--out", merged.to_str().unwrap()]);
     assert_eq!(
         fs::read(dir.path().join("configs.csv")).unwrap(),
         fs::read(merged.join("configs.csv")).unwrap()

@@ -3,16 +3,18 @@
 //! errors are clean, and the commands dispatch, guard their folders and merge.
 
 use std::fs;
-use std::process::Command;
 
 use clap::Parser;
 use mixplat::config_file::{load_file, parse_str, run_ring, RingFigure, RingFile, ScenarioFile};
 use mixplat::ring::campaign::{jobs_for_pairs, run_campaign};
-use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::ring::cli::{RingCli, RingDefaults};
 use mixplat::ring::output::RunRow;
 use mixplat::ring::{Composition, Followers, RingSetup, RingSimulation};
 
-use crate::common::{config_error as err, quiet, scenario, TempDir};
+use crate::common::{
+    assert_rejected, assert_resolved_round_trip, assert_validate_prints_resolved, file_names,
+    mixplat_fails, mixplat_ok, quiet, scenario, shipped_scenarios, TempDir,
+};
 
 /// A valid ring campaign exercising the pairs, the model tables and the outputs (a fuzz
 /// base).
@@ -65,21 +67,6 @@ fn ring_file(name: &str) -> RingFile {
         Ok(ScenarioFile::Ring(r)) => r,
         other => panic!("{name}: expected a ring file, got {other:?}"),
     }
-}
-
-fn mixplat(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mixplat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the mixplat binary runs")
-}
-
-/// The ring examples' command line.
-#[derive(Parser)]
-struct RingCli {
-    #[command(flatten)]
-    ring: RingArgs,
 }
 
 /// The `ring_campaign` example's defaults.
@@ -149,7 +136,7 @@ fn a_single_ring_run_is_its_simulation() {
     let Ok(ScenarioFile::Ring(ring)) = parse_str(RING_ONE, "ring_one.toml") else {
         panic!("a ring file");
     };
-    assert!(ring.single);
+    assert!(ring.is_single());
     let setup = RingSetup {
         length_m: 800.0,
         density_per_km: 25.0,
@@ -169,13 +156,8 @@ fn a_single_ring_run_is_its_simulation() {
     let o = RingSimulation::new(&setup).unwrap().run();
     let row = RunRow::new(&setup.composition, 25.0, 3, &o);
     assert_eq!(outcome.campaign.rows, Some(vec![row]));
-    let names: Vec<String> = outcome
-        .files
-        .iter()
-        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
-        .collect();
     assert_eq!(
-        names,
+        file_names(&outcome.files),
         ["runs.csv", "volatility.csv", "figure_throughput.svg"]
     );
 }
@@ -226,57 +208,154 @@ fn shipped_ring_campaigns_are_the_examples_job_lists() {
 
 #[test]
 fn ring_files_reject_bad_values_cleanly() {
-    let e = err("kind = \"ring\"\ndensity_per_km = nan\n");
+    // (text, the message's start, what else it says)
+    let cases: [(&str, &str, &[&str]); 13] = [
+        (
+            "kind = \"ring\"\ndensity_per_km = nan\n",
+            "t.toml:2:18: invalid `density_per_km` = NaN",
+            &[],
+        ),
+        (
+            "kind = \"ring\"\ncomposition = \"p\"\n",
+            "t.toml:2:15: `composition`",
+            &["did you mean `P`?"],
+        ),
+        (
+            "kind = \"ring_campaign\"\n[grid]\ncompositions = [\"acc\", \"mixx\"]\n",
+            "t.toml:3:24: `grid.compositions[1]`",
+            &["`mix`"],
+        ),
+        // a platoon longer than the ring
+        (
+            "kind = \"ring\"\nlength_m = 50\ndensity_per_km = 200\ncomposition = \"P\"\nn = 10\n\
+             r = 1.0\n",
+            "t.toml:5:5:",
+            &["a platoon of 10 vehicles needs"],
+        ),
+        // a platoon with more vehicles than the ring holds
+        (
+            "kind = \"ring_campaign\"\nlength_m = 1000\n[grid]\ndensities = [20]\n\
+             compositions = [\"G\"]\nn = [64]\nr = [0.5]\n",
+            "",
+            &["`grid.n`", "longer than the ring's whole traffic"],
+        ),
+        (
+            "kind = \"ring_campaign\"\n[grid]\ndensities = [20, -1]\n",
+            "",
+            &["invalid `grid.densities` = -1", "(run "],
+        ),
+        (
+            "kind = \"ring\"\nlength_m = 1e300\n",
+            "",
+            &["at most 100000"],
+        ),
+        (
+            "kind = \"ring_campaign\"\ndensity_per_km = 20\n",
+            "",
+            &["did you mean `grid.densities`?"],
+        ),
+        (
+            "kind = \"ring\"\nlenght_m = 1000\n",
+            "",
+            &["did you mean `length_m`?"],
+        ),
+        (
+            "kind = \"ring\"\ncomposition = \"acc\"\nn = 4\n",
+            "",
+            &["applies to platoon compositions"],
+        ),
+        (
+            "kind = \"ring\"\n[mobil]\npoliteness = -1\n",
+            "t.toml:3:14: invalid `mobil.politeness` = -1",
+            &[],
+        ),
+        ("kind = \"ring\"\nstart = \"flying\"\n", "", &["`start`"]),
+        (
+            "kind = \"ring_campaign\"\n[grid]\npairs = [[4, 0.5]]\nn = [4]\n",
+            "",
+            &["either `grid.pairs` or `grid.n`/`grid.r`"],
+        ),
+    ];
+    for (text, start, parts) in cases {
+        assert_rejected(text, start, parts);
+    }
+}
+
+/// The shipped ring files and the two fuzz bases, as (name, text).
+fn ring_files() -> Vec<(String, String)> {
+    let mut files: Vec<(String, String)> = shipped_scenarios()
+        .into_iter()
+        .filter(|n| n.starts_with("ring_"))
+        .map(|n| {
+            let text = fs::read_to_string(scenario(&n)).unwrap();
+            (n, text)
+        })
+        .collect();
+    assert!(files.len() >= 4, "{files:?}");
+    files.push(("ring_rich.toml".into(), RING_RICH.into()));
+    files.push(("ring_one.toml".into(), RING_ONE.into()));
+    files
+}
+
+#[test]
+fn resolved_ring_files_load_back_identically() {
+    for (name, text) in ring_files() {
+        let file = parse_str(&text, &name).unwrap();
+        let ScenarioFile::Ring(ring) = &file else {
+            panic!("{name}: a ring file");
+        };
+        let resolved = assert_resolved_round_trip(&file, &name);
+        // every set-up key spelled out, the file-level keys of its kind
+        for key in [
+            "length_m = ",
+            "warmup_s = ",
+            "[eidm]",
+            "[mobil]",
+            "[output]",
+        ] {
+            assert!(resolved.contains(key), "{name}: `{key}`\n{resolved}");
+        }
+        let single: &[&str] = &["composition = ", "density_per_km = ", "seed = "];
+        let campaign: &[&str] = &["chunk_size = ", "[grid]", "densities = ", "seeds = "];
+        let (present, absent) = if ring.is_single() {
+            (single, campaign)
+        } else {
+            (campaign, single)
+        };
+        for key in present {
+            assert!(resolved.contains(key), "{name}: `{key}`\n{resolved}");
+        }
+        for key in absent {
+            assert!(!resolved.contains(key), "{name}: no `{key}`\n{resolved}");
+        }
+    }
+    // a grid of pairs writes the pairs, not `n` and `r`
+    let resolved = assert_resolved_round_trip(
+        &parse_str(RING_RICH, "ring_rich.toml").unwrap(),
+        "ring_rich.toml",
+    );
+    let table: toml::Table = toml::from_str(&resolved).unwrap();
+    let grid = table["grid"].as_table().unwrap();
+    assert_eq!(grid["pairs"], toml::Value::try_from([(3, 0.5)]).unwrap());
     assert!(
-        e.starts_with("t.toml:2:18: invalid `density_per_km` = NaN"),
-        "{e}"
+        !grid.contains_key("n") && !grid.contains_key("r"),
+        "{grid:?}"
     );
-    let e = err("kind = \"ring\"\ncomposition = \"p\"\n");
-    assert!(
-        e.starts_with("t.toml:2:15: `composition`") && e.contains("did you mean `P`?"),
-        "{e}"
-    );
-    let e = err("kind = \"ring_campaign\"\n[grid]\ncompositions = [\"acc\", \"mixx\"]\n");
-    assert!(
-        e.starts_with("t.toml:3:24: `grid.compositions[1]`") && e.contains("`mix`"),
-        "{e}"
-    );
-    // a platoon longer than the ring
-    let e = err(
-        "kind = \"ring\"\nlength_m = 50\ndensity_per_km = 200\ncomposition = \"P\"\nn = 10\nr = 1.0\n",
-    );
-    assert!(
-        e.starts_with("t.toml:5:5:") && e.contains("a platoon of 10 vehicles needs"),
-        "{e}"
-    );
-    // a platoon with more vehicles than the ring holds
-    let e = err(
-        "kind = \"ring_campaign\"\nlength_m = 1000\n[grid]\ndensities = [20]\ncompositions = [\"G\"]\nn = [64]\nr = [0.5]\n",
-    );
-    assert!(
-        e.contains("`grid.n`") && e.contains("longer than the ring's whole traffic"),
-        "{e}"
-    );
-    let e = err("kind = \"ring_campaign\"\n[grid]\ndensities = [20, -1]\n");
-    assert!(
-        e.contains("invalid `grid.densities` = -1") && e.contains("(run "),
-        "{e}"
-    );
-    let e = err("kind = \"ring\"\nlength_m = 1e300\n");
-    assert!(e.contains("at most 100000"), "{e}");
-    let e = err("kind = \"ring_campaign\"\ndensity_per_km = 20\n");
-    assert!(e.contains("did you mean `grid.densities`?"), "{e}");
-    let e = err("kind = \"ring\"\nlenght_m = 1000\n");
-    assert!(e.contains("did you mean `length_m`?"), "{e}");
-    let e = err("kind = \"ring\"\ncomposition = \"acc\"\nn = 4\n");
-    assert!(e.contains("applies to platoon compositions"), "{e}");
-    let e = err("kind = \"ring\"\n[mobil]\npoliteness = -1\n");
-    assert!(
-        e.starts_with("t.toml:3:14: invalid `mobil.politeness` = -1"),
-        "{e}"
-    );
-    let e = err("kind = \"ring\"\nstart = \"flying\"\n");
-    assert!(e.contains("`start`"), "{e}");
+}
+
+#[test]
+fn validate_resolved_prints_ring_files_loadably() {
+    let dir = TempDir::new("cli-ring", "resolved");
+    fs::create_dir_all(dir.path()).unwrap();
+    let files: Vec<_> = ring_files()
+        .into_iter()
+        .map(|(name, text)| {
+            let path = dir.path().join(name);
+            fs::write(&path, text).unwrap();
+            path
+        })
+        .collect();
+    assert_validate_prints_resolved(&files);
 }
 
 #[test]
@@ -284,33 +363,16 @@ fn ring_commands_dispatch_guard_and_merge() {
     let dir = TempDir::new("cli-ring", "cmd");
     let a = dir.path().join("a");
     let out = a.to_str().unwrap();
-    let refused = mixplat(&["run", "scenarios/ring_smoke.toml", "--out", out]);
-    assert!(!refused.status.success());
-    assert!(String::from_utf8_lossy(&refused.stderr).contains("mixplat sweep"));
+    let file = "scenarios/ring_smoke.toml";
+    assert!(mixplat_fails(&["run", file, "--out", out]).contains("mixplat sweep"));
     assert!(!a.exists());
-    let first = mixplat(&["sweep", "scenarios/ring_smoke.toml", "--out", out]);
-    assert!(
-        first.status.success(),
-        "{}",
-        String::from_utf8_lossy(&first.stderr)
-    );
+    mixplat_ok(&["sweep", file, "--out", out]);
     assert!(a.join("runs.csv").exists());
-    let again = mixplat(&["sweep", "scenarios/ring_smoke.toml", "--out", out]);
-    assert!(!again.status.success());
-    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    assert!(mixplat_fails(&["sweep", file, "--out", out]).contains("--resume"));
     let merged = dir.path().join("m");
-    let m = mixplat(&["merge", out, "--out", merged.to_str().unwrap()]);
-    assert!(!m.status.success());
-    assert!(String::from_utf8_lossy(&m.stderr).contains("--campaign"));
-    let m = mixplat(&[
-        "merge",
-        out,
-        "--out",
-        merged.to_str().unwrap(),
-        "--campaign",
-        "scenarios/ring_smoke.toml",
-    ]);
-    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    let m = merged.to_str().unwrap();
+    assert!(mixplat_fails(&["merge", out, "--out", m]).contains("--campaign"));
+    mixplat_ok(&["merge", out, "--out", m, "--campaign", file]);
     assert_eq!(
         fs::read(a.join("runs.csv")).unwrap(),
         fs::read(merged.join("runs.csv")).unwrap()
@@ -463,9 +525,9 @@ fn a_single_ring_run_writes_its_trace_and_leaves_runs_csv_alone() {
         .collect();
     assert!(stray.is_empty(), "{stray:?}");
     // ring campaigns still reject the trace
-    let e = err("kind = \"ring_campaign\"\n[output]\ntrace = true\n");
-    assert!(
-        e.contains("`output.trace = true`") && e.contains("not yet supported"),
-        "{e}"
+    assert_rejected(
+        "kind = \"ring_campaign\"\n[output]\ntrace = true\n",
+        "",
+        &["`output.trace = true`", "not yet supported"],
     );
 }

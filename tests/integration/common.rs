@@ -2,8 +2,10 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use mixplat::config_file::ScenarioFile;
 use mixplat::sweep::SweepOptions;
 
 /// A fresh folder under the system temp dir, removed on drop.
@@ -67,4 +69,103 @@ pub fn config_error(text: &str) -> String {
         Ok(f) => panic!("accepted:\n{text}\n→ {f:?}"),
         Err(e) => e.to_string(),
     }
+}
+
+/// Asserts that a TOML text is rejected with a message starting with `start` and
+/// containing each of `parts`; returns the message.
+#[track_caller]
+pub fn assert_rejected(text: &str, start: &str, parts: &[&str]) -> String {
+    let e = config_error(text);
+    assert!(
+        e.starts_with(start) && parts.iter().all(|p| e.contains(p)),
+        "expected `{start}…` containing {parts:?}, got: {e}"
+    );
+    e
+}
+
+/// The names of the shipped `scenarios/*.toml` files, sorted.
+pub fn shipped_scenarios() -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(scenarios_dir())
+        .expect("scenarios/ exists")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    names
+}
+
+/// Asserts that a loaded file's resolved TOML ([`ScenarioFile::to_toml`]) loads back to
+/// the same file (`name` names it in the message and gives the default name); returns
+/// the TOML.
+#[track_caller]
+pub fn assert_resolved_round_trip(file: &ScenarioFile, name: &str) -> String {
+    let text = file.to_toml().unwrap_or_else(|e| panic!("{name}: {e}"));
+    match mixplat::config_file::parse_str(&text, name) {
+        Ok(back) => assert!(
+            back == *file,
+            "{name}: the resolved file loads differently\n{text}"
+        ),
+        Err(e) => panic!("{name}: the resolved file is rejected: {e}\n{text}"),
+    }
+    text
+}
+
+/// Runs the `mixplat` binary in the crate's folder.
+pub fn mixplat(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mixplat"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the mixplat binary runs")
+}
+
+/// Runs `mixplat`, asserts that it succeeded (showing its stderr if not); returns stdout.
+#[track_caller]
+pub fn mixplat_ok(args: &[&str]) -> String {
+    let out = mixplat(args);
+    assert!(
+        out.status.success(),
+        "mixplat {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Runs `mixplat`, asserts that it failed; returns stderr.
+#[track_caller]
+pub fn mixplat_fails(args: &[&str]) -> String {
+    let out = mixplat(args);
+    assert!(!out.status.success(), "mixplat {args:?} succeeded");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Asserts that `mixplat validate --resolved FILES` prints, after each file's `ok` line,
+/// a complete file that loads back to what the file itself loads to.
+#[track_caller]
+pub fn assert_validate_prints_resolved(files: &[PathBuf]) {
+    let paths: Vec<&str> = files.iter().map(|p| p.to_str().unwrap()).collect();
+    let mut args = vec!["validate", "--resolved"];
+    args.extend(&paths);
+    let stdout = mixplat_ok(&args);
+    // `ok   FILE: description`, then the resolved file, for each file
+    let blocks: Vec<&str> = stdout.split("ok   ").skip(1).collect();
+    assert_eq!(blocks.len(), files.len(), "{stdout}");
+    for (path, block) in paths.iter().zip(blocks) {
+        let (head, text) = block.split_once('\n').unwrap();
+        assert!(head.starts_with(&format!("{path}: ")), "{head}");
+        let printed = mixplat::config_file::parse_str(text, path)
+            .unwrap_or_else(|e| panic!("{path}: {e}\n{text}"));
+        assert!(
+            printed == mixplat::config_file::load_file(Path::new(path)).unwrap(),
+            "{path}: the printed file loads differently\n{text}"
+        );
+    }
+}
+
+/// The file names of `paths`, in order.
+pub fn file_names(paths: &[PathBuf]) -> Vec<String> {
+    paths
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect()
 }
