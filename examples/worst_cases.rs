@@ -24,7 +24,9 @@ use anyhow::Context as _;
 use clap::Parser;
 use mixplat::cli::thread_pool;
 use mixplat::metrics::ConfigMetrics;
-use mixplat::report::{worst_case_cells, worst_cases, write_atomic, MetricKey, WORST_CASES_HEADER};
+use mixplat::report::{
+    worst_case_cells, worst_case_line, worst_cases, write_atomic, MetricKey, WORST_CASES_HEADER,
+};
 use mixplat::sweep::{merge, run_sweep, Shard, Sweep, SweepGroup, SweepOptions};
 use mixplat::{PlatoonSetup, ScenarioKind};
 use plotters::prelude::*;
@@ -316,16 +318,7 @@ fn main() -> anyhow::Result<()> {
             }
         );
         for (criterion, m) in worst_cases(picked.iter().copied()) {
-            println!(
-                "  {criterion:<13} {:<17} Δa = {:>8.3} m/s² (V{:<2})  Δd = {:>8.3} m (V{:<2})  η = {:.3}{}",
-                m.config.to_string(),
-                m.delta_a,
-                m.delta_a_vehicle,
-                m.delta_d,
-                m.delta_d_vehicle,
-                m.eta,
-                if m.collided { "  COLLIDED" } else { "" }
-            );
+            println!("  {criterion:<13} {}", worst_case_line(m));
             let cells = worst_case_cells(sel.scenario, sel.n, &sel.alphabet, criterion, m);
             writeln!(csv, "{cells}")?;
         }

@@ -1573,14 +1573,8 @@ pub fn worst_cases_summary(campaign: &Campaign, rows: &[ConfigMetrics]) -> Strin
             ));
         }
         out.push_str(&format!(
-            "{label:<28} {criterion:<13} {:<17} Δa = {:>8.3} m/s² (V{})  Δd = {:>8.3} m (V{})  η = {:.3}{}\n",
-            m.config.to_string(),
-            m.delta_a,
-            m.delta_a_vehicle,
-            m.delta_d,
-            m.delta_d_vehicle,
-            m.eta,
-            if m.collided { "  COLLIDED" } else { "" }
+            "{label:<28} {criterion:<13} {}\n",
+            crate::report::worst_case_line(m)
         ));
     }
     out

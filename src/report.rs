@@ -397,6 +397,22 @@ pub fn worst_case_cells(
     )
 }
 
+/// One readable line for a picked row (no line end): its configuration, Δa(c) and its
+/// vehicle, Δd(c) and its vehicle, η_c, and a `COLLIDED` marker; fixed widths, three
+/// decimals (used by the `worst_cases` example and `mixplat sweep`).
+pub fn worst_case_line(m: &ConfigMetrics) -> String {
+    format!(
+        "{:<17} Δa = {:>8.3} m/s² (V{:<2})  Δd = {:>8.3} m (V{:<2})  η = {:.3}{}",
+        m.config.to_string(),
+        m.delta_a,
+        m.delta_a_vehicle,
+        m.delta_d,
+        m.delta_d_vehicle,
+        m.eta,
+        if m.collided { "  COLLIDED" } else { "" }
+    )
+}
+
 /// The picks of [`WORST_CASE_CRITERIA`] among `rows`, in the criteria's order: the row
 /// with the worst Δa(c), the one with the worst Δd(c) and the one with the best η_c (NaN
 /// ignored, ties to the first; a criterion without a finite-or-infinite value is left out).
