@@ -160,13 +160,13 @@ impl fmt::Display for Composition {
 pub enum Start {
     /// Everyone at 0 m/s (the SUMO harness `ring.py`).
     #[default]
-    #[serde(alias = "rest")]
+    #[serde(rename = "rest", alias = "Rest")]
     Rest,
     /// Every lane at one speed consistent with its spacing: the largest speed (at most the
     /// slowest desired speed in the lane) at which the free space in front of every unit
     /// (a vehicle or a platoon block at its equilibrium gaps) is at least the ACC
     /// equilibrium gap `s0 + H·v`.
-    #[serde(alias = "moving")]
+    #[serde(rename = "moving", alias = "Moving")]
     Moving,
 }
 
