@@ -4,7 +4,9 @@
 //! set-up, a list of configurations, run by `mixplat run`) or a **campaign**
 //! (`kind = "campaign"`: a parameter grid × seeds on the [`crate::sweep`] engine, run by
 //! `mixplat sweep`), or a ring-road file (`kind = "ring"`: one ring run;
-//! `kind = "ring_campaign"`: a ring grid on the ring campaign engine; see [`ring`]).
+//! `kind = "ring_campaign"`: a ring grid on the ring campaign engine; see [`ring`]), or
+//! one of the library's experiments (`kind = "ego_leader"`, `kind = "beacon_loss"`: the
+//! parameters of [`crate::experiments`], run by `mixplat run`; see [`experiments`]).
 //!
 //! Every [`PlatoonSetup`] field is a top-level key of both kinds of file, with the same
 //! name, meaning and default (`cruise_speed_kmh`, `dt_s`, `election`, `seed`, the tables
@@ -85,7 +87,10 @@ use crate::scenario::{
 use crate::study::{self, StudyResult};
 use crate::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
 
+pub mod experiments;
 pub mod ring;
+
+pub use experiments::{named_to_toml, NamedExperiment};
 
 pub use ring::{
     ring_to_toml, run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunError,
@@ -218,9 +223,23 @@ pub enum ConfigFileError {
         #[source]
         source: Box<crate::ring::RingError>,
     },
+    /// A parameter of one of the library's experiments ([`crate::experiments`]) outside
+    /// its range; the message names the key and the allowed range.
+    #[error("{at}: {message}")]
+    Param {
+        /// Where the value is (the file alone if the value is a default).
+        at: Location,
+        /// The key in the file.
+        key: String,
+        /// `invalid `key` = value: expected range`.
+        message: String,
+        /// The experiment's own error.
+        #[source]
+        source: Box<crate::experiments::ParamError>,
+    },
     /// The top-level `kind` key is missing.
     #[error(
-        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\", \"ring\", \"ring_campaign\")"
+        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\", \"ring\", \"ring_campaign\", \"ego_leader\", \"beacon_loss\")"
     )]
     MissingKind {
         /// The file.
@@ -285,6 +304,12 @@ pub enum FileKind {
     /// A ring-road campaign (`[grid]` of densities, compositions, N, R, seeds).
     #[serde(rename = "ring_campaign")]
     RingCampaign,
+    /// The egoLeader experiment ([`crate::experiments::ego_leader`]).
+    #[serde(rename = "ego_leader")]
+    EgoLeader,
+    /// The beacon-loss experiment ([`crate::experiments::beacon_loss`]).
+    #[serde(rename = "beacon_loss")]
+    BeaconLoss,
 }
 
 /// The parameter grid of a campaign file (`[grid]`): one sweep group per
@@ -394,6 +419,8 @@ pub enum ScenarioFile {
     Campaign(Campaign),
     /// `kind = "ring"` or `"ring_campaign"`.
     Ring(RingFile),
+    /// `kind = "ego_leader"` or `"beacon_loss"`: one of the library's experiments.
+    Named(NamedExperiment),
 }
 
 impl ScenarioFile {
@@ -403,6 +430,7 @@ impl ScenarioFile {
             Self::Experiment(e) => &e.name,
             Self::Campaign(c) => &c.name,
             Self::Ring(r) => &r.name,
+            Self::Named(e) => &e.name,
         }
     }
 
@@ -413,10 +441,11 @@ impl ScenarioFile {
 
     /// The job list `mixplat sweep` runs: a campaign's sweep, or an experiment as a
     /// one-group sweep. A ring file has no single-platoon sweep ([`SweepError::Empty`]);
-    /// it runs with [`run_ring`].
+    /// it runs with [`run_ring`]; neither has a [`NamedExperiment`] (it runs with its
+    /// experiment's `run_…` function).
     pub fn into_sweep(self) -> Result<Sweep, SweepError> {
         match self {
-            Self::Ring(_) => Err(SweepError::Empty),
+            Self::Ring(_) | Self::Named(_) => Err(SweepError::Empty),
             Self::Campaign(c) => Ok(c.sweep),
             Self::Experiment(e) => Sweep::new(
                 vec![SweepGroup::new(e.setup, e.configs)],
@@ -457,17 +486,19 @@ impl ScenarioFile {
                 c.sweep.chunk_size()
             ),
             Self::Ring(r) => r.describe(),
+            Self::Named(e) => e.describe(),
         }
     }
 
     /// The file with every key spelled out (what `mixplat validate --resolved` prints): a
     /// complete file that loads back to the same value ([`experiment_to_toml`],
-    /// [`campaign_to_toml`], [`ring_to_toml`]).
+    /// [`campaign_to_toml`], [`ring_to_toml`], [`named_to_toml`]).
     pub fn to_toml(&self) -> Result<String, toml::ser::Error> {
         match self {
             Self::Experiment(e) => experiment_to_toml(e),
             Self::Campaign(c) => campaign_to_toml(c),
             Self::Ring(r) => ring_to_toml(r),
+            Self::Named(e) => named_to_toml(e),
         }
     }
 }
@@ -511,6 +542,9 @@ pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError
         FileKind::Campaign => doc.campaign(default_name).map(ScenarioFile::Campaign),
         FileKind::Ring => doc.ring(default_name).map(ScenarioFile::Ring),
         FileKind::RingCampaign => doc.ring_campaign(default_name).map(ScenarioFile::Ring),
+        FileKind::EgoLeader | FileKind::BeaconLoss => doc
+            .named_experiment(kind, default_name)
+            .map(ScenarioFile::Named),
     }
 }
 
@@ -1581,7 +1615,7 @@ pub fn worst_cases_summary(campaign: &Campaign, rows: &[ConfigMetrics]) -> Strin
 }
 
 /// The `kind` and `name` keys of a resolved file ([`experiment_to_toml`],
-/// [`campaign_to_toml`], [`ring_to_toml`]).
+/// [`campaign_to_toml`], [`ring_to_toml`], [`named_to_toml`]).
 fn file_header(kind: FileKind, name: &str) -> Result<toml::Table, toml::ser::Error> {
     let mut out = toml::Table::new();
     out.insert("kind".into(), toml::Value::try_from(kind)?);

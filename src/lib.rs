@@ -36,6 +36,7 @@ mod chunked;
 pub mod cli;
 pub mod config_file;
 mod error;
+pub mod experiments;
 pub mod metrics;
 pub mod platoon;
 pub mod profile;

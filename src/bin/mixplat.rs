@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! mixplat run scenarios/braking_4cars.toml          # one experiment → results/braking_4cars/
+//! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss)
 //! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--resume]
 //! mixplat merge results/wc-1 results/wc-2 --out results/wc
 //! mixplat topology -PGGP                             # connectivity matrices C and C′
@@ -12,12 +13,13 @@
 //! `scenarios/`.
 
 use std::error::Error;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
 use mixplat::config_file::{self, ScenarioFile};
+use mixplat::experiments::{self, ExperimentParams};
 use mixplat::report;
 use mixplat::sweep::{merge, run_sweep, Shard, SweepOptions};
 use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
@@ -55,7 +57,9 @@ macro_rules! put {
                   run on the resumable, shardable sweep engine. A ring file (`kind = \"ring\"`: \
                   one ring-road run; `kind = \"ring_campaign\"`: densities × compositions × \
                   (N, R) × seeds on the ring campaign engine) writes runs.csv and \
-                  volatility.csv. See `scenarios/` for examples.",
+                  volatility.csv. `kind = \"ego_leader\"` and `kind = \"beacon_loss\"` files run \
+                  the library's experiments of the same names (the examples' runs). See \
+                  `scenarios/` for examples.",
     after_help = "Examples:\n  \
                   mixplat run scenarios/braking_4cars.toml\n  \
                   mixplat sweep scenarios/worst_cases.toml --threads 8\n  \
@@ -71,7 +75,8 @@ struct Cli {
 enum Command {
     /// Run one experiment file: the study of its configurations with their baselines;
     /// prints the table and writes configs.csv, vehicles.csv and the SVG figure (a ring
-    /// file: one ring run, runs.csv and volatility.csv).
+    /// file: one ring run, runs.csv and volatility.csv; an ego_leader or beacon_loss file:
+    /// that experiment and its files).
     Run(RunArgs),
     /// Run (or resume) a campaign file on the sweep engine, with a progress bar: writes
     /// configs.csv, vehicles.csv and worst_cases.csv (an experiment file runs as a
@@ -88,12 +93,14 @@ enum Command {
 /// `mixplat run`.
 #[derive(Debug, Args)]
 struct RunArgs {
-    /// The experiment file (`kind = "sinusoidal"`, `"braking"` or `"ring"`).
+    /// The experiment file (`kind = "sinusoidal"`, `"braking"`, `"ring"`, `"ego_leader"` or
+    /// `"beacon_loss"`).
     scenario: PathBuf,
     /// Output folder (default `results/<name>/`, name = the file's `name` or its stem).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Master seed (beacon phases), overriding the file's `seed`.
+    /// Master seed (beacon phases), overriding the file's `seed` (not for beacon_loss
+    /// files, which run seeds 1..=`seeds`).
     #[arg(long)]
     seed: Option<u64>,
 }
@@ -184,9 +191,42 @@ fn print_ring(outcome: &config_file::RingRunOutcome) {
     }
 }
 
+/// Runs one of the library's experiments (`kind = "ego_leader"` or `"beacon_loss"`),
+/// printing what the matching example prints.
+fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path) -> Result<()> {
+    match &mut named.params {
+        ExperimentParams::EgoLeader(p) => {
+            if let Some(seed) = args.seed {
+                p.seed = seed;
+            }
+            let outcome = experiments::run_ego_leader(p, out)?;
+            put!("{}", outcome.report);
+            outcome.check()?;
+        }
+        ExperimentParams::BeaconLoss(p) => {
+            if args.seed.is_some() {
+                return Err(format!(
+                    "{}: a beacon_loss file runs seeds 1..=`seeds` ({}); set `seeds` in the \
+                     file instead of --seed",
+                    args.scenario.display(),
+                    p.seeds
+                )
+                .into());
+            }
+            let outcome = experiments::run_beacon_loss(p, out, &mut |line| say!("{line}"))?;
+            put!("{}", outcome.report());
+        }
+        _ => return Err(format!("{}: not runnable", args.scenario.display()).into()),
+    }
+    Ok(())
+}
+
 fn run(args: &RunArgs) -> Result<()> {
     let file = config_file::load_file(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
+    if let ScenarioFile::Named(named) = file {
+        return run_named(args, named, &out);
+    }
     if let ScenarioFile::Ring(mut ring) = file {
         if !ring.is_single() {
             return Err(format!(
@@ -241,6 +281,15 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 fn sweep(args: &SweepArgs) -> Result<()> {
     let file = config_file::load_file(&args.campaign)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
+    if let ScenarioFile::Named(named) = &file {
+        return Err(format!(
+            "{}: an experiment file (`kind = {}`): run it with `mixplat run {}`",
+            args.campaign.display(),
+            toml::Value::try_from(named.kind())?,
+            args.campaign.display()
+        )
+        .into());
+    }
     if let ScenarioFile::Ring(ring) = &file {
         if !args.resume && out.join("ring.json").exists() {
             return Err(format!(

@@ -9,7 +9,10 @@ use clap::Parser;
 use mixplat::cli::{run_single_platoon_example, SinglePlatoonArgs};
 use mixplat::config_file::{
     load_file, parse_str, run_experiment, worst_cases_csv, ConfigFileError, Experiment,
-    ScenarioFile,
+    NamedExperiment, ScenarioFile,
+};
+use mixplat::experiments::{
+    run_beacon_loss, run_ego_leader, BeaconLossParams, EgoLeaderParams, ExperimentParams,
 };
 use mixplat::sweep::run_sweep;
 use mixplat::{PlatoonSetup, ScenarioKind};
@@ -44,6 +47,8 @@ fn every_shipped_scenario_loads_and_validates() {
         "ring_volatility.toml",
         "ring_campaign.toml",
         "leader_profile.toml",
+        "ego_leader.toml",
+        "beacon_loss.toml",
     ] {
         assert!(names.iter().any(|n| n == required), "missing {required}");
     }
@@ -204,7 +209,7 @@ fn smoke_sweep_runs_resumes_and_matches_the_studies() {
 fn resolved_experiments_and_campaigns_load_back_identically() {
     let names: Vec<String> = shipped_scenarios()
         .into_iter()
-        .filter(|n| !n.starts_with("ring_"))
+        .filter(|n| !n.starts_with("ring_") && !NAMED_FILES.contains(&n.as_str()))
         .collect();
     assert!(names.len() >= 6, "{names:?}");
     for name in &names {
@@ -599,6 +604,9 @@ fn fuzz_two_thousand_mutations_never_panic() {
         crate::cli_ring::RING_RICH.to_owned(),
     ));
     bases.push(("ring_one.toml".into(), crate::cli_ring::RING_ONE.to_owned()));
+    for n in NAMED_FILES {
+        bases.push((n.to_string(), fs::read_to_string(scenario(n)).unwrap()));
+    }
     for (name, text) in &bases {
         parse_str(text, name).unwrap_or_else(|e| panic!("base {name}: {e}"));
     }
@@ -882,4 +890,235 @@ fn leader_profile_errors_name_the_key_and_the_csv_position() {
         err("kind = \"braking\"\nleader_profile = \"p.csv\"\n"),
         "t.toml:2:18: unknown key `leader_profile` (did you mean `scenario.leader_profile`?)"
     );
+}
+
+/// The shipped files of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`).
+const NAMED_FILES: [&str; 2] = ["ego_leader.toml", "beacon_loss.toml"];
+
+fn named(text: &str, name: &str) -> NamedExperiment {
+    match parse_str(text, name) {
+        Ok(ScenarioFile::Named(e)) => e,
+        other => panic!("{name}: expected a library experiment, got {other:?}"),
+    }
+}
+
+/// Asserts that two folders hold the same files, byte for byte.
+#[track_caller]
+fn assert_same_files(a: &Path, b: &Path, names: &[&str]) {
+    for name in names {
+        let x = fs::read(a.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let y = fs::read(b.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(x == y, "{name} differs");
+    }
+}
+
+#[test]
+fn named_files_hold_the_examples_defaults() {
+    let ego = named(
+        &fs::read_to_string(scenario("ego_leader.toml")).unwrap(),
+        "ego_leader.toml",
+    );
+    // the example's flags: --seed 1 --config -PLPP
+    let example = EgoLeaderParams {
+        seed: 1,
+        config: "-PLPP".into(),
+    };
+    assert_eq!(ego.params, ExperimentParams::EgoLeader(example.clone()));
+    assert_eq!(example, EgoLeaderParams::default());
+    let bl = named(
+        &fs::read_to_string(scenario("beacon_loss.toml")).unwrap(),
+        "beacon_loss.toml",
+    );
+    // the example's flags: --n 8 --seeds 10
+    let example = BeaconLossParams { n: 8, seeds: 10 };
+    assert_eq!(bl.params, ExperimentParams::BeaconLoss(example));
+    assert_eq!(example, BeaconLossParams::default());
+    // an empty file is the defaults too
+    assert_eq!(
+        named("kind = \"beacon_loss\"\n", "b.toml").params,
+        bl.params
+    );
+    assert_eq!(
+        named("kind = \"ego_leader\"\n", "e.toml").params,
+        ego.params
+    );
+}
+
+#[test]
+fn ego_leader_toml_reproduces_the_example_gaps_byte_for_byte() {
+    let mine = TempDir::new("cli", "ego-run");
+    let theirs = TempDir::new("cli", "ego-example");
+    // `mixplat run`, end to end (with --seed overriding the file's seed to the same 1)
+    let stdout = mixplat_ok(&[
+        "run",
+        "scenarios/ego_leader.toml",
+        "--seed",
+        "1",
+        "--out",
+        mine.path().to_str().unwrap(),
+    ]);
+    // what `cargo run --example ego_leader -- --out DIR` does
+    let example = EgoLeaderParams {
+        seed: 1,
+        config: "-PLPP".into(),
+    };
+    let outcome = run_ego_leader(&example, theirs.path()).expect("runs");
+    outcome
+        .check()
+        .expect("the election reduces V3's oscillation");
+    assert_eq!(file_names(&outcome.written), ["gaps.csv", "gaps.svg"]);
+    assert_same_files(mine.path(), theirs.path(), &["gaps.csv", "gaps.svg"]);
+    let csv = fs::read_to_string(mine.path().join("gaps.csv")).unwrap();
+    assert!(csv.starts_with(
+        "time_s,gap_v3_election,gap_v4_election,gap_v3_no_election,gap_v4_no_election\n"
+    ));
+    // the printed report but for the folder
+    let theirs_dir = theirs.path().display().to_string();
+    let mine_dir = mine.path().display().to_string();
+    assert_eq!(stdout, outcome.report.replace(&theirs_dir, &mine_dir));
+    assert!(
+        stdout.contains("peak-to-peak gap oscillation over [5, 65] s"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn beacon_loss_toml_matches_the_library_call_byte_for_byte() {
+    let mine = TempDir::new("cli", "bl-run");
+    let theirs = TempDir::new("cli", "bl-example");
+    let text = "kind = \"beacon_loss\"\nname = \"bl_small\"\nn = 4\nseeds = 1\n";
+    let file = mine.path().join("bl_small.toml");
+    fs::create_dir_all(mine.path()).unwrap();
+    fs::write(&file, text).unwrap();
+    let out = mine.path().join("out");
+    let stdout = mixplat_ok(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // what `cargo run --example beacon_loss -- --n 4 --seeds 1 --out DIR` does
+    let mut progress = Vec::new();
+    let outcome = run_beacon_loss(
+        &BeaconLossParams { n: 4, seeds: 1 },
+        theirs.path(),
+        &mut |line| progress.push(line.to_owned()),
+    )
+    .expect("runs");
+    let names = ["runs.csv", "summary.csv", "figure_beacon_loss.svg"];
+    assert_eq!(file_names(&outcome.written), names);
+    assert_same_files(&out, theirs.path(), &names);
+    assert_eq!(outcome.picks.len(), 6);
+    assert_eq!(outcome.runs, 6 * 2 * 9);
+    let runs = fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 6 * 2 * 9);
+    // progress lines (timings aside), then the files and the summary
+    assert_eq!(progress.len(), 5);
+    for line in progress.iter().filter(|l| l.starts_with("picked ")) {
+        assert!(stdout.contains(line.as_str()), "{line}\n{stdout}");
+    }
+    assert!(stdout.contains(&format!("wrote {}", out.join("runs.csv").display())));
+    assert!(stdout.contains(&outcome.summary), "{stdout}");
+    // --seed has no meaning for a file running seeds 1..=seeds
+    let e = mixplat_fails(&["run", file.to_str().unwrap(), "--seed", "2"]);
+    assert!(e.contains("set `seeds` in the file"), "{e}");
+    let e = mixplat_fails(&["sweep", file.to_str().unwrap()]);
+    assert!(e.contains("run it with `mixplat run"), "{e}");
+}
+
+#[test]
+fn named_files_round_trip_resolved() {
+    for name in NAMED_FILES {
+        let file = load_file(&scenario(name)).unwrap();
+        let text = assert_resolved_round_trip(&file, name);
+        assert!(text.contains(&format!("name = \"{}\"", name.trim_end_matches(".toml"))));
+    }
+    for text in [
+        "kind = \"ego_leader\"\nname = \"x\"\nseed = 7\nconfig = \"-PLPPGL\"\n",
+        "kind = \"beacon_loss\"\nn = 3\nseeds = 1000\n",
+    ] {
+        assert_resolved_round_trip(&parse_str(text, "r.toml").unwrap(), "r.toml");
+    }
+    let files: Vec<PathBuf> = NAMED_FILES.iter().map(|n| scenario(n)).collect();
+    assert_validate_prints_resolved(&files);
+}
+
+#[test]
+fn named_file_errors_name_the_key_position_and_range() {
+    let bl = "kind = \"beacon_loss\"\n";
+    let ego = "kind = \"ego_leader\"\n";
+    assert_rejected(
+        &format!("{bl}n = 2\n"),
+        "t.toml:2:5: invalid `n` = 2: expected 3..=12",
+        &[],
+    );
+    assert_rejected(
+        &format!("{bl}n = 13\n"),
+        "t.toml:2:5: invalid `n` = 13: expected 3..=12",
+        &[],
+    );
+    assert_rejected(
+        &format!("{bl}seeds = 0\n"),
+        "t.toml:2:9: invalid `seeds` = 0: expected 1..=1000",
+        &[],
+    );
+    assert_rejected(
+        &format!("{bl}n = -1\n"),
+        "t.toml:2:5: `n`",
+        &["invalid value"],
+    );
+    assert_rejected(
+        &format!("{bl}seeds = 1.5\n"),
+        "t.toml:2:9: `seeds`",
+        &["float"],
+    );
+    assert_rejected(
+        &format!("{bl}seed = 3\n"),
+        "t.toml:2:1: unknown key `seed` (did you mean `seeds`?)",
+        &[],
+    );
+    assert_rejected(
+        &format!("{bl}[output]\ncsv = true\n"),
+        "t.toml:2:",
+        &["unknown key `output`"],
+    );
+    assert_rejected(
+        &format!("{ego}config = \"-PLP\"\n"),
+        "t.toml:2:10: invalid `config` = \"-PLP\": expected 5..=64 vehicles",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ego}config = \"-PQPP\"\n"),
+        "t.toml:2:10: invalid `config` = \"-PQPP\": expected a configuration",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ego}config = \"PLPPP\"\n"),
+        "t.toml:2:10: invalid `config`",
+        &["independent head"],
+    );
+    assert_rejected(
+        &format!("{ego}configs = \"-PLPP\"\n"),
+        "t.toml:2:1: unknown key `configs` (did you mean `config`?)",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ego}sede = 1\n"),
+        "t.toml:2:1: unknown key `sede` (did you mean `seed`?)",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ego}name = \"../x\"\n"),
+        "t.toml:2:8: `name`",
+        &["not a usable folder name"],
+    );
+    assert_rejected(
+        "kind = \"beacon_los\"\n",
+        "t.toml:1:8: `kind`",
+        &["did you mean `beacon_loss`?"],
+    );
+    assert!(matches!(
+        parse_str(&format!("{bl}n = 99\n"), "t.toml"),
+        Err(ConfigFileError::Param { ref key, .. }) if key == "n"
+    ));
 }

@@ -1,0 +1,141 @@
+//! Files of the library's experiments ([`crate::experiments`]): `kind = "ego_leader"`
+//! and `kind = "beacon_loss"`.
+//!
+//! Every field of the experiment's parameters is a top-level key with the same name,
+//! meaning and default ([`EgoLeaderParams`]: `seed`, `config`; [`BeaconLossParams`]: `n`,
+//! `seeds`), next to `kind` and `name` (default: the file name; the output folder is
+//! `results/<name>/`). `mixplat run` runs them ([`run_ego_leader`](crate::experiments::run_ego_leader),
+//! [`run_beacon_loss`](crate::experiments::run_beacon_loss)); `--seed` overrides an
+//! `ego_leader` file's `seed`.
+//!
+//! ```
+//! use mixplat::config_file::{parse_str, ScenarioFile};
+//! use mixplat::experiments::ExperimentParams;
+//!
+//! let file = parse_str("kind = \"beacon_loss\"\nn = 4\nseeds = 2\n", "bl.toml")?;
+//! let ScenarioFile::Named(exp) = &file else { panic!("a named experiment") };
+//! assert_eq!(exp.name, "bl");
+//! let ExperimentParams::BeaconLoss(p) = &exp.params else { panic!("beacon_loss") };
+//! assert_eq!((p.n, p.seeds), (4, 2));
+//!
+//! let err = parse_str("kind = \"beacon_loss\"\nseed = 3\n", "bad.toml").unwrap_err();
+//! assert_eq!(
+//!     err.to_string(),
+//!     "bad.toml:2:1: unknown key `seed` (did you mean `seeds`?)"
+//! );
+//! let err = parse_str("kind = \"beacon_loss\"\nn = 40\n", "bad.toml").unwrap_err();
+//! assert!(err.to_string().starts_with("bad.toml:2:5: invalid `n` = 40: expected 3..=12"));
+//! # Ok::<(), mixplat::config_file::ConfigFileError>(())
+//! ```
+
+use serde::Deserialize;
+
+use super::{file_header, locate_key, ConfigFileError, Doc, FileKind};
+use crate::experiments::{BeaconLossParams, EgoLeaderParams, ExperimentParams, ParamError};
+
+/// Keys of an experiment-of-the-library file that are not parameter fields.
+const NAMED_KEYS: [&str; 2] = ["kind", "name"];
+
+/// A `kind = "ego_leader"` or `"beacon_loss"` file, validated: ready for the
+/// experiment's `run_…` function.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedExperiment {
+    /// Its name (the default output folder is `results/<name>/`).
+    pub name: String,
+    /// The experiment and its parameters.
+    pub params: ExperimentParams,
+}
+
+impl NamedExperiment {
+    /// The file's `kind`.
+    pub fn kind(&self) -> FileKind {
+        match self.params {
+            ExperimentParams::EgoLeader(_) => FileKind::EgoLeader,
+            ExperimentParams::BeaconLoss(_) => FileKind::BeaconLoss,
+        }
+    }
+
+    /// One paragraph for `mixplat validate`.
+    pub fn describe(&self) -> String {
+        match &self.params {
+            ExperimentParams::EgoLeader(p) => format!(
+                "ego_leader experiment `{}`: {}, sinusoidal, seed {}, with and without the \
+                 egoLeader election; writes gaps.csv, gaps.svg",
+                self.name, p.config, p.seed
+            ),
+            ExperimentParams::BeaconLoss(p) => format!(
+                "beacon_loss experiment `{}`: N = {}, an ideal-channel study of 3^{} \
+                 configurations × 2 scenarios, then 6 configurations × 2 scenarios × 9 \
+                 channels × {} seeds = {} runs; writes runs.csv, summary.csv, \
+                 figure_beacon_loss.svg",
+                self.name,
+                p.n,
+                p.n - 1,
+                p.seeds,
+                108 * p.seeds
+            ),
+        }
+    }
+}
+
+/// The file as a complete file (every parameter spelled out), which loads back to the
+/// same [`NamedExperiment`].
+pub fn named_to_toml(exp: &NamedExperiment) -> Result<String, toml::ser::Error> {
+    let params = match &exp.params {
+        ExperimentParams::EgoLeader(p) => toml::Table::try_from(p)?,
+        ExperimentParams::BeaconLoss(p) => toml::Table::try_from(p)?,
+    };
+    let mut out = file_header(exp.kind(), &exp.name)?;
+    out.extend(params);
+    toml::to_string(&out)
+}
+
+/// The file-level keys.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NamedKeys {
+    #[allow(dead_code)]
+    kind: FileKind,
+    name: Option<String>,
+}
+
+impl<'a> Doc<'a> {
+    /// A parameter error at the parameter's key.
+    fn param_error(&self, e: ParamError) -> ConfigFileError {
+        let (key, offset) = locate_key(self.root, &[e.field.to_owned()]);
+        ConfigFileError::Param {
+            at: self.at(offset),
+            key,
+            message: e.to_string(),
+            source: Box::new(e),
+        }
+    }
+
+    pub(super) fn named_experiment(
+        &self,
+        kind: FileKind,
+        default_name: String,
+    ) -> Result<NamedExperiment, ConfigFileError> {
+        let keys: NamedKeys = self.de(self.root_subset(|k| NAMED_KEYS.contains(&k)), &[])?;
+        let rest = self.root_subset(|k| !NAMED_KEYS.contains(&k));
+        let params = match kind {
+            FileKind::EgoLeader => {
+                ExperimentParams::EgoLeader(self.de::<EgoLeaderParams>(rest, &NAMED_KEYS)?)
+            }
+            FileKind::BeaconLoss => {
+                ExperimentParams::BeaconLoss(self.de::<BeaconLossParams>(rest, &NAMED_KEYS)?)
+            }
+            other => {
+                return Err(self.invalid(
+                    "kind",
+                    format!("{other:?} is not an experiment of the library"),
+                ))
+            }
+        };
+        params.validate().map_err(|e| self.param_error(e))?;
+        Ok(NamedExperiment {
+            name: self.name(keys.name, default_name)?,
+            params,
+        })
+    }
+}

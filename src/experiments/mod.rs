@@ -1,0 +1,79 @@
+//! Experiments of the examples as library calls: each has a plain-data, validated
+//! `…Params` struct (every example flag but `--out` and `--threads` is a field, with the
+//! flag's default) and a `run_…` function writing its outputs atomically into a folder.
+//!
+//! - [`ego_leader`]: the gaps of V3 and V4 in `-PLPP` (sinusoidal) with and without the
+//!   egoLeader election (the `ego_leader` example; `kind = "ego_leader"` files).
+//! - [`beacon_loss`]: the worst {P, L, G} configurations of an exhaustive study under
+//!   Bernoulli and Gilbert–Elliott beacon loss (the `beacon_loss` example;
+//!   `kind = "beacon_loss"` files).
+//!
+//! The runs use the current rayon pool (install one to choose the thread count, as
+//! [`crate::sweep::run_sweep`] does); outputs go through [`crate::report::write_atomic`].
+
+use crate::error::SetupError;
+use crate::report::OutputError;
+use crate::study::StudyError;
+
+pub mod beacon_loss;
+pub mod ego_leader;
+
+pub use beacon_loss::{run_beacon_loss, BeaconLossOutcome, BeaconLossParams};
+pub use ego_leader::{run_ego_leader, EgoLeaderOutcome, EgoLeaderParams};
+
+/// A parameter outside its allowed range (nothing ran).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("invalid `{field}` = {value}: expected {expected}")]
+pub struct ParamError {
+    /// The field (also the key of a TOML file).
+    pub field: &'static str,
+    /// The value given.
+    pub value: String,
+    /// What is accepted.
+    pub expected: String,
+}
+
+/// Why an experiment of this module failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    /// A parameter is out of range.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A run could not be set up.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// A study (baselines, metrics) failed.
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    /// Writing (or drawing) an output failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The runs produced something the experiment cannot report (a collision where none
+    /// is allowed, a non-finite value, nothing left to pick).
+    #[error("{0}")]
+    Result(String),
+    /// The experiment's own check failed (see each experiment's outcome).
+    #[error("{0}")]
+    Check(String),
+}
+
+/// The parameters of one experiment of this module, by kind.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ExperimentParams {
+    /// [`ego_leader`].
+    EgoLeader(EgoLeaderParams),
+    /// [`beacon_loss`].
+    BeaconLoss(BeaconLossParams),
+}
+
+impl ExperimentParams {
+    /// Checks every field (see each `…Params::validate`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            Self::EgoLeader(p) => p.validate().map(drop),
+            Self::BeaconLoss(p) => p.validate(),
+        }
+    }
+}
