@@ -6,6 +6,7 @@ mod cli;
 mod cli_ring;
 mod common;
 mod determinism;
+mod experiments_analysis;
 mod physics;
 mod ring;
 mod sweep;
