@@ -310,6 +310,12 @@ pub enum FileKind {
     /// The beacon-loss experiment ([`crate::experiments::beacon_loss`]).
     #[serde(rename = "beacon_loss")]
     BeaconLoss,
+    /// The string-stability report ([`crate::analysis::stability_report`]).
+    #[serde(rename = "string_stability")]
+    StringStability,
+    /// The exhaustive N = 16 screen ([`crate::analysis::exhaustive`]).
+    #[serde(rename = "exhaustive")]
+    Exhaustive,
 }
 
 /// The parameter grid of a campaign file (`[grid]`): one sweep group per
@@ -542,7 +548,10 @@ pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError
         FileKind::Campaign => doc.campaign(default_name).map(ScenarioFile::Campaign),
         FileKind::Ring => doc.ring(default_name).map(ScenarioFile::Ring),
         FileKind::RingCampaign => doc.ring_campaign(default_name).map(ScenarioFile::Ring),
-        FileKind::EgoLeader | FileKind::BeaconLoss => doc
+        FileKind::EgoLeader
+        | FileKind::BeaconLoss
+        | FileKind::StringStability
+        | FileKind::Exhaustive => doc
             .named_experiment(kind, default_name)
             .map(ScenarioFile::Named),
     }

@@ -57,8 +57,9 @@ macro_rules! put {
                   run on the resumable, shardable sweep engine. A ring file (`kind = \"ring\"`: \
                   one ring-road run; `kind = \"ring_campaign\"`: densities × compositions × \
                   (N, R) × seeds on the ring campaign engine) writes runs.csv and \
-                  volatility.csv. `kind = \"ego_leader\"` and `kind = \"beacon_loss\"` files run \
-                  the library's experiments of the same names (the examples' runs). See \
+                  volatility.csv. `kind = \"ego_leader\"`, `\"beacon_loss\"`, \
+                  `\"string_stability\"` and `\"exhaustive\"` files run the library's \
+                  experiments of the same names (the examples' runs). See \
                   `scenarios/` for examples.",
     after_help = "Examples:\n  \
                   mixplat run scenarios/braking_4cars.toml\n  \
@@ -75,8 +76,8 @@ struct Cli {
 enum Command {
     /// Run one experiment file: the study of its configurations with their baselines;
     /// prints the table and writes configs.csv, vehicles.csv and the SVG figure (a ring
-    /// file: one ring run, runs.csv and volatility.csv; an ego_leader or beacon_loss file:
-    /// that experiment and its files).
+    /// file: one ring run, runs.csv and volatility.csv; an ego_leader, beacon_loss,
+    /// string_stability or exhaustive file: that experiment and its files).
     Run(RunArgs),
     /// Run (or resume) a campaign file on the sweep engine, with a progress bar: writes
     /// configs.csv, vehicles.csv and worst_cases.csv (an experiment file runs as a
@@ -93,14 +94,15 @@ enum Command {
 /// `mixplat run`.
 #[derive(Debug, Args)]
 struct RunArgs {
-    /// The experiment file (`kind = "sinusoidal"`, `"braking"`, `"ring"`, `"ego_leader"` or
-    /// `"beacon_loss"`).
+    /// The experiment file (`kind = "sinusoidal"`, `"braking"`, `"ring"`, `"ego_leader"`,
+    /// `"beacon_loss"`, `"string_stability"` or `"exhaustive"`).
     scenario: PathBuf,
     /// Output folder (default `results/<name>/`, name = the file's `name` or its stem).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Master seed (beacon phases), overriding the file's `seed` (not for beacon_loss
-    /// files, which run seeds 1..=`seeds`).
+    /// Master seed (beacon phases; an exhaustive screen's random sample), overriding the
+    /// file's `seed` (not for beacon_loss files, which run seeds 1..=`seeds`, nor for
+    /// string_stability reports, which have no randomness).
     #[arg(long)]
     seed: Option<u64>,
 }
@@ -215,6 +217,22 @@ fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path
             }
             let outcome = experiments::run_beacon_loss(p, out, &mut |line| say!("{line}"))?;
             put!("{}", outcome.report());
+        }
+        ExperimentParams::StringStability(p) => {
+            if args.seed.is_some() {
+                return Err(format!(
+                    "{}: a string_stability report has no seed (perfect communication)",
+                    args.scenario.display()
+                )
+                .into());
+            }
+            mixplat::analysis::stability_report::run_logged(p, out, &mut |piece| put!("{piece}"))?;
+        }
+        ExperimentParams::Exhaustive(p) => {
+            if let Some(seed) = args.seed {
+                p.seed = seed;
+            }
+            mixplat::analysis::exhaustive::run_logged(p, out, &mut |piece| put!("{piece}"))?;
         }
         _ => return Err(format!("{}: not runnable", args.scenario.display()).into()),
     }

@@ -1,12 +1,17 @@
-//! Files of the library's experiments ([`crate::experiments`]): `kind = "ego_leader"`
-//! and `kind = "beacon_loss"`.
+//! Files of the library's experiments ([`crate::experiments`], [`crate::analysis`]):
+//! `kind = "ego_leader"`, `"beacon_loss"`, `"string_stability"` and `"exhaustive"`.
 //!
 //! Every field of the experiment's parameters is a top-level key with the same name,
 //! meaning and default ([`EgoLeaderParams`]: `seed`, `config`; [`BeaconLossParams`]: `n`,
-//! `seeds`), next to `kind` and `name` (default: the file name; the output folder is
-//! `results/<name>/`). `mixplat run` runs them ([`run_ego_leader`](crate::experiments::run_ego_leader),
-//! [`run_beacon_loss`](crate::experiments::run_beacon_loss)); `--seed` overrides an
-//! `ego_leader` file's `seed`.
+//! `seeds`; [`StringStabilityParams`]: `configs`, `amplitude_kmh`, `duration_s`, `points`;
+//! [`ExhaustiveParams`]: `n`, `alphabet`, `limit`, `threads`, `chunk`, `top`, `sample`,
+//! `seed`, `comm`, `fresh`, `no_sim`, `refine`, `refine_starts`), next to `kind` and
+//! `name` (default: the file name; the output folder is `results/<name>/`). `mixplat run`
+//! runs them ([`run_ego_leader`](crate::experiments::run_ego_leader),
+//! [`run_beacon_loss`](crate::experiments::run_beacon_loss),
+//! [`stability_report::run`](crate::analysis::stability_report::run),
+//! [`exhaustive::run`](crate::analysis::exhaustive::run)); `--seed` overrides the `seed`
+//! of an `ego_leader` or `exhaustive` file.
 //!
 //! ```
 //! use mixplat::config_file::{parse_str, ScenarioFile};
@@ -31,13 +36,15 @@
 use serde::Deserialize;
 
 use super::{file_header, locate_key, ConfigFileError, Doc, FileKind};
+use crate::analysis::exhaustive::ExhaustiveParams;
+use crate::analysis::stability_report::StringStabilityParams;
 use crate::experiments::{BeaconLossParams, EgoLeaderParams, ExperimentParams, ParamError};
 
 /// Keys of an experiment-of-the-library file that are not parameter fields.
 const NAMED_KEYS: [&str; 2] = ["kind", "name"];
 
-/// A `kind = "ego_leader"` or `"beacon_loss"` file, validated: ready for the
-/// experiment's `run_…` function.
+/// A `kind = "ego_leader"`, `"beacon_loss"`, `"string_stability"` or `"exhaustive"` file,
+/// validated: ready for the experiment's run function.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NamedExperiment {
     /// Its name (the default output folder is `results/<name>/`).
@@ -52,6 +59,8 @@ impl NamedExperiment {
         match self.params {
             ExperimentParams::EgoLeader(_) => FileKind::EgoLeader,
             ExperimentParams::BeaconLoss(_) => FileKind::BeaconLoss,
+            ExperimentParams::StringStability(_) => FileKind::StringStability,
+            ExperimentParams::Exhaustive(_) => FileKind::Exhaustive,
         }
     }
 
@@ -74,6 +83,37 @@ impl NamedExperiment {
                 p.seeds,
                 108 * p.seeds
             ),
+            ExperimentParams::StringStability(p) => format!(
+                "string_stability report `{}`: {} configurations, {} frequencies in \
+                 [{}, {}] rad/s, a {} km/h sinusoid simulated for {} s; writes one SVG per \
+                 configuration",
+                self.name,
+                p.configs.len(),
+                p.points,
+                crate::analysis::stability_report::OMEGA_MIN,
+                crate::analysis::stability_report::OMEGA_MAX,
+                p.amplitude_kmh,
+                p.duration_s
+            ),
+            ExperimentParams::Exhaustive(p) => {
+                format!(
+                "exhaustive screen `{}`: N = {} over {{{}}}{}, top {} by predicted Δa and Δd{}; \
+                 resumable checkpoint every {} configurations",
+                self.name,
+                p.n,
+                p.alphabet,
+                p.limit
+                    .map(|l| format!(" (first {l} configurations)"))
+                    .unwrap_or_default(),
+                p.top,
+                if p.no_sim {
+                    String::new()
+                } else {
+                    format!(", simulated with a {}-configuration random sample", p.sample)
+                },
+                p.chunk
+            )
+            }
         }
     }
 }
@@ -84,6 +124,8 @@ pub fn named_to_toml(exp: &NamedExperiment) -> Result<String, toml::ser::Error> 
     let params = match &exp.params {
         ExperimentParams::EgoLeader(p) => toml::Table::try_from(p)?,
         ExperimentParams::BeaconLoss(p) => toml::Table::try_from(p)?,
+        ExperimentParams::StringStability(p) => toml::Table::try_from(p)?,
+        ExperimentParams::Exhaustive(p) => toml::Table::try_from(p)?,
     };
     let mut out = file_header(exp.kind(), &exp.name)?;
     out.extend(params);
@@ -124,6 +166,12 @@ impl<'a> Doc<'a> {
             }
             FileKind::BeaconLoss => {
                 ExperimentParams::BeaconLoss(self.de::<BeaconLossParams>(rest, &NAMED_KEYS)?)
+            }
+            FileKind::StringStability => ExperimentParams::StringStability(
+                self.de::<StringStabilityParams>(rest, &NAMED_KEYS)?,
+            ),
+            FileKind::Exhaustive => {
+                ExperimentParams::Exhaustive(self.de::<ExhaustiveParams>(rest, &NAMED_KEYS)?)
             }
             other => {
                 return Err(self.invalid(

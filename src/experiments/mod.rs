@@ -8,9 +8,15 @@
 //!   Bernoulli and Gilbert–Elliott beacon loss (the `beacon_loss` example;
 //!   `kind = "beacon_loss"` files).
 //!
+//! The analysis experiments live in [`crate::analysis`] and are files of the same family:
+//! [`crate::analysis::stability_report`] (`kind = "string_stability"`) and
+//! [`crate::analysis::exhaustive`] (`kind = "exhaustive"`).
+//!
 //! The runs use the current rayon pool (install one to choose the thread count, as
 //! [`crate::sweep::run_sweep`] does); outputs go through [`crate::report::write_atomic`].
 
+use crate::analysis::exhaustive::{ExhaustiveError, ExhaustiveParams};
+use crate::analysis::stability_report::{StringStabilityError, StringStabilityParams};
 use crate::error::SetupError;
 use crate::report::OutputError;
 use crate::study::StudyError;
@@ -66,6 +72,10 @@ pub enum ExperimentParams {
     EgoLeader(EgoLeaderParams),
     /// [`beacon_loss`].
     BeaconLoss(BeaconLossParams),
+    /// [`crate::analysis::stability_report`].
+    StringStability(StringStabilityParams),
+    /// [`crate::analysis::exhaustive`].
+    Exhaustive(ExhaustiveParams),
 }
 
 impl ExperimentParams {
@@ -74,6 +84,34 @@ impl ExperimentParams {
         match self {
             Self::EgoLeader(p) => p.validate().map(drop),
             Self::BeaconLoss(p) => p.validate(),
+            Self::StringStability(p) => p.validate().map_err(|e| match e {
+                StringStabilityError::Param(e) => e,
+                StringStabilityError::Config { text, error } => ParamError {
+                    field: "configs",
+                    value: text,
+                    expected: format!("a configuration ({error})"),
+                },
+                other => not_a_param_error("configs", other),
+            }),
+            Self::Exhaustive(p) => p.validate().map_err(|e| match e {
+                ExhaustiveError::Param(e) => e,
+                ExhaustiveError::Alphabet(error) => ParamError {
+                    field: "alphabet",
+                    value: p.alphabet.clone(),
+                    expected: format!("follower letters ({error})"),
+                },
+                other => not_a_param_error("n", other),
+            }),
         }
+    }
+}
+
+/// The analysis experiments' `validate` only reports parameter errors; should another
+/// one come through, it is reported at `field` rather than lost.
+fn not_a_param_error(field: &'static str, error: impl std::fmt::Display) -> ParamError {
+    ParamError {
+        field,
+        value: String::new(),
+        expected: error.to_string(),
     }
 }

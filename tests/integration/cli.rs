@@ -6,6 +6,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
+use mixplat::analysis::exhaustive::{self, ExhaustiveParams};
+use mixplat::analysis::stability_report::{self, StringStabilityParams};
 use mixplat::cli::{run_single_platoon_example, SinglePlatoonArgs};
 use mixplat::config_file::{
     load_file, parse_str, run_experiment, worst_cases_csv, ConfigFileError, Experiment,
@@ -49,6 +51,8 @@ fn every_shipped_scenario_loads_and_validates() {
         "leader_profile.toml",
         "ego_leader.toml",
         "beacon_loss.toml",
+        "string_stability.toml",
+        "exhaustive16.toml",
     ] {
         assert!(names.iter().any(|n| n == required), "missing {required}");
     }
@@ -892,8 +896,14 @@ fn leader_profile_errors_name_the_key_and_the_csv_position() {
     );
 }
 
-/// The shipped files of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`).
-const NAMED_FILES: [&str; 2] = ["ego_leader.toml", "beacon_loss.toml"];
+/// The shipped files of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`,
+/// `"string_stability"`, `"exhaustive"`).
+const NAMED_FILES: [&str; 4] = [
+    "ego_leader.toml",
+    "beacon_loss.toml",
+    "string_stability.toml",
+    "exhaustive16.toml",
+];
 
 fn named(text: &str, name: &str) -> NamedExperiment {
     match parse_str(text, name) {
@@ -942,6 +952,99 @@ fn named_files_hold_the_examples_defaults() {
         named("kind = \"ego_leader\"\n", "e.toml").params,
         ego.params
     );
+    // the analysis examples' flags are their params' defaults, and so the shipped files
+    for (file, params) in [
+        (
+            "string_stability.toml",
+            ExperimentParams::StringStability(StringStabilityParams::default()),
+        ),
+        (
+            "exhaustive16.toml",
+            ExperimentParams::Exhaustive(ExhaustiveParams::default()),
+        ),
+    ] {
+        let shipped = named(&fs::read_to_string(scenario(file)).unwrap(), file);
+        assert_eq!(shipped.params, params, "{file}");
+    }
+    assert_eq!(
+        named("kind = \"exhaustive\"\n", "x.toml").params,
+        ExperimentParams::Exhaustive(ExhaustiveParams::default())
+    );
+}
+
+/// `mixplat run` on small analysis files writes what the library calls of the examples
+/// write, byte for byte (the exhaustive checkpoint aside: it records the screen's wall
+/// time), and prints the same report.
+#[test]
+fn analysis_tomls_match_the_library_calls_byte_for_byte() {
+    let dir = TempDir::new("cli", "analysis-run");
+    fs::create_dir_all(dir.path()).unwrap();
+    let ss_text = "kind = \"string_stability\"\nconfigs = [\"-AAAA\", \"-PLG\"]\n\
+                   points = 40\nduration_s = 30.0\n";
+    let ss_file = dir.path().join("ss.toml");
+    fs::write(&ss_file, ss_text).unwrap();
+    let mine = dir.path().join("ss_run");
+    let stdout = mixplat_ok(&[
+        "run",
+        ss_file.to_str().unwrap(),
+        "--out",
+        mine.to_str().unwrap(),
+    ]);
+    let theirs = dir.path().join("ss_lib");
+    let params = StringStabilityParams {
+        configs: vec!["-AAAA".into(), "-PLG".into()],
+        points: 40,
+        duration_s: 30.0,
+        ..StringStabilityParams::default()
+    };
+    let outcome = stability_report::run(&params, &theirs).expect("runs");
+    let figures: Vec<String> = outcome
+        .configs
+        .iter()
+        .map(|c| c.figure.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(figures.len(), 2);
+    let figures: Vec<&str> = figures.iter().map(String::as_str).collect();
+    assert_same_files(&mine, &theirs, &figures);
+    let (m, t) = (mine.display().to_string(), theirs.display().to_string());
+    assert_eq!(stdout, outcome.text.replace(&t, &m));
+    let e = mixplat_fails(&["run", ss_file.to_str().unwrap(), "--seed", "3"]);
+    assert!(e.contains("has no seed"), "{e}");
+
+    let ex_text = "kind = \"exhaustive\"\nn = 5\nchunk = 20\ntop = 5\nsample = 4\n\
+                   refine = 1\nrefine_starts = 1\nseed = 9\n";
+    let ex_file = dir.path().join("ex.toml");
+    fs::write(&ex_file, ex_text).unwrap();
+    let mine = dir.path().join("ex_run");
+    mixplat_ok(&[
+        "run",
+        ex_file.to_str().unwrap(),
+        "--seed",
+        "4",
+        "--out",
+        mine.to_str().unwrap(),
+    ]);
+    let theirs = dir.path().join("ex_lib");
+    let params = ExhaustiveParams {
+        n: 5,
+        chunk: 20,
+        top: 5,
+        sample: 4,
+        refine: 1,
+        refine_starts: 1,
+        seed: 4, // --seed overrides the file's 9
+        ..ExhaustiveParams::default()
+    };
+    let outcome = exhaustive::run(&params, &theirs).expect("runs");
+    assert_eq!(outcome.total, 81);
+    assert_eq!(outcome.screened, 81);
+    let csvs = [
+        "top_sinusoidal.csv",
+        "top_braking.csv",
+        "sample_sinusoidal.csv",
+        "sample_braking.csv",
+    ];
+    assert_same_files(&mine, &theirs, &csvs);
 }
 
 #[test]
@@ -1036,6 +1139,9 @@ fn named_files_round_trip_resolved() {
     for text in [
         "kind = \"ego_leader\"\nname = \"x\"\nseed = 7\nconfig = \"-PLPPGL\"\n",
         "kind = \"beacon_loss\"\nn = 3\nseeds = 1000\n",
+        "kind = \"string_stability\"\nconfigs = [\"-GGP\"]\npoints = 2\namplitude_kmh = 0.5\n",
+        "kind = \"exhaustive\"\nn = 3\nalphabet = \"PPA\"\nlimit = 5\nthreads = 1\n\
+         comm = \"perfect\"\nfresh = true\nno_sim = true\n",
     ] {
         assert_resolved_round_trip(&parse_str(text, "r.toml").unwrap(), "r.toml");
     }
@@ -1116,6 +1222,53 @@ fn named_file_errors_name_the_key_position_and_range() {
         "kind = \"beacon_los\"\n",
         "t.toml:1:8: `kind`",
         &["did you mean `beacon_loss`?"],
+    );
+    let ss = "kind = \"string_stability\"\n";
+    let ex = "kind = \"exhaustive\"\n";
+    assert_rejected(
+        &format!("{ss}configs = [\"-PQ\"]\n"),
+        "t.toml:2:11: invalid `configs` = -PQ: expected a configuration",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ss}points = 1\n"),
+        "t.toml:2:10: invalid `points` = 1: expected at least 2 grid points",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ss}duration_s = nan\n"),
+        "t.toml:2:14: invalid `duration_s` = NaN",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ss}amplitude = 2.0\n"),
+        "t.toml:2:1: unknown key `amplitude` (did you mean `amplitude_kmh`?)",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ex}alphabet = \"PQ\"\n"),
+        "t.toml:2:12: invalid `alphabet` = PQ: expected follower letters",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ex}chunk = 0\n"),
+        "t.toml:2:9: invalid `chunk` = 0",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ex}n = 99\n"),
+        "t.toml:2:5: invalid `n` = 99",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ex}no_sims = true\n"),
+        "t.toml:2:1: unknown key `no_sims` (did you mean `no_sim`?)",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ex}comm = \"radio\"\n"),
+        "t.toml:2:8: `comm`",
+        &["unknown variant"],
     );
     assert!(matches!(
         parse_str(&format!("{bl}n = 99\n"), "t.toml"),
