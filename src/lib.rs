@@ -7,13 +7,19 @@
 //! - [`PlatoonSetup`] describes a single-platoon experiment (SPEC §5): the manoeuvre
 //!   (sinusoidal or braking), speeds, dt, controller parameters, communication.
 //! - [`PlatoonSimulation`] runs one configuration (`-PLP`…) on the discrete-event kernel
-//!   of `sim-core`, with beacons from `net-models` and the laws of `vehicles`.
+//!   of `sim-core`, with beacons from `net-models` and the laws of `vehicles`: whole
+//!   ([`PlatoonSimulation::run`]) or step by step ([`PlatoonSimulation::run_until`], then
+//!   [`PlatoonSimulation::finish`]), with the same outcome bit for bit.
 //! - [`metrics`] reduces runs to the study's Δa, Δa⁺, Δd and η against the
 //!   [`Baselines`](metrics::Baselines) of the same (scenario, N).
 //! - [`study`] runs a list of configurations with their baselines; [`report`] prints the
 //!   table and writes `configs.csv`, `vehicles.csv` and the SVG figure atomically.
 //! - [`sweep`] runs large campaigns (many (scenario, N) groups) in resumable, shardable
-//!   chunks.
+//!   chunks; [`ring`] the multi-lane ring road (SPEC §7) and its campaigns.
+//! - [`experiments`] and [`analysis`] hold the reference study's other experiments
+//!   (egoLeader, beacon loss, string stability, the exhaustive N = 16 screen) behind
+//!   validated parameter structs; [`config_file`] reads every kind from TOML for the
+//!   `mixplat` command line.
 //!
 //! ```
 //! use mixplat::{metrics, PlatoonSetup, PlatoonSimulation, ScenarioKind};
