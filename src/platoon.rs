@@ -480,11 +480,9 @@ impl PlatoonSimulation {
         if self.progress.is_none() {
             self.progress = Some(self.start());
         }
-        let horizon = if t_s.is_nan() {
-            SimTime::ZERO
-        } else {
-            SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX)
-        };
+        // a NaN or negative horizon counts as 0 (`max` drops NaN); one beyond the
+        // representable range as the end of time
+        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX);
         while self.progress.as_ref().is_some_and(|p| !p.finished) {
             let Some(item) = self.queue.pop_at_or_before(horizon) else {
                 break;
@@ -507,8 +505,10 @@ impl PlatoonSimulation {
     pub fn finish(mut self) -> RunOutcome {
         self.run_until(f64::INFINITY);
         let n = self.controllers.len();
-        let Some(progress) = self.progress.take() else {
-            unreachable!("run_until starts the run");
+        // run_until has started the run, so this `start` never runs
+        let progress = match self.progress.take() {
+            Some(p) => p,
+            None => self.start(),
         };
         let summary = RunSummary {
             scenario: self.setup.scenario.kind(),

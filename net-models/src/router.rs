@@ -166,12 +166,17 @@ impl BeaconRouter {
         else {
             return false;
         };
+        self.offer(receiver, bits, beacon);
+        true
+    }
+
+    /// Offers `beacon` to each slot of `receiver` whose role bit is in `bits`.
+    fn offer(&mut self, receiver: usize, bits: u8, beacon: Beacon) {
         for role in [Role::Predecessor, Role::Leader, Role::Follower] {
             if bits & role.bit() != 0 {
                 self.inbox[receiver][role.slot()].offer(beacon);
             }
         }
-        true
     }
 
     /// Sends `beacon` from endpoint `sender` to each of its receivers through `channel`,
@@ -200,11 +205,7 @@ impl BeaconRouter {
             let what = match outcome {
                 Delivery::Dropped => Fate::Dropped,
                 Delivery::Delivered { delay } if delay.is_zero() => {
-                    for role in [Role::Predecessor, Role::Leader, Role::Follower] {
-                        if bits & role.bit() != 0 {
-                            self.inbox[receiver][role.slot()].offer(*beacon);
-                        }
-                    }
+                    self.offer(receiver, bits, *beacon);
                     Fate::Delivered
                 }
                 Delivery::Delivered { delay } => Fate::InFlight(delay),

@@ -621,7 +621,9 @@ impl RingSimulation {
 
     /// Runs every event up to and including `t_s` \[s\] (or to the end / a collision).
     pub fn run_until(&mut self, t_s: f64) {
-        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(self.end);
+        // a NaN or negative horizon counts as 0 (`max` drops NaN); one beyond the
+        // representable range as the end of time
+        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX);
         while !self.finished {
             let Some(item) = self.queue.pop_at_or_before(horizon) else {
                 break;
@@ -634,13 +636,6 @@ impl RingSimulation {
     /// Runs to the end of the measurement window (or the first collision).
     pub fn run(mut self) -> RingOutcome {
         self.run_until(f64::INFINITY);
-        while !self.finished {
-            let Some(item) = self.queue.pop() else {
-                break;
-            };
-            self.now = item.time;
-            self.dispatch(item.time, item.event);
-        }
         self.finish()
     }
 

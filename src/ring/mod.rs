@@ -160,13 +160,15 @@ impl fmt::Display for Composition {
 pub enum Start {
     /// Everyone at 0 m/s (the SUMO harness `ring.py`).
     #[default]
-    #[serde(rename = "rest", alias = "Rest")]
+    // serialised capitalised: the spelling is part of the ring campaign hash (`ring.json`),
+    // so changing it would orphan every existing campaign folder; files may use either
+    #[serde(alias = "rest")]
     Rest,
     /// Every lane at one speed consistent with its spacing: the largest speed (at most the
     /// slowest desired speed in the lane) at which the free space in front of every unit
     /// (a vehicle or a platoon block at its equilibrium gaps) is at least the ACC
     /// equilibrium gap `s0 + H·v`.
-    #[serde(rename = "moving", alias = "Moving")]
+    #[serde(alias = "moving")]
     Moving,
 }
 
