@@ -52,10 +52,10 @@ struct Cli {
     #[arg(long, default_value = "results/beacon_loss")]
     out: PathBuf,
     /// Number of vehicles N.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = BeaconLossParams::default().n)]
     n: usize,
     /// Seeds 1..=SEEDS per (configuration, scenario, channel).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = BeaconLossParams::default().seeds)]
     seeds: u64,
     /// Worker threads (default: all cores).
     #[arg(long)]

@@ -24,10 +24,10 @@ struct Cli {
     #[arg(long, default_value = "results/ego_leader")]
     out: PathBuf,
     /// Master seed (beacon phases).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = EgoLeaderParams::default().seed)]
     seed: u64,
     /// The configuration (at least 5 vehicles: V3 and V4 are reported).
-    #[arg(long, default_value = "-PLPP", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = EgoLeaderParams::default().config, allow_hyphen_values = true)]
     config: String,
 }
 

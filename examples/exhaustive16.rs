@@ -27,7 +27,6 @@ use std::path::PathBuf;
 use clap::Parser;
 use mixplat::analysis::exhaustive::{run_logged, ExhaustiveParams};
 use mixplat::cli::CommArg;
-use mixplat::CommMode;
 
 #[derive(Parser)]
 #[command(about = "Analytic screen of every N = 16 configuration, then simulation of the worst")]
@@ -90,10 +89,7 @@ fn main() -> anyhow::Result<()> {
         top: cli.top,
         sample: cli.sample,
         seed: cli.seed,
-        comm: match cli.comm {
-            CommArg::Plexe => CommMode::Plexe,
-            CommArg::Perfect => CommMode::Perfect,
-        },
+        comm: cli.comm.into(),
         fresh: cli.fresh,
         no_sim: cli.no_sim,
         refine: cli.refine,

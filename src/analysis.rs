@@ -50,20 +50,6 @@
 pub mod exhaustive;
 pub mod stability_report;
 
-/// The [`ParamError`](crate::experiments::ParamError) of a field of the experiments'
-/// parameter structs.
-fn invalid_param(
-    field: &'static str,
-    value: impl ToString,
-    expected: &str,
-) -> crate::experiments::ParamError {
-    crate::experiments::ParamError {
-        field,
-        value: value.to_string(),
-        expected: expected.to_owned(),
-    }
-}
-
 use std::f64::consts::PI;
 
 use nalgebra::{Complex, DMatrix, DVector};

@@ -241,20 +241,6 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
     })
 }
 
-/// Writes `files` (name, text) into `dir` atomically, in order; their paths.
-pub(crate) fn write_files<'a>(
-    dir: &Path,
-    files: impl IntoIterator<Item = (&'a str, String)>,
-) -> Result<Vec<PathBuf>, OutputError> {
-    let mut written = Vec::new();
-    for (name, text) in files {
-        let path = dir.join(name);
-        write_atomic(&path, text.as_bytes())?;
-        written.push(path);
-    }
-    Ok(written)
-}
-
 /// Why shard folders do not merge; each campaign turns it into its own error. `E` is the
 /// campaign's error, for what its [`ChunkedJob`] methods report.
 #[derive(Debug)]

@@ -18,6 +18,15 @@ pub enum CommArg {
     Perfect,
 }
 
+impl From<CommArg> for CommMode {
+    fn from(arg: CommArg) -> Self {
+        match arg {
+            CommArg::Plexe => Self::Plexe,
+            CommArg::Perfect => Self::Perfect,
+        }
+    }
+}
+
 /// Flags of the single-platoon examples.
 #[derive(Debug, Clone, Args)]
 pub struct SinglePlatoonArgs {
@@ -55,10 +64,7 @@ impl SinglePlatoonArgs {
     pub fn setup(&self, kind: ScenarioKind) -> PlatoonSetup {
         let mut setup = PlatoonSetup::new(kind);
         setup.seed = self.seed;
-        setup.comm.mode = match self.comm {
-            CommArg::Plexe => CommMode::Plexe,
-            CommArg::Perfect => CommMode::Perfect,
-        };
+        setup.comm.mode = self.comm.into();
         setup.comm.offsets = self.beacon_offsets.clone();
         setup.election = !self.no_election;
         setup.start_s = self.settle;

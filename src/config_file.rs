@@ -5,8 +5,9 @@
 //! (`kind = "campaign"`: a parameter grid × seeds on the [`crate::sweep`] engine, run by
 //! `mixplat sweep`), or a ring-road file (`kind = "ring"`: one ring run;
 //! `kind = "ring_campaign"`: a ring grid on the ring campaign engine; see [`ring`]), or
-//! one of the library's experiments (`kind = "ego_leader"`, `kind = "beacon_loss"`: the
-//! parameters of [`crate::experiments`], run by `mixplat run`; see [`experiments`]).
+//! one of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`,
+//! `"string_stability"`, `"exhaustive"`: the parameters of [`crate::experiments`] and
+//! [`crate::analysis`], run by `mixplat run`; see [`experiments`]).
 //!
 //! Every [`PlatoonSetup`] field is a top-level key of both kinds of file, with the same
 //! name, meaning and default (`cruise_speed_kmh`, `dt_s`, `election`, `seed`, the tables
@@ -239,7 +240,7 @@ pub enum ConfigFileError {
     },
     /// The top-level `kind` key is missing.
     #[error(
-        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\", \"ring\", \"ring_campaign\", \"ego_leader\", \"beacon_loss\")"
+        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\", \"ring\", \"ring_campaign\", \"ego_leader\", \"beacon_loss\", \"string_stability\", \"exhaustive\")"
     )]
     MissingKind {
         /// The file.
@@ -425,7 +426,8 @@ pub enum ScenarioFile {
     Campaign(Campaign),
     /// `kind = "ring"` or `"ring_campaign"`.
     Ring(RingFile),
-    /// `kind = "ego_leader"` or `"beacon_loss"`: one of the library's experiments.
+    /// `kind = "ego_leader"`, `"beacon_loss"`, `"string_stability"` or `"exhaustive"`:
+    /// one of the library's experiments.
     Named(NamedExperiment),
 }
 

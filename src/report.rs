@@ -172,6 +172,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     Ok(())
 }
 
+/// Writes `files` (name, contents) into `dir` with [`write_atomic`], in order, and
+/// returns their paths (`dir.join(name)`). Stops at the first failure: the files before
+/// it are written, the ones after it are not.
+pub fn write_files<'a, T: AsRef<[u8]>>(
+    dir: &Path,
+    files: impl IntoIterator<Item = (&'a str, T)>,
+) -> Result<Vec<PathBuf>, OutputError> {
+    let mut written = Vec::new();
+    for (name, contents) in files {
+        let path = dir.join(name);
+        write_atomic(&path, contents.as_ref())?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
 /// Formats a CSV number, refusing NaN and infinities.
 fn number(
     file: &'static str,
@@ -196,8 +212,9 @@ fn number(
     }
 }
 
-/// Writes records to an in-memory CSV and returns its text.
-fn csv_text(file: &'static str, records: &[Vec<String>]) -> Result<String, OutputError> {
+/// Writes records to an in-memory CSV and returns its text (`file` names the CSV in
+/// errors).
+pub(crate) fn csv_text(file: &'static str, records: &[Vec<String>]) -> Result<String, OutputError> {
     let to_io = |e: csv::Error| OutputError::Io {
         path: PathBuf::from(file),
         source: e.into(),

@@ -677,7 +677,7 @@ fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> 
 fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, SweepError> {
     let configs = report::configs_csv(rows)?;
     let vehicles = report::vehicles_csv(rows)?;
-    Ok(chunked::write_files(
+    Ok(report::write_files(
         dir,
         [("configs.csv", configs), ("vehicles.csv", vehicles)],
     )?)

@@ -50,9 +50,9 @@ use vehicles::topology::{parse_alphabet, sample_configurations};
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
 use super::{
-    config_from_index, invalid_param, kinds_from_index, Domain, LinearModel, ModelParams, Screen,
-    ScreenWork,
+    config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
+use crate::config_file::MAX_VEHICLES;
 use crate::experiments::ParamError;
 use crate::metrics::ConfigMetrics;
 use crate::report::{configs_csv, write_atomic, OutputError};
@@ -62,12 +62,19 @@ use crate::study::{run_study, Scorer, StudyError};
 /// Configurations per parallel work item.
 const BLOCK: u64 = 4096;
 
+/// Largest [`ExhaustiveParams::top`]: each ranking keeps this many entries per rayon
+/// split and simulates them.
+pub const MAX_TOP: usize = 100_000;
+/// Largest [`ExhaustiveParams::sample`] (the sample is simulated).
+pub const MAX_SAMPLE: usize = 100_000;
+
 /// Parameters of the exhaustive search. Plain data; check with [`Self::validate`]
 /// ([`run`] does).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExhaustiveParams {
-    /// Number of vehicles N (≥ 2; |alphabet|^(N−1) must fit in a `u64`). Default 16.
+    /// Number of vehicles N (2..=[`MAX_VEHICLES`]; |alphabet|^(N−1) must fit in a
+    /// `u64`). Default 16.
     pub n: usize,
     /// Follower letters (duplicates ignored). Default `PLG`.
     pub alphabet: String,
@@ -79,9 +86,10 @@ pub struct ExhaustiveParams {
     pub threads: Option<usize>,
     /// Configurations per checkpointed chunk (≥ 1). Default 2^19.
     pub chunk: u64,
-    /// How many worst configurations to keep per ranking (≥ 1). Default 1000.
+    /// How many worst configurations to keep per ranking (1..=[`MAX_TOP`]). Default
+    /// 1000.
     pub top: usize,
-    /// Size of the random comparison sample (≥ 1). Default 1000.
+    /// Size of the random comparison sample (1..=[`MAX_SAMPLE`]). Default 1000.
     pub sample: usize,
     /// Seed of the random sample. Default 1.
     pub seed: u64,
@@ -125,10 +133,11 @@ impl Default for ExhaustiveParams {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ExhaustiveError {
-    /// A parameter outside its range; nothing was run or written.
+    /// A parameter outside its range (including an `alphabet` letter that is no
+    /// follower controller); nothing was run or written.
     #[error(transparent)]
     Param(#[from] ParamError),
-    /// `alphabet` holds a letter that is no follower controller.
+    /// A configuration of the local search could not be built.
     #[error("invalid `alphabet`: {0}")]
     Alphabet(ConfigError),
     /// The rayon pool of `threads` could not be built.
@@ -174,13 +183,19 @@ pub enum ExhaustiveError {
 
 impl ExhaustiveParams {
     /// Checks every field; errors name the field.
-    pub fn validate(&self) -> Result<(), ExhaustiveError> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         self.search_space().map(|_| ())
     }
 
     /// The follower letters (deduplicated, in order) and the number of configurations.
-    fn search_space(&self) -> Result<(Vec<ControllerKind>, u64), ExhaustiveError> {
-        let alphabet = parse_alphabet(&self.alphabet).map_err(ExhaustiveError::Alphabet)?;
+    fn search_space(&self) -> Result<(Vec<ControllerKind>, u64), ParamError> {
+        let alphabet = parse_alphabet(&self.alphabet).map_err(|error| {
+            ParamError::new(
+                "alphabet",
+                &self.alphabet,
+                format!("follower letters ({error})"),
+            )
+        })?;
         let mut letters: Vec<ControllerKind> = Vec::new();
         for k in alphabet {
             if !letters.contains(&k) {
@@ -188,31 +203,51 @@ impl ExhaustiveParams {
             }
         }
         if letters.is_empty() {
-            return Err(invalid_param("alphabet", "\"\"", "at least one follower letter").into());
+            return Err(ParamError::new(
+                "alphabet",
+                "\"\"",
+                "at least one follower letter",
+            ));
         }
-        if self.n < 2 {
-            return Err(invalid_param("n", self.n, "at least 2 vehicles").into());
+        if !(2..=MAX_VEHICLES).contains(&self.n) {
+            return Err(ParamError::new(
+                "n",
+                self.n,
+                format!("2..={MAX_VEHICLES} vehicles"),
+            ));
         }
         let total = u32::try_from(self.n - 1)
             .ok()
             .and_then(|e| (letters.len() as u64).checked_pow(e))
             .ok_or_else(|| {
-                invalid_param("n", self.n, "|alphabet|^(N−1) configurations within u64")
+                ParamError::new("n", self.n, "|alphabet|^(N−1) configurations within u64")
             })?;
         if self.limit == Some(0) {
-            return Err(invalid_param("limit", 0, "at least 1 configuration").into());
+            return Err(ParamError::new("limit", 0, "at least 1 configuration"));
         }
         if self.threads == Some(0) {
-            return Err(invalid_param("threads", 0, "at least 1 worker").into());
+            return Err(ParamError::new("threads", 0, "at least 1 worker"));
         }
         if self.chunk == 0 {
-            return Err(invalid_param("chunk", 0, "at least 1 configuration per chunk").into());
+            return Err(ParamError::new(
+                "chunk",
+                0,
+                "at least 1 configuration per chunk",
+            ));
         }
-        if self.top == 0 {
-            return Err(invalid_param("top", 0, "at least 1 configuration per ranking").into());
+        if !(1..=MAX_TOP).contains(&self.top) {
+            return Err(ParamError::new(
+                "top",
+                self.top,
+                format!("1..={MAX_TOP} configurations per ranking"),
+            ));
         }
-        if self.sample == 0 {
-            return Err(invalid_param("sample", 0, "at least 1 configuration").into());
+        if !(1..=MAX_SAMPLE).contains(&self.sample) {
+            return Err(ParamError::new(
+                "sample",
+                self.sample,
+                format!("1..={MAX_SAMPLE} configurations"),
+            ));
         }
         Ok((letters, total))
     }
@@ -287,7 +322,8 @@ impl Lowest {
     fn new(k: usize) -> Self {
         Self {
             k,
-            heap: BinaryHeap::with_capacity(k + 1),
+            // grown on demand: `k` may be far more than the entries ever offered
+            heap: BinaryHeap::new(),
         }
     }
     fn offer(&mut self, e: Entry) {
@@ -386,8 +422,22 @@ fn search(
     let sin = params.setup(ScenarioKind::Sinusoidal);
     let screen = Screen::for_setup(n, &sin);
     let ckpt_path = out_dir.join("checkpoint.json");
-    let mut ckpt = match std::fs::read_to_string(&ckpt_path) {
-        Ok(text) if !params.fresh => {
+    let read = if params.fresh {
+        None
+    } else {
+        match std::fs::read_to_string(&ckpt_path) {
+            Ok(text) => Some(text),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => {
+                return Err(ExhaustiveError::Checkpoint {
+                    path: ckpt_path,
+                    message: e.to_string(),
+                })
+            }
+        }
+    };
+    let mut ckpt = match read {
+        Some(text) => {
             let c: Checkpoint =
                 serde_json::from_str(&text).map_err(|e| ExhaustiveError::Checkpoint {
                     path: ckpt_path.clone(),
@@ -406,7 +456,7 @@ fn search(
             ));
             c
         }
-        _ => Checkpoint {
+        None => Checkpoint {
             n,
             alphabet: params.alphabet.clone(),
             total,
@@ -539,8 +589,11 @@ fn search(
     );
     emit(&summary);
     let summary_path = out_dir.join("summary.txt");
+    // the exact values (the checkpoint's may be off by rounding, or hold another `top`'s
+    // lists, if nothing was screened in this run)
+    let (top_a, top_d) = (da.sorted(), dd.sorted());
     if !params.no_sim {
-        let simulated = simulate(params, letters, &ckpt, &screen, out_dir)?;
+        let simulated = simulate(params, letters, [&top_a, &top_d], &screen, out_dir)?;
         emit(&simulated);
         summary.push_str(&simulated);
     }
@@ -552,21 +605,19 @@ fn search(
         total,
         screened: ckpt.next,
         screened_this_run: screened_now,
-        // the exact values (the checkpoint's may be off by rounding if nothing was
-        // screened in this run)
-        top_delta_a: ranked(&da.sorted()),
-        top_delta_d: ranked(&dd.sorted()),
+        top_delta_a: ranked(&top_a),
+        top_delta_d: ranked(&top_d),
         summary,
         text,
     })
 }
 
-/// Step 2 and 3: simulates the top lists and the random sample in both scenarios,
-/// writes the CSVs and returns the summary's simulation part.
+/// Step 2 and 3: simulates the top lists (worst Δa, worst Δd) and the random sample in
+/// both scenarios, writes the CSVs and returns the summary's simulation part.
 fn simulate(
     params: &ExhaustiveParams,
     letters: &[ControllerKind],
-    ckpt: &Checkpoint,
+    top_lists: [&[Entry]; 2],
     screen: &Screen,
     out_dir: &Path,
 ) -> Result<String, ExhaustiveError> {
@@ -574,7 +625,7 @@ fn simulate(
     let mut summary = String::new();
     let mut top: Vec<Configuration> = Vec::new();
     let mut seen = BTreeSet::new();
-    for e in ckpt.top_delta_a.iter().chain(&ckpt.top_delta_d) {
+    for e in top_lists.into_iter().flatten() {
         if seen.insert(e.index) {
             top.push(config_from_index(n, letters, e.index));
         }
@@ -827,5 +878,16 @@ mod tests {
         }
         let kept: Vec<u64> = l.sorted().iter().map(|e| e.index).collect();
         assert_eq!(kept, [3, 1]);
+    }
+
+    #[test]
+    fn lowest_does_not_allocate_k_up_front() {
+        // `BinaryHeap::with_capacity(k + 1)` overflowed (or reserved k entries)
+        let mut l = Lowest::new(usize::MAX);
+        l.offer(Entry {
+            value: 1.0,
+            index: 7,
+        });
+        assert_eq!(l.sorted().len(), 1);
     }
 }

@@ -28,12 +28,13 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
-use vehicles::{ConfigError, Configuration};
+use vehicles::{ConfigError, Configuration, ControllerKind};
 
 use super::{
-    frequency_grid, invalid_param, sinusoid_input, trace_amplitudes, AnalysisError, Domain,
-    LinearModel, ModelParams, SinusoidPrediction, StringStability,
+    frequency_grid, sinusoid_input, trace_amplitudes, AnalysisError, Domain, LinearModel,
+    ModelParams, SinusoidPrediction, StringStability,
 };
+use crate::config_file::MAX_VEHICLES;
 use crate::experiments::ParamError;
 use crate::report::{write_atomic, OutputError};
 use crate::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
@@ -53,22 +54,29 @@ pub const OMEGA_MAX: f64 = 30.0;
 pub const STABLE_TOLERANCE: f64 = 1e-9;
 /// Periods of the oscillation measured at the end of each simulation.
 pub const MEASURED_PERIODS: f64 = 3.0;
+/// Largest [`StringStabilityParams::points`] (each configuration keeps a ratio per
+/// vehicle and grid point).
+pub const MAX_POINTS: usize = 100_000;
 
 /// Parameters of the string-stability report. Plain data; check with [`Self::validate`]
 /// ([`run`] does).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StringStabilityParams {
-    /// Configurations, as strings such as `-PLPP`. Default [`DEFAULT_CONFIGS`].
+    /// Configurations, as strings such as `-PLPP`: distinct (each writes
+    /// `gain_<config>.svg`), each an independent head V0 (`-`) and at least one follower
+    /// (up to [`MAX_VEHICLES`] vehicles). Default
+    /// [`DEFAULT_CONFIGS`].
     pub configs: Vec<String>,
     /// Speed amplitude of V0's sinusoid for the comparison \[km/h\] (small: no
     /// saturation). Default 2.
     pub amplitude_kmh: f64,
-    /// Length of the simulated oscillation \[s\] (the last 3 periods are measured).
-    /// Default 120.
+    /// Length of the simulated oscillation \[s\] (the last [`MEASURED_PERIODS`] periods
+    /// are measured, so at least that long: 30 s for the scenario's 0.1 Hz). Default
+    /// 120.
     pub duration_s: f64,
-    /// Frequency grid points between [`OMEGA_MIN`] and [`OMEGA_MAX`] (log-spaced).
-    /// Default 400.
+    /// Frequency grid points between [`OMEGA_MIN`] and [`OMEGA_MAX`] (log-spaced;
+    /// 2..=[`MAX_POINTS`]). Default 400.
     pub points: usize,
 }
 
@@ -87,17 +95,10 @@ impl Default for StringStabilityParams {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum StringStabilityError {
-    /// A parameter outside its range; nothing was run or written.
+    /// A parameter outside its range (including a `configs` entry that is no usable
+    /// configuration); nothing was run or written.
     #[error(transparent)]
     Param(#[from] ParamError),
-    /// An entry of `configs` is not a configuration; nothing was run or written.
-    #[error("invalid `configs` entry `{text}`: {error}")]
-    Config {
-        /// The rejected entry.
-        text: String,
-        /// Why it was rejected.
-        error: ConfigError,
-    },
     /// A configuration has no linear model (e.g. no follower).
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
@@ -114,40 +115,79 @@ pub enum StringStabilityError {
 
 impl StringStabilityParams {
     /// Checks every field; errors name the field.
-    pub fn validate(&self) -> Result<(), StringStabilityError> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         self.parsed_configs().map(|_| ())
     }
 
     /// Validates and parses the configurations.
-    fn parsed_configs(&self) -> Result<Vec<Configuration>, StringStabilityError> {
+    fn parsed_configs(&self) -> Result<Vec<Configuration>, ParamError> {
         if !(self.amplitude_kmh.is_finite() && self.amplitude_kmh > 0.0) {
-            return Err(invalid_param(
+            return Err(ParamError::new(
                 "amplitude_kmh",
                 self.amplitude_kmh,
                 "a finite speed > 0 km/h",
-            )
-            .into());
+            ));
         }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(
-                invalid_param("duration_s", self.duration_s, "a finite duration > 0 s").into(),
-            );
+            return Err(ParamError::new(
+                "duration_s",
+                self.duration_s,
+                "a finite duration > 0 s",
+            ));
+        }
+        let (_, omega) = sinusoid_input(&self.setup());
+        let window = MEASURED_PERIODS * 2.0 * std::f64::consts::PI / omega;
+        if self.duration_s < window {
+            return Err(ParamError::new(
+                "duration_s",
+                self.duration_s,
+                format!("at least the measured window of {MEASURED_PERIODS} periods ({window} s)"),
+            ));
         }
         if self.points < 2 {
-            return Err(invalid_param("points", self.points, "at least 2 grid points").into());
+            return Err(ParamError::new(
+                "points",
+                self.points,
+                "at least 2 grid points",
+            ));
+        }
+        if self.points > MAX_POINTS {
+            return Err(ParamError::new(
+                "points",
+                self.points,
+                format!("2..={MAX_POINTS} grid points"),
+            ));
         }
         if self.configs.is_empty() {
-            return Err(invalid_param("configs", "[]", "at least one configuration").into());
+            return Err(ParamError::new(
+                "configs",
+                "[]",
+                "at least one configuration",
+            ));
         }
-        self.configs
-            .iter()
-            .map(|text| {
-                text.parse().map_err(|error| StringStabilityError::Config {
-                    text: text.clone(),
-                    error,
-                })
-            })
-            .collect()
+        let mut parsed: Vec<Configuration> = Vec::with_capacity(self.configs.len());
+        for text in &self.configs {
+            let invalid = |expected: String| ParamError::new("configs", text, expected);
+            let config: Configuration = text
+                .parse()
+                .map_err(|e: ConfigError| invalid(format!("a configuration ({e})")))?;
+            if config.kind(0) != ControllerKind::Independent {
+                return Err(invalid("an independent head V0 (`-`) first".into()));
+            }
+            if !(2..=MAX_VEHICLES).contains(&config.len()) {
+                return Err(invalid(format!(
+                    "2..={MAX_VEHICLES} vehicles (V0 and at least one follower), not {}",
+                    config.len()
+                )));
+            }
+            if parsed.contains(&config) {
+                return Err(invalid(
+                    "distinct configurations (each writes gain_<config>.svg)".into(),
+                ));
+            }
+            parsed.push(config);
+        }
+        Ok(parsed)
     }
 
     /// The simulation set-up of the comparison: the sinusoidal scenario with these

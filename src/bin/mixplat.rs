@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! mixplat run scenarios/braking_4cars.toml          # one experiment → results/braking_4cars/
-//! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss)
+//! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss, string_stability, exhaustive)
 //! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--resume]
 //! mixplat merge results/wc-1 results/wc-2 --out results/wc
 //! mixplat topology -PGGP                             # connectivity matrices C and C′
@@ -193,8 +193,8 @@ fn print_ring(outcome: &config_file::RingRunOutcome) {
     }
 }
 
-/// Runs one of the library's experiments (`kind = "ego_leader"` or `"beacon_loss"`),
-/// printing what the matching example prints.
+/// Runs one of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`,
+/// `"string_stability"` or `"exhaustive"`), printing what the matching example prints.
 fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path) -> Result<()> {
     match &mut named.params {
         ExperimentParams::EgoLeader(p) => {

@@ -38,7 +38,9 @@ use serde::Deserialize;
 use super::{file_header, locate_key, ConfigFileError, Doc, FileKind};
 use crate::analysis::exhaustive::ExhaustiveParams;
 use crate::analysis::stability_report::StringStabilityParams;
-use crate::experiments::{BeaconLossParams, EgoLeaderParams, ExperimentParams, ParamError};
+use crate::experiments::{
+    beacon_loss, BeaconLossParams, EgoLeaderParams, ExperimentParams, ParamError,
+};
 
 /// Keys of an experiment-of-the-library file that are not parameter fields.
 const NAMED_KEYS: [&str; 2] = ["kind", "name"];
@@ -74,14 +76,17 @@ impl NamedExperiment {
             ),
             ExperimentParams::BeaconLoss(p) => format!(
                 "beacon_loss experiment `{}`: N = {}, an ideal-channel study of 3^{} \
-                 configurations × 2 scenarios, then 6 configurations × 2 scenarios × 9 \
-                 channels × {} seeds = {} runs; writes runs.csv, summary.csv, \
-                 figure_beacon_loss.svg",
+                 configurations × {scenarios} scenarios, then {picks} configurations × \
+                 {scenarios} scenarios × {channels} channels × {} seeds = {} runs; writes \
+                 runs.csv, summary.csv, figure_beacon_loss.svg",
                 self.name,
                 p.n,
                 p.n - 1,
                 p.seeds,
-                108 * p.seeds
+                beacon_loss::runs_per_seed() as u64 * p.seeds,
+                scenarios = beacon_loss::SCENARIO_COUNT,
+                picks = beacon_loss::PICKS,
+                channels = beacon_loss::channel_count(),
             ),
             ExperimentParams::StringStability(p) => format!(
                 "string_stability report `{}`: {} configurations, {} frequencies in \

@@ -45,7 +45,7 @@ use vehicles::{Configuration, ControllerKind};
 
 use super::{ExperimentError, ParamError};
 use crate::metrics::{config_metrics, ConfigMetrics};
-use crate::report::{write_atomic, OutputError, PALETTE};
+use crate::report::{csv_text, write_files, OutputError, PALETTE};
 use crate::study::{run_study, Scorer};
 use crate::{PlatoonSetup, PlatoonSimulation, RunOutcome, ScenarioKind};
 
@@ -78,26 +78,50 @@ impl BeaconLossParams {
     /// Checks the ranges of the fields.
     pub fn validate(&self) -> Result<(), ParamError> {
         if !(3..=MAX_BEACON_LOSS_N).contains(&self.n) {
-            return Err(ParamError {
-                field: "n",
-                value: self.n.to_string(),
-                expected: format!(
-                    "3..={MAX_BEACON_LOSS_N} vehicles (V0 and at least two followers)"
-                ),
-            });
+            return Err(ParamError::new(
+                "n",
+                self.n,
+                format!("3..={MAX_BEACON_LOSS_N} vehicles (V0 and at least two followers)"),
+            ));
         }
         if !(1..=MAX_BEACON_LOSS_SEEDS).contains(&self.seeds) {
-            return Err(ParamError {
-                field: "seeds",
-                value: self.seeds.to_string(),
-                expected: format!("1..={MAX_BEACON_LOSS_SEEDS}"),
-            });
+            return Err(ParamError::new(
+                "seeds",
+                self.seeds,
+                format!("1..={MAX_BEACON_LOSS_SEEDS}"),
+            ));
         }
         Ok(())
     }
 }
 
 const SCENARIOS: [ScenarioKind; 2] = [ScenarioKind::Braking, ScenarioKind::Sinusoidal];
+
+/// The homogeneous platoons of the sweep, by follower controller.
+const HOMOGENEOUS: [ControllerKind; 3] = [
+    ControllerKind::Path,
+    ControllerKind::Ploeg,
+    ControllerKind::Gsbl,
+];
+
+/// Worst configurations picked from the ideal-channel study (step 1).
+const WORST_PICKS: usize = 3;
+
+/// Configurations of the loss sweep: the homogeneous ones and the picked worst ones.
+pub const PICKS: usize = HOMOGENEOUS.len() + WORST_PICKS;
+
+/// Scenarios of the study and of the loss sweep (braking and sinusoidal).
+pub const SCENARIO_COUNT: usize = SCENARIOS.len();
+
+/// Channel settings of the loss sweep (the Bernoulli losses and the Gilbert–Elliott one).
+pub fn channel_count() -> usize {
+    channels().len()
+}
+
+/// Runs of the loss sweep per seed: [`PICKS`] × [`SCENARIO_COUNT`] × [`channel_count`].
+pub fn runs_per_seed() -> usize {
+    PICKS * SCENARIO_COUNT * channel_count()
+}
 
 /// One channel setting of the sweep.
 #[derive(Debug, Clone)]
@@ -168,7 +192,7 @@ fn worst_configurations(
         k[1..].iter().all(|x| *x == k[1])
     };
     type Key = fn(&ConfigMetrics) -> f64;
-    let criteria: [(ScenarioKind, &str, Key); 3] = [
+    let criteria: [(ScenarioKind, &str, Key); WORST_PICKS] = [
         (ScenarioKind::Braking, "worst Δa(c) braking", |m| m.delta_a),
         (ScenarioKind::Braking, "worst Δd(c) braking", |m| m.delta_d),
         (ScenarioKind::Sinusoidal, "worst Δd(c) sinusoidal", |m| {
@@ -470,12 +494,7 @@ pub fn run_beacon_loss(
     let started = Instant::now();
     let (n, seeds) = (params.n, params.seeds);
     let worst = worst_configurations(n, progress)?;
-    let kinds = [
-        ControllerKind::Path,
-        ControllerKind::Ploeg,
-        ControllerKind::Gsbl,
-    ];
-    let mut picks: Vec<Pick> = kinds
+    let mut picks: Vec<Pick> = HOMOGENEOUS
         .iter()
         .map(|&k| Pick {
             config: Configuration::homogeneous(n, k),
@@ -498,7 +517,7 @@ pub fn run_beacon_loss(
                 seed,
                 ..PlatoonSetup::new(kind)
             };
-            Ok(((kind, seed), Scorer::new(&setup, n, &kinds)?))
+            Ok(((kind, seed), Scorer::new(&setup, n, &HOMOGENEOUS)?))
         })
         .collect::<Result<_, ExperimentError>>()?;
     let jobs: Vec<(usize, ScenarioKind, usize, u64)> = (0..picks.len())
@@ -542,20 +561,18 @@ pub fn run_beacon_loss(
     let runs = runs_csv(&rows, &picks, &channels)?;
     let cells = summarise(&rows);
     let summary = summary_csv(&cells, &picks, &channels)?;
-    let svg_path = out.join("figure_beacon_loss.svg");
     let svg = render_figure(&picks, &channels, &cells, seeds).map_err(|e| OutputError::Plot {
-        path: svg_path.clone(),
+        path: out.join("figure_beacon_loss.svg"),
         message: e.to_string(),
     })?;
-    let mut written = Vec::new();
-    for (path, text) in [
-        (out.join("runs.csv"), &runs),
-        (out.join("summary.csv"), &summary),
-        (svg_path, &svg),
-    ] {
-        write_atomic(&path, text.as_bytes())?;
-        written.push(path);
-    }
+    let written = write_files(
+        out,
+        [
+            ("runs.csv", runs),
+            ("summary.csv", summary),
+            ("figure_beacon_loss.svg", svg),
+        ],
+    )?;
     Ok(BeaconLossOutcome {
         summary: readable_summary(&cells, &picks, &channels, seeds),
         picks,
@@ -569,23 +586,9 @@ pub fn run_beacon_loss(
     })
 }
 
-/// A CSV writer's buffer as text.
-fn csv_text(w: csv::Writer<Vec<u8>>) -> Result<String, ExperimentError> {
-    let bytes = w
-        .into_inner()
-        .map_err(|e| ExperimentError::Result(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| ExperimentError::Result(e.to_string()))
-}
-
-/// A CSV record error as an [`ExperimentError`].
-fn csv_err(e: csv::Error) -> ExperimentError {
-    ExperimentError::Result(e.to_string())
-}
-
 /// `runs.csv`.
 fn runs_csv(rows: &[Row], picks: &[Pick], channels: &[Channel]) -> Result<String, ExperimentError> {
-    let mut runs = csv::Writer::from_writer(Vec::new());
-    runs.write_record([
+    let header = [
         "config",
         "why",
         "scenario",
@@ -599,11 +602,11 @@ fn runs_csv(rows: &[Row], picks: &[Pick], channels: &[Channel]) -> Result<String
         "lost_share",
         "max_age_s",
         "delta_rms",
-    ])
-    .map_err(csv_err)?;
+    ];
+    let mut records = vec![header.map(String::from).to_vec()];
     for r in rows {
         let ch = &channels[r.channel];
-        runs.write_record([
+        records.push(vec![
             picks[r.pick].config.to_string(),
             picks[r.pick].why.clone(),
             r.scenario.to_string(),
@@ -620,10 +623,9 @@ fn runs_csv(rows: &[Row], picks: &[Pick], channels: &[Channel]) -> Result<String
             num("lost_share", r.lost_share)?,
             num("max_age_s", r.max_age_s)?,
             num("delta_rms", r.delta_rms)?,
-        ])
-        .map_err(csv_err)?;
+        ]);
     }
-    csv_text(runs)
+    Ok(csv_text("runs.csv", &records)?)
 }
 
 /// `summary.csv`.
@@ -632,45 +634,41 @@ fn summary_csv(
     picks: &[Pick],
     channels: &[Channel],
 ) -> Result<String, ExperimentError> {
-    let mut summary = csv::Writer::from_writer(Vec::new());
-    summary
-        .write_record([
-            "config",
-            "scenario",
-            "channel",
-            "loss",
-            "runs",
-            "collision_share",
-            "mean_delta_d",
-            "mean_delta_a",
-            "mean_lost_share",
-            "mean_max_age_s",
-            "mean_delta_rms",
-        ])
-        .map_err(csv_err)?;
+    let header = [
+        "config",
+        "scenario",
+        "channel",
+        "loss",
+        "runs",
+        "collision_share",
+        "mean_delta_d",
+        "mean_delta_a",
+        "mean_lost_share",
+        "mean_max_age_s",
+        "mean_delta_rms",
+    ];
+    let mut records = vec![header.map(String::from).to_vec()];
     for (p, pick) in picks.iter().enumerate() {
         for scenario in SCENARIOS {
             for (c, ch) in channels.iter().enumerate() {
                 let cell = &cells[&(p, scenario, c)];
-                summary
-                    .write_record([
-                        pick.config.to_string(),
-                        scenario.to_string(),
-                        ch.name.to_string(),
-                        num("loss", ch.loss)?,
-                        cell.runs.to_string(),
-                        num("collision_share", cell.collision_share())?,
-                        num("mean_delta_d", cell.delta_d)?,
-                        num("mean_delta_a", cell.delta_a)?,
-                        num("mean_lost_share", cell.lost_share)?,
-                        num("mean_max_age_s", cell.max_age_s)?,
-                        num("mean_delta_rms", cell.delta_rms)?,
-                    ])
-                    .map_err(csv_err)?;
+                records.push(vec![
+                    pick.config.to_string(),
+                    scenario.to_string(),
+                    ch.name.to_string(),
+                    num("loss", ch.loss)?,
+                    cell.runs.to_string(),
+                    num("collision_share", cell.collision_share())?,
+                    num("mean_delta_d", cell.delta_d)?,
+                    num("mean_delta_a", cell.delta_a)?,
+                    num("mean_lost_share", cell.lost_share)?,
+                    num("mean_max_age_s", cell.max_age_s)?,
+                    num("mean_delta_rms", cell.delta_rms)?,
+                ]);
             }
         }
     }
-    csv_text(summary)
+    Ok(csv_text("summary.csv", &records)?)
 }
 
 /// The readable summary: mean Δd(c) and collided seeds per channel, per scenario.

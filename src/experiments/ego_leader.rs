@@ -19,7 +19,7 @@ use vehicles::{Configuration, ControllerKind};
 
 use super::{ExperimentError, ParamError};
 use crate::config_file::MAX_VEHICLES;
-use crate::report::{write_atomic, OutputError};
+use crate::report::{write_files, OutputError};
 use crate::{PlatoonSetup, PlatoonSimulation, Scenario, ScenarioKind, Trace};
 
 /// The `ego_leader` experiment's parameters (the example's flags but `--out`).
@@ -45,11 +45,8 @@ impl Default for EgoLeaderParams {
 impl EgoLeaderParams {
     /// Checks the fields; returns the parsed configuration.
     pub fn validate(&self) -> Result<Configuration, ParamError> {
-        let invalid = |expected: String| ParamError {
-            field: "config",
-            value: format!("\"{}\"", self.config),
-            expected,
-        };
+        let invalid =
+            |expected: String| ParamError::new("config", format!("\"{}\"", self.config), expected);
         let config: Configuration = self
             .config
             .trim()
@@ -244,14 +241,11 @@ pub fn run_ego_leader(
             with.time_s[k], row[0], row[1], row[2], row[3]
         );
     }
-    let csv_path = out.join("gaps.csv");
-    let svg_path = out.join("gaps.svg");
     let svg = figure(&config.to_string(), &with, &without).map_err(|e| OutputError::Plot {
-        path: svg_path.clone(),
+        path: out.join("gaps.svg"),
         message: e.to_string(),
     })?;
-    write_atomic(&csv_path, csv.as_bytes())?;
-    write_atomic(&svg_path, svg.as_bytes())?;
+    let written = write_files(out, [("gaps.csv", csv), ("gaps.svg", svg)])?;
 
     let p2p = |g: &Gaps, v: &[f64]| peak_to_peak(&g.time_s, v, window);
     let with_election = (p2p(&with, &with.v3), p2p(&with, &with.v4));
@@ -272,7 +266,6 @@ pub fn run_ego_leader(
         report,
         "  V4 (V3←V4)   {v4_with:>12.4} m   {v4_without:>12.4} m"
     );
-    let written = vec![csv_path, svg_path];
     for p in &written {
         let _ = writeln!(report, "wrote {}", p.display());
     }

@@ -15,8 +15,8 @@
 //! The runs use the current rayon pool (install one to choose the thread count, as
 //! [`crate::sweep::run_sweep`] does); outputs go through [`crate::report::write_atomic`].
 
-use crate::analysis::exhaustive::{ExhaustiveError, ExhaustiveParams};
-use crate::analysis::stability_report::{StringStabilityError, StringStabilityParams};
+use crate::analysis::exhaustive::ExhaustiveParams;
+use crate::analysis::stability_report::StringStabilityParams;
 use crate::error::SetupError;
 use crate::report::OutputError;
 use crate::study::StudyError;
@@ -37,6 +37,18 @@ pub struct ParamError {
     pub value: String,
     /// What is accepted.
     pub expected: String,
+}
+
+impl ParamError {
+    /// The error of `field` holding `value` (displayed as given) where `expected` is
+    /// accepted.
+    pub fn new(field: &'static str, value: impl ToString, expected: impl Into<String>) -> Self {
+        Self {
+            field,
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
 }
 
 /// Why an experiment of this module failed.
@@ -84,34 +96,8 @@ impl ExperimentParams {
         match self {
             Self::EgoLeader(p) => p.validate().map(drop),
             Self::BeaconLoss(p) => p.validate(),
-            Self::StringStability(p) => p.validate().map_err(|e| match e {
-                StringStabilityError::Param(e) => e,
-                StringStabilityError::Config { text, error } => ParamError {
-                    field: "configs",
-                    value: text,
-                    expected: format!("a configuration ({error})"),
-                },
-                other => not_a_param_error("configs", other),
-            }),
-            Self::Exhaustive(p) => p.validate().map_err(|e| match e {
-                ExhaustiveError::Param(e) => e,
-                ExhaustiveError::Alphabet(error) => ParamError {
-                    field: "alphabet",
-                    value: p.alphabet.clone(),
-                    expected: format!("follower letters ({error})"),
-                },
-                other => not_a_param_error("n", other),
-            }),
+            Self::StringStability(p) => p.validate(),
+            Self::Exhaustive(p) => p.validate(),
         }
-    }
-}
-
-/// The analysis experiments' `validate` only reports parameter errors; should another
-/// one come through, it is reported at `field` rather than lost.
-fn not_a_param_error(field: &'static str, error: impl std::fmt::Display) -> ParamError {
-    ParamError {
-        field,
-        value: String::new(),
-        expected: error.to_string(),
     }
 }

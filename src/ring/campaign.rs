@@ -537,7 +537,7 @@ fn write_final(
         }
         files.push(("volatility.csv", vol));
     }
-    Ok(chunked::write_files(out, files)?)
+    Ok(crate::report::write_files(out, files)?)
 }
 
 /// The campaign error for a merge that failed.

@@ -1274,4 +1274,62 @@ fn named_file_errors_name_the_key_position_and_range() {
         parse_str(&format!("{bl}n = 99\n"), "t.toml"),
         Err(ConfigFileError::Param { ref key, .. }) if key == "n"
     ));
+    // values that used to validate and then panic, abort or fail half-way at run time
+    assert_rejected(
+        &format!("{ex}top = 9223372036854775807\n"),
+        "t.toml:2:7: invalid `top` = 9223372036854775807: expected 1..=100000",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ex}sample = 100001\n"),
+        "t.toml:2:10: invalid `sample` = 100001: expected 1..=100000",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ex}n = 2000\nalphabet = \"P\"\n"),
+        "t.toml:2:5: invalid `n` = 2000: expected 2..=64 vehicles",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ss}points = 100000000000\n"),
+        "t.toml:2:10: invalid `points` = 100000000000: expected 2..=100000",
+        &[],
+    );
+    assert_rejected(
+        &format!("{ss}duration_s = 20.0\n"),
+        "t.toml:2:14: invalid `duration_s` = 20: expected at least the measured window",
+        &[],
+    );
+    for (configs, expected) in [
+        ("[\"-\"]", "invalid `configs` = -: expected 2..=64 vehicles"),
+        (
+            "[\"PAA\"]",
+            "invalid `configs` = PAA: expected an independent head",
+        ),
+        (
+            "[\"-AA\", \"-AA\"]",
+            "invalid `configs` = -AA: expected distinct",
+        ),
+    ] {
+        assert_rejected(
+            &format!("{ss}configs = {configs}\n"),
+            &format!("t.toml:2:11: {expected}"),
+            &[],
+        );
+    }
+}
+
+/// `mixplat validate`'s paragraph of a beacon-loss file counts the runs the experiment
+/// makes.
+#[test]
+fn beacon_loss_description_counts_the_sweep_runs() {
+    let file = parse_str("kind = \"beacon_loss\"\nseeds = 3\n", "t.toml").unwrap();
+    let per_seed = mixplat::experiments::beacon_loss::runs_per_seed();
+    assert_eq!(per_seed, 6 * 2 * 9);
+    assert!(
+        file.describe()
+            .contains("6 configurations × 2 scenarios × 9 channels × 3 seeds = 324 runs"),
+        "{}",
+        file.describe()
+    );
 }

@@ -122,8 +122,64 @@ fn string_stability_rejects_bad_params_by_field_and_writes_nothing() {
             },
             "configs",
         ),
+        // would allocate 8 bytes per point per vehicle and configuration
+        (
+            StringStabilityParams {
+                points: 100_000_000_000,
+                ..d()
+            },
+            "points",
+        ),
+        (
+            StringStabilityParams {
+                points: stability_report::MAX_POINTS + 1,
+                ..d()
+            },
+            "points",
+        ),
+        // shorter than the measured 3 periods of the 0.1 Hz sinusoid (30 s)
+        (
+            StringStabilityParams {
+                duration_s: 29.0,
+                ..d()
+            },
+            "duration_s",
+        ),
     ];
     assert_rejected(dir.path(), cases, stability_report::run);
+}
+
+/// Configurations that parse but cannot be reported are rejected before anything is
+/// written, even when valid ones (whose figures would be written first) precede them.
+#[test]
+fn string_stability_rejects_unusable_configs_before_writing() {
+    let dir = TempDir::new("experiments-analysis", "ss-configs");
+    let with = |configs: &[&str]| StringStabilityParams {
+        configs: configs.iter().map(|c| c.to_string()).collect(),
+        duration_s: 40.0,
+        points: 20,
+        ..StringStabilityParams::default()
+    };
+    let too_long = format!("-{}", "A".repeat(64));
+    let cases = [
+        (with(&["-AA", "-"]), "configs"),
+        (with(&["-AA", "PAA"]), "configs"),
+        (with(&["-AA", "-PL", "-AA"]), "configs"),
+        (with(&["-AA", &too_long]), "configs"),
+    ];
+    for (params, _) in &cases {
+        let err = params.validate().unwrap_err();
+        assert_eq!(err.field, "configs", "{err}");
+    }
+    assert_rejected(dir.path(), cases, stability_report::run);
+    // the limit itself is fine
+    with(&["-A", "-AA"]).validate().unwrap();
+    StringStabilityParams {
+        duration_s: 30.0,
+        ..StringStabilityParams::default()
+    }
+    .validate()
+    .unwrap();
 }
 
 /// A slice small enough for debug builds: N = 5 over PLG (81 configurations).
@@ -316,6 +372,150 @@ fn exhaustive_rejects_bad_params_by_field_and_writes_nothing() {
         (ExhaustiveParams { chunk: 0, ..d() }, "chunk"),
         (ExhaustiveParams { top: 0, ..d() }, "top"),
         (ExhaustiveParams { sample: 0, ..d() }, "sample"),
+        // used to panic ("capacity overflow") or allocate per rayon split
+        (
+            ExhaustiveParams {
+                top: usize::MAX,
+                ..d()
+            },
+            "top",
+        ),
+        (
+            ExhaustiveParams {
+                top: 100_000_000_000,
+                ..d()
+            },
+            "top",
+        ),
+        (
+            ExhaustiveParams {
+                top: exhaustive::MAX_TOP + 1,
+                ..d()
+            },
+            "top",
+        ),
+        (
+            ExhaustiveParams {
+                sample: exhaustive::MAX_SAMPLE + 1,
+                ..d()
+            },
+            "sample",
+        ),
+        // one configuration, but more vehicles than a platoon may have
+        (
+            ExhaustiveParams {
+                n: 2000,
+                alphabet: "P".into(),
+                ..d()
+            },
+            "n",
+        ),
+        (
+            ExhaustiveParams {
+                n: 65,
+                alphabet: "P".into(),
+                ..d()
+            },
+            "n",
+        ),
     ];
     assert_rejected(dir.path(), cases, exhaustive::run);
+    // the limits themselves are fine
+    for ok in [
+        ExhaustiveParams {
+            n: 64,
+            alphabet: "P".into(),
+            ..d()
+        },
+        ExhaustiveParams {
+            top: exhaustive::MAX_TOP,
+            sample: exhaustive::MAX_SAMPLE,
+            ..d()
+        },
+    ] {
+        ok.validate().unwrap();
+    }
+}
+
+/// A rerun with a smaller `top` into a folder whose screen is complete simulates the
+/// new `top` lists, exactly as a fresh run with that `top` does (not the checkpoint's
+/// longer lists).
+#[test]
+fn exhaustive_rerun_with_a_smaller_top_simulates_the_new_top_lists() {
+    let params = |top| ExhaustiveParams {
+        top,
+        sample: 1,
+        refine: 0,
+        limit: None,
+        ..slice(81)
+    };
+    let resumed = TempDir::new("experiments-analysis", "ex-top-resumed");
+    let fresh = TempDir::new("experiments-analysis", "ex-top-fresh");
+    exhaustive::run(&params(5), resumed.path()).unwrap();
+    let again = exhaustive::run(&params(1), resumed.path()).unwrap();
+    assert_eq!(again.screened_this_run, 0);
+    let once = exhaustive::run(&params(1), fresh.path()).unwrap();
+    assert_eq!(again.top_delta_a, once.top_delta_a);
+    assert_eq!(again.top_delta_d, once.top_delta_d);
+    let without_checkpoint = |dir: &Path| -> Vec<(String, String)> {
+        contents(dir)
+            .into_iter()
+            .filter(|(name, _)| name != "checkpoint.json")
+            .collect()
+    };
+    let files = without_checkpoint(fresh.path());
+    assert_eq!(without_checkpoint(resumed.path()), files);
+    let distinct: std::collections::BTreeSet<u64> = once
+        .top_delta_a
+        .iter()
+        .chain(&once.top_delta_d)
+        .map(|r| r.index)
+        .collect();
+    for (name, text) in &files {
+        if name.starts_with("top_") {
+            assert_eq!(text.lines().count() - 1, distinct.len(), "{name}");
+        }
+    }
+}
+
+/// Only a missing checkpoint starts a fresh search: one that cannot be read or parsed
+/// is an error, and nothing is written.
+#[test]
+fn exhaustive_reports_an_unreadable_checkpoint_and_writes_nothing() {
+    let screen_only = ExhaustiveParams {
+        no_sim: true,
+        ..slice(30)
+    };
+    // a directory where the checkpoint should be
+    let dir = TempDir::new("experiments-analysis", "ex-ckpt-dir");
+    fs::create_dir_all(dir.path().join("checkpoint.json")).unwrap();
+    let err = exhaustive::run(&screen_only, dir.path()).unwrap_err();
+    assert!(
+        matches!(err, exhaustive::ExhaustiveError::Checkpoint { .. }),
+        "{err}"
+    );
+    let names: Vec<String> = fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["checkpoint.json"]);
+    assert!(dir.path().join("checkpoint.json").is_dir());
+    // unparsable JSON
+    let bad = TempDir::new("experiments-analysis", "ex-ckpt-bad");
+    fs::create_dir_all(bad.path()).unwrap();
+    fs::write(bad.path().join("checkpoint.json"), "{not json").unwrap();
+    let err = exhaustive::run(&screen_only, bad.path()).unwrap_err();
+    assert!(
+        matches!(err, exhaustive::ExhaustiveError::Checkpoint { .. }),
+        "{err}"
+    );
+    let names: Vec<String> = fs::read_dir(bad.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["checkpoint.json"]);
+    assert_eq!(
+        fs::read_to_string(bad.path().join("checkpoint.json")).unwrap(),
+        "{not json"
+    );
 }
