@@ -10,7 +10,8 @@
 //!
 //! Merging shard folders is [`ShardSet`]'s: each folder given once, every manifest
 //! recording the same job list, every chunk intact in exactly one folder. It reports a
-//! [`MergeFailure`], which each campaign turns into its own error.
+//! [`MergeFailure`]: a [`MergeError`] (public, shared by both campaigns' errors), an I/O
+//! failure or the campaign's own error.
 
 use std::fs;
 use std::io::IsTerminal as _;
@@ -21,7 +22,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::report::{write_atomic, OutputError};
-use crate::sweep::SweepOptions;
+use crate::sweep::{Shard, SweepOptions};
 
 /// Folder of the chunk files inside an output folder.
 pub(crate) const CHUNKS_DIR: &str = "chunks";
@@ -75,6 +76,8 @@ pub(crate) trait ChunkedJob: Sync {
     type Error: From<OutputError> + Send;
     /// What the progress bar counts (`jobs`, `chunks`).
     const PROGRESS_UNIT: &'static str;
+    /// What a merge of its folders is, for [`MergeError`]'s messages.
+    const MERGE_KIND: MergeKind;
 
     /// Number of chunks.
     fn chunk_count(&self) -> usize;
@@ -94,6 +97,12 @@ pub(crate) trait ChunkedJob: Sync {
     fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Self::Rows>;
     /// Builds what computing `pending` needs, with the work that took.
     fn prepare(&self, pending: &[usize]) -> Result<(Self::Context, Counters), Self::Error>;
+    /// The shards the `missing` chunks belong to, when the input folders `dirs` tell;
+    /// none by default.
+    fn missing_shards(&self, dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
+        let _ = (dirs, missing);
+        Vec::new()
+    }
     /// Progress bar units of chunk `chunk`.
     fn progress_len(&self, chunk: usize) -> u64;
     /// Computes chunk `chunk` (its files go into `dir`), advancing `bar`.
@@ -241,19 +250,55 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
     })
 }
 
-/// Why shard folders do not merge; each campaign turns it into its own error. `E` is the
-/// campaign's error, for what its [`ChunkedJob`] methods report.
-#[derive(Debug)]
-pub(crate) enum MergeFailure<E> {
+/// Which kind of campaign a merge is of; it names the chunk files and the manifest in
+/// [`MergeError`]'s messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum MergeKind {
+    /// A sweep ([`crate::sweep`]): chunks `chunk-NNNNNN`, manifest `sweep.json`.
+    Sweep,
+    /// A ring campaign ([`crate::ring::campaign`]): chunks `ring-NNNNNN`, manifest
+    /// `ring.json`.
+    RingCampaign,
+}
+
+impl MergeKind {
+    /// The stem of the chunk files (`chunk`, `ring`), before the six-digit chunk index.
+    pub fn chunk_stem(self) -> &'static str {
+        match self {
+            Self::Sweep => "chunk",
+            Self::RingCampaign => "ring",
+        }
+    }
+}
+
+/// Why shard folders do not merge, for sweeps ([`crate::sweep::merge`]) and ring campaigns
+/// ([`crate::ring::campaign::merge`]) alike.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MergeError {
     /// No input folders.
+    #[error("merge needs at least one input folder")]
     NoInputs,
     /// This folder (as given) is given twice.
+    #[error("input folder `{0}` given twice")]
     DuplicateFolder(PathBuf),
-    /// An input folder has no manifest (its path).
-    NoManifest(PathBuf),
+    /// An input folder has no manifest.
+    #[error("{}", no_manifest_message(*kind, path))]
+    NoManifest {
+        /// What is merged.
+        kind: MergeKind,
+        /// The manifest that does not exist.
+        path: PathBuf,
+    },
     /// An input folder's manifest records another job list.
+    #[error("{}", mismatch_message(*kind, first, dir, found, expected))]
     Mismatch {
-        /// The folder.
+        /// What is merged.
+        kind: MergeKind,
+        /// The first input folder (a sweep's manifest there defines the sweep merged).
+        first: PathBuf,
+        /// The folder holding another job list.
         dir: PathBuf,
         /// The hash its manifest records.
         found: String,
@@ -261,8 +306,14 @@ pub(crate) enum MergeFailure<E> {
         expected: String,
     },
     /// A chunk is intact in two input folders.
+    #[error(
+        "{}-{chunk:06} (jobs {}..{}) is present in both `{first}` and `{second}`: \
+         was a shard given twice?", kind.chunk_stem(), jobs.start, jobs.end
+    )]
     DuplicateChunk {
-        /// The chunk.
+        /// What is merged.
+        kind: MergeKind,
+        /// The chunk index.
         chunk: usize,
         /// Its jobs.
         jobs: Range<usize>,
@@ -272,19 +323,90 @@ pub(crate) enum MergeFailure<E> {
         second: PathBuf,
     },
     /// A chunk file does not match its jobs.
+    #[error("corrupt chunk `{path}`: {reason} (rerun that shard to recompute it)")]
     CorruptChunk {
-        /// The file.
+        /// The chunk file.
         path: PathBuf,
         /// What is wrong.
         reason: String,
     },
     /// Chunks no input folder holds.
+    #[error(
+        "{} of {total} chunks missing from every input folder: {}{}",
+        missing.len(), list_chunks(*kind, missing), shards_hint(missing_shards)
+    )]
     MissingChunks {
+        /// What is merged.
+        kind: MergeKind,
         /// Their indices, ascending.
         missing: Vec<usize>,
         /// Number of chunks of the job list.
         total: usize,
+        /// The shards they belong to, ascending, when the input folders tell (a sweep's
+        /// `shard-K-of-M.done` markers agreeing on M); empty otherwise.
+        missing_shards: Vec<Shard>,
     },
+}
+
+fn no_manifest_message(kind: MergeKind, path: &Path) -> String {
+    let path = path.display();
+    match kind {
+        MergeKind::Sweep => {
+            format!("cannot read `{path}`: no sweep manifest (not a sweep output folder?)")
+        }
+        MergeKind::RingCampaign => format!(
+            "cannot access `{path}`: no ring campaign manifest (not a ring campaign folder?)"
+        ),
+    }
+}
+
+fn mismatch_message(
+    kind: MergeKind,
+    first: &Path,
+    dir: &Path,
+    found: &str,
+    expected: &str,
+) -> String {
+    let (first, dir) = (first.display(), dir.display());
+    match kind {
+        MergeKind::Sweep => format!(
+            "`{first}` and `{dir}` hold different sweeps (job hashes {expected} and {found})"
+        ),
+        MergeKind::RingCampaign => format!(
+            "`{dir}` holds another ring campaign (hash {found}, the campaign merged is {expected})"
+        ),
+    }
+}
+
+/// The first five of `chunks` as file stems, then how many more.
+fn list_chunks(kind: MergeKind, chunks: &[usize]) -> String {
+    let stem = kind.chunk_stem();
+    let mut s: Vec<String> = chunks
+        .iter()
+        .take(5)
+        .map(|c| format!("{stem}-{c:06}"))
+        .collect();
+    if chunks.len() > 5 {
+        s.push(format!("… ({} more)", chunks.len() - 5));
+    }
+    s.join(", ")
+}
+
+/// ` (shard K/M, … missing or unfinished)`, nothing without shards.
+fn shards_hint(shards: &[Shard]) -> String {
+    if shards.is_empty() {
+        return String::new();
+    }
+    let names: Vec<String> = shards.iter().map(Shard::to_string).collect();
+    format!(" (shard {} missing or unfinished)", names.join(", "))
+}
+
+/// Why shard folders do not merge, as [`ShardSet`] reports it. `E` is the campaign's
+/// error, for what its [`ChunkedJob`] methods report.
+#[derive(Debug)]
+pub(crate) enum MergeFailure<E> {
+    /// The folders do not merge.
+    Merge(MergeError),
     /// Reading a file or folder failed.
     Io {
         /// The file or folder.
@@ -294,6 +416,23 @@ pub(crate) enum MergeFailure<E> {
     },
     /// The campaign's own error (a manifest that does not parse, a write that failed).
     Job(E),
+}
+
+impl<E> From<MergeError> for MergeFailure<E> {
+    fn from(e: MergeError) -> Self {
+        Self::Merge(e)
+    }
+}
+
+impl<E: From<MergeError>> MergeFailure<E> {
+    /// The campaign's error: its [`MergeError`] variant, `io` for I/O failures, or its own.
+    pub fn into_error(self, io: impl FnOnce(PathBuf, std::io::Error) -> E) -> E {
+        match self {
+            Self::Merge(e) => e.into(),
+            Self::Io { path, source } => io(path, source),
+            Self::Job(e) => e,
+        }
+    }
 }
 
 /// A chunk found by [`ShardSet::chunks`]: the index of the input folder holding it, and
@@ -311,7 +450,7 @@ impl<'a> ShardSet<'a> {
     /// twice (under any spelling).
     pub fn open<E>(dirs: &'a [PathBuf]) -> Result<Self, MergeFailure<E>> {
         if dirs.is_empty() {
-            return Err(MergeFailure::NoInputs);
+            return Err(MergeError::NoInputs.into());
         }
         let mut canonical = Vec::with_capacity(dirs.len());
         for d in dirs {
@@ -320,7 +459,7 @@ impl<'a> ShardSet<'a> {
                 source,
             })?;
             if canonical.contains(&c) {
-                return Err(MergeFailure::DuplicateFolder(d.clone()));
+                return Err(MergeError::DuplicateFolder(d.clone()).into());
             }
             canonical.push(c);
         }
@@ -332,13 +471,22 @@ impl<'a> ShardSet<'a> {
         let expected = job.jobs_hash();
         for d in self.dirs {
             match job.recorded_hash(d).map_err(MergeFailure::Job)? {
-                None => return Err(MergeFailure::NoManifest(job.manifest_path(d))),
+                None => {
+                    return Err(MergeError::NoManifest {
+                        kind: J::MERGE_KIND,
+                        path: job.manifest_path(d),
+                    }
+                    .into())
+                }
                 Some(found) if found != expected => {
-                    return Err(MergeFailure::Mismatch {
+                    return Err(MergeError::Mismatch {
+                        kind: J::MERGE_KIND,
+                        first: self.dirs[0].clone(),
                         dir: d.clone(),
                         found,
                         expected,
-                    })
+                    }
+                    .into())
                 }
                 Some(_) => {}
             }
@@ -369,7 +517,13 @@ impl<'a> ShardSet<'a> {
         if missing.is_empty() {
             Ok(chunks)
         } else {
-            Err(MergeFailure::MissingChunks { missing, total })
+            Err(MergeError::MissingChunks {
+                kind: J::MERGE_KIND,
+                missing_shards: job.missing_shards(self.dirs, &missing),
+                missing,
+                total,
+            }
+            .into())
         }
     }
 
@@ -384,16 +538,18 @@ impl<'a> ShardSet<'a> {
             match job.read_chunk(d, c) {
                 ChunkState::Missing => {}
                 ChunkState::Corrupt(path, reason) => {
-                    return Err(MergeFailure::CorruptChunk { path, reason })
+                    return Err(MergeError::CorruptChunk { path, reason }.into())
                 }
                 ChunkState::Valid(rows) => {
                     if let Some((j, _)) = holder {
-                        return Err(MergeFailure::DuplicateChunk {
+                        return Err(MergeError::DuplicateChunk {
+                            kind: J::MERGE_KIND,
                             chunk: c,
                             jobs: job.chunk_jobs(c),
                             first: self.dirs[j].clone(),
                             second: d.clone(),
-                        });
+                        }
+                        .into());
                     }
                     holder = Some((k, rows));
                 }

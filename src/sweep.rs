@@ -63,6 +63,7 @@ use crate::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
     ShardSet, CHUNKS_DIR,
 };
+pub use crate::chunked::{MergeError, MergeKind};
 use crate::metrics::ConfigMetrics;
 use crate::report::{self, OutputError};
 use crate::scenario::{PlatoonSetup, ScenarioKind};
@@ -133,69 +134,10 @@ pub enum SweepError {
         /// What is wrong.
         message: String,
     },
-    /// Merge: no input folders.
-    #[error("merge needs at least one input folder")]
-    NoInputs,
-    /// Merge: the same folder given twice.
-    #[error("input folder `{0}` given twice")]
-    DuplicateFolder(PathBuf),
-    /// Merge: two input folders hold different sweeps.
-    #[error("`{first}` and `{second}` hold different sweeps (job hashes {first_hash} and {second_hash})")]
-    MergeMismatch {
-        /// One folder.
-        first: PathBuf,
-        /// Its job hash.
-        first_hash: String,
-        /// Another folder.
-        second: PathBuf,
-        /// Its job hash.
-        second_hash: String,
-    },
-    /// Merge: a chunk is present in two input folders.
-    #[error(
-        "chunk-{chunk:06} (jobs {}..{}) is present in both `{first}` and `{second}`: \
-         was a shard given twice?", jobs.start, jobs.end
-    )]
-    DuplicateChunk {
-        /// The chunk index.
-        chunk: usize,
-        /// Its jobs.
-        jobs: Range<usize>,
-        /// One folder holding it.
-        first: PathBuf,
-        /// Another folder holding it.
-        second: PathBuf,
-    },
-    /// Merge: a chunk file that does not match its jobs.
-    #[error("corrupt chunk `{path}`: {reason} (rerun that shard to recompute it)")]
-    CorruptChunk {
-        /// The chunk file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
-    /// Merge: chunks present in no input folder.
-    #[error("{} of {total} chunks missing from every input folder: {}{hint}", missing.len(), list_chunks(missing))]
-    MissingChunks {
-        /// The missing chunk indices.
-        missing: Vec<usize>,
-        /// Number of chunks of the sweep.
-        total: usize,
-        /// Which shards they belong to, when the shard count is known.
-        hint: String,
-    },
-}
-
-fn list_chunks(chunks: &[usize]) -> String {
-    let mut s: Vec<String> = chunks
-        .iter()
-        .take(5)
-        .map(|c| format!("chunk-{c:06}"))
-        .collect();
-    if chunks.len() > 5 {
-        s.push(format!("… ({} more)", chunks.len() - 5));
-    }
-    s.join(", ")
+    /// Merge: the shard folders do not merge (a folder given twice or holding another
+    /// sweep, a chunk held twice or corrupt, chunks missing…).
+    #[error(transparent)]
+    Merge(#[from] MergeError),
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
@@ -695,6 +637,7 @@ impl ChunkedJob for Sweep {
     type Context = Scorers;
     type Error = SweepError;
     const PROGRESS_UNIT: &'static str = "jobs";
+    const MERGE_KIND: MergeKind = MergeKind::Sweep;
 
     fn chunk_count(&self) -> usize {
         Sweep::chunk_count(self)
@@ -768,6 +711,10 @@ impl ChunkedJob for Sweep {
             };
         }
         Ok((Scorers { built, of_group }, counters))
+    }
+
+    fn missing_shards(&self, dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
+        missing_shards(dirs, missing)
     }
 
     fn progress_len(&self, chunk: usize) -> u64 {
@@ -884,66 +831,26 @@ fn shard_markers(dir: &Path) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// The sweep error for a merge of `dirs` that failed.
-fn merge_error(dirs: &[PathBuf]) -> impl Fn(MergeFailure<SweepError>) -> SweepError + '_ {
-    move |failure| match failure {
-        MergeFailure::NoInputs => SweepError::NoInputs,
-        MergeFailure::DuplicateFolder(d) => SweepError::DuplicateFolder(d),
-        MergeFailure::NoManifest(path) => no_manifest(path),
-        MergeFailure::Mismatch {
-            dir,
-            found,
-            expected,
-        } => SweepError::MergeMismatch {
-            first: dirs[0].clone(),
-            first_hash: expected,
-            second: dir,
-            second_hash: found,
-        },
-        MergeFailure::DuplicateChunk {
-            chunk,
-            jobs,
-            first,
-            second,
-        } => SweepError::DuplicateChunk {
-            chunk,
-            jobs,
-            first,
-            second,
-        },
-        MergeFailure::CorruptChunk { path, reason } => SweepError::CorruptChunk { path, reason },
-        MergeFailure::MissingChunks { missing, total } => SweepError::MissingChunks {
-            hint: missing_shards_hint(dirs, &missing),
-            missing,
-            total,
-        },
-        MergeFailure::Io { path, source } => SweepError::Io { path, source },
-        MergeFailure::Job(e) => e,
-    }
+/// The sweep error for a merge that failed.
+fn merge_error(failure: MergeFailure<SweepError>) -> SweepError {
+    failure.into_error(|path, source| SweepError::Io { path, source })
 }
 
-fn no_manifest(path: PathBuf) -> SweepError {
-    SweepError::Io {
-        path,
-        source: std::io::Error::new(
-            std::io::ErrorKind::NotFound,
-            "no sweep manifest (not a sweep output folder?)",
-        ),
-    }
-}
-
-/// ` (shard K/M missing or unfinished)` for the `missing` chunks when the
-/// `shard-K-of-M.done` markers in `dirs` agree on M, else nothing.
-fn missing_shards_hint(dirs: &[PathBuf], missing: &[usize]) -> String {
+/// The shards of the `missing` chunks when the `shard-K-of-M.done` markers in `dirs`
+/// agree on M, else none.
+fn missing_shards(dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
     let markers: Vec<(usize, usize)> = dirs.iter().flat_map(|d| shard_markers(d)).collect();
     let counts: BTreeSet<usize> = markers.iter().map(|&(_, m)| m).collect();
     match counts.iter().next() {
-        Some(&m) if counts.len() == 1 => {
-            let shards: BTreeSet<usize> = missing.iter().map(|&c| Shard::of_chunk(c, m)).collect();
-            let names: Vec<String> = shards.iter().map(|k| format!("{k}/{m}")).collect();
-            format!(" (shard {} missing or unfinished)", names.join(", "))
+        Some(&count) if counts.len() == 1 => {
+            let shards: BTreeSet<usize> =
+                missing.iter().map(|&c| Shard::of_chunk(c, count)).collect();
+            shards
+                .into_iter()
+                .map(|index| Shard { index, count })
+                .collect()
         }
-        _ => String::new(),
+        _ => Vec::new(),
     }
 }
 
@@ -955,13 +862,15 @@ fn missing_shards_hint(dirs: &[PathBuf], missing: &[usize]) -> String {
 /// Errors name the duplicate folder or chunk, the corrupt chunk file, or the missing
 /// chunks (and, when the shards left `shard-K-of-M.done` markers, the missing shards).
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
-    let set = ShardSet::open(dirs).map_err(merge_error(dirs))?;
-    let (path, manifest) =
-        read_manifest(&dirs[0])?.ok_or_else(|| no_manifest(dirs[0].join(MANIFEST_FILE)))?;
+    let set = ShardSet::open(dirs).map_err(merge_error)?;
+    let (path, manifest) = read_manifest(&dirs[0])?.ok_or_else(|| MergeError::NoManifest {
+        kind: MergeKind::Sweep,
+        path: dirs[0].join(MANIFEST_FILE),
+    })?;
     let sweep = Sweep::from_manifest(&path, manifest)?;
     let total = sweep.chunk_count();
-    set.check_jobs(&sweep).map_err(merge_error(dirs))?;
-    let chunks = set.chunks(&sweep).map_err(merge_error(dirs))?;
+    set.check_jobs(&sweep).map_err(merge_error)?;
+    let chunks = set.chunks(&sweep).map_err(merge_error)?;
     fs::create_dir_all(out).map_err(io_err(out))?;
     chunked::claim_folder(&sweep, out)?;
     // vehicles first: a configs chunk never exists without its vehicles
@@ -969,7 +878,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         let (configs, vehicles) = chunk_paths(dir, c);
         vec![vehicles, configs]
     })
-    .map_err(merge_error(dirs))?;
+    .map_err(merge_error)?;
     let rows: Vec<ConfigMetrics> = chunks.into_iter().flat_map(|(_, r)| r).collect();
     let files = write_final(out, &rows)?;
     Ok(SweepOutcome {

@@ -35,7 +35,7 @@ use crate::chunked::{
     ShardSet, CHUNKS_DIR,
 };
 use crate::report::OutputError;
-use crate::sweep::SweepOptions;
+use crate::sweep::{MergeError, MergeKind, SweepOptions};
 
 /// Every composition label, in the figures' order.
 pub const COMPOSITION_LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
@@ -178,9 +178,6 @@ pub enum CampaignError {
         /// Hash of this campaign.
         expected: String,
     },
-    /// Chunks missing at merge time.
-    #[error("chunks missing: {0:?}")]
-    MissingChunks(Vec<usize>),
     /// A file could not be read or created.
     #[error("cannot access `{path}`: {source}")]
     Io {
@@ -193,47 +190,10 @@ pub enum CampaignError {
     /// Writing an output failed.
     #[error(transparent)]
     Output(#[from] OutputError),
-    /// Merge: no input folders.
-    #[error("merge needs at least one input folder")]
-    NoInputs,
-    /// Merge: the same folder given twice.
-    #[error("input folder `{0}` given twice")]
-    DuplicateFolder(PathBuf),
-    /// Merge: an input folder holds another campaign (another job list or base set-up).
-    #[error(
-        "`{dir}` holds another ring campaign (hash {found}, the campaign merged is {expected})"
-    )]
-    MergeMismatch {
-        /// The folder.
-        dir: PathBuf,
-        /// Hash recorded in its manifest.
-        found: String,
-        /// Hash of the campaign being merged.
-        expected: String,
-    },
-    /// Merge: a chunk is present in two input folders.
-    #[error(
-        "ring-{chunk:06} (jobs {}..{}) is present in both `{first}` and `{second}`: \
-         was a shard given twice?", jobs.start, jobs.end
-    )]
-    DuplicateChunk {
-        /// The chunk index.
-        chunk: usize,
-        /// Its jobs.
-        jobs: Range<usize>,
-        /// One folder holding it.
-        first: PathBuf,
-        /// Another folder holding it.
-        second: PathBuf,
-    },
-    /// Merge: a chunk file that does not match its jobs.
-    #[error("corrupt chunk `{path}`: {reason} (rerun that shard to recompute it)")]
-    CorruptChunk {
-        /// The chunk file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
+    /// Merge: the shard folders do not merge (a folder given twice or holding another
+    /// campaign, a chunk held twice or corrupt, chunks missing…).
+    #[error(transparent)]
+    Merge(#[from] MergeError),
 }
 
 /// What a campaign run did.
@@ -375,6 +335,7 @@ impl ChunkedJob for RingCampaign {
     type Context = ();
     type Error = CampaignError;
     const PROGRESS_UNIT: &'static str = "chunks";
+    const MERGE_KIND: MergeKind = MergeKind::RingCampaign;
 
     fn chunk_count(&self) -> usize {
         RingCampaign::chunk_count(self)
@@ -542,41 +503,7 @@ fn write_final(
 
 /// The campaign error for a merge that failed.
 fn merge_error(failure: MergeFailure<CampaignError>) -> CampaignError {
-    match failure {
-        MergeFailure::NoInputs => CampaignError::NoInputs,
-        MergeFailure::DuplicateFolder(d) => CampaignError::DuplicateFolder(d),
-        MergeFailure::NoManifest(path) => CampaignError::Io {
-            path,
-            source: std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                "no ring campaign manifest (not a ring campaign folder?)",
-            ),
-        },
-        MergeFailure::Mismatch {
-            dir,
-            found,
-            expected,
-        } => CampaignError::MergeMismatch {
-            dir,
-            found,
-            expected,
-        },
-        MergeFailure::DuplicateChunk {
-            chunk,
-            jobs,
-            first,
-            second,
-        } => CampaignError::DuplicateChunk {
-            chunk,
-            jobs,
-            first,
-            second,
-        },
-        MergeFailure::CorruptChunk { path, reason } => CampaignError::CorruptChunk { path, reason },
-        MergeFailure::MissingChunks { missing, .. } => CampaignError::MissingChunks(missing),
-        MergeFailure::Io { path, source } => CampaignError::Io { path, source },
-        MergeFailure::Job(e) => e,
-    }
+    failure.into_error(|path, source| CampaignError::Io { path, source })
 }
 
 /// Assembles the final files of a sharded campaign from the shard folders into `out`,

@@ -9,7 +9,9 @@ use mixplat::report::{configs_csv, vehicles_csv};
 use mixplat::ring::campaign::{self, jobs, run_campaign, CampaignError, RingCampaign};
 use mixplat::ring::RingSetup;
 use mixplat::study::run_study;
-use mixplat::sweep::{merge, run_sweep, Shard, Sweep, SweepError, SweepGroup, SweepOptions};
+use mixplat::sweep::{
+    merge, run_sweep, MergeError, Shard, Sweep, SweepError, SweepGroup, SweepOptions,
+};
 use mixplat::{PlatoonSetup, ScenarioKind};
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 
@@ -157,7 +159,9 @@ fn merged_shards_equal_the_unsharded_run() {
     let out = TempDir::new("sweep", "merged");
     let err = merge(&[s1.path().to_path_buf()], out.path()).unwrap_err();
     let msg = err.to_string();
-    assert!(matches!(err, SweepError::MissingChunks { ref missing, .. } if missing == &[1, 3]));
+    assert!(
+        matches!(err, SweepError::Merge(MergeError::MissingChunks { ref missing, .. }) if missing == &[1, 3])
+    );
     assert!(
         msg.contains("chunk-000001") && msg.contains("chunk-000003") && msg.contains("shard 2/2"),
         "{msg}"
@@ -168,7 +172,10 @@ fn merged_shards_equal_the_unsharded_run() {
         out.path(),
     )
     .unwrap_err();
-    assert!(matches!(err, SweepError::DuplicateFolder(_)), "{err:?}");
+    assert!(
+        matches!(err, SweepError::Merge(MergeError::DuplicateFolder(_))),
+        "{err:?}"
+    );
     run_sweep(&sweep(), s3.path(), &shard(1)).unwrap();
     let err = merge(
         &[s1.path().into(), s2.path().into(), s3.path().into()],
@@ -177,7 +184,10 @@ fn merged_shards_equal_the_unsharded_run() {
     .unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(err, SweepError::DuplicateChunk { chunk: 0, .. }),
+        matches!(
+            err,
+            SweepError::Merge(MergeError::DuplicateChunk { chunk: 0, .. })
+        ),
         "{err:?}"
     );
     assert!(
@@ -255,7 +265,10 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     let dirs: Vec<PathBuf> = vec![a.path().into(), b.path().into()];
     let err = merge(&dirs, out.path()).unwrap_err();
     let msg = err.to_string();
-    assert!(matches!(err, SweepError::MergeMismatch { .. }), "{err:?}");
+    assert!(
+        matches!(err, SweepError::Merge(MergeError::Mismatch { .. })),
+        "{err:?}"
+    );
     assert!(
         msg.contains("different sweeps")
             && msg.contains(&a.path().display().to_string())
@@ -273,7 +286,7 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     let dirs: Vec<PathBuf> = vec![a.path().into(), c.path().into()];
     let err = merge(&dirs, out.path()).unwrap_err();
     assert!(
-        matches!(&err, SweepError::CorruptChunk { path, .. } if path == &torn),
+        matches!(&err, SweepError::Merge(MergeError::CorruptChunk { path, .. }) if path == &torn),
         "{err:?}"
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
@@ -282,11 +295,14 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     fs::remove_file(c.path().join("sweep.json")).unwrap();
     let err = merge(&dirs, out.path()).unwrap_err();
     assert!(
-        matches!(&err, SweepError::Io { path, .. } if path == &c.path().join("sweep.json")),
+        matches!(&err, SweepError::Merge(MergeError::NoManifest { path, .. }) if path == &c.path().join("sweep.json")),
         "{err:?}"
     );
     assert!(err.to_string().contains("no sweep manifest"), "{err}");
-    assert!(matches!(merge(&[], out.path()), Err(SweepError::NoInputs)));
+    assert!(matches!(
+        merge(&[], out.path()),
+        Err(SweepError::Merge(MergeError::NoInputs))
+    ));
     assert!(!out.path().join("configs.csv").exists());
 
     // rerun, the shard is whole again and the merge goes through
@@ -333,16 +349,22 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     // a missing shard: its chunks are named
     let err = merge(&[&a]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::MissingChunks(m) if m == &[1]),
+        matches!(&err, CampaignError::Merge(MergeError::MissingChunks { missing, .. }) if missing == &[1]),
         "{err:?}"
     );
     // the same folder twice, or the same shard in two folders
     let err = merge(&[&a, &b, &a]).unwrap_err();
-    assert!(matches!(err, CampaignError::DuplicateFolder(_)), "{err:?}");
+    assert!(
+        matches!(err, CampaignError::Merge(MergeError::DuplicateFolder(_))),
+        "{err:?}"
+    );
     let err = merge(&[&a, &b, &again]).unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(err, CampaignError::DuplicateChunk { chunk: 0, .. }),
+        matches!(
+            err,
+            CampaignError::Merge(MergeError::DuplicateChunk { chunk: 0, .. })
+        ),
         "{err:?}"
     );
     assert!(
@@ -354,14 +376,17 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     let err = merge(&[&a, &other]).unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(&err, CampaignError::MergeMismatch { dir, .. } if dir == other.path()),
+        matches!(&err, CampaignError::Merge(MergeError::Mismatch { dir, .. }) if dir == other.path()),
         "{err:?}"
     );
     assert!(
         msg.contains("another ring campaign") && msg.contains(&other.path().display().to_string()),
         "{msg}"
     );
-    assert!(matches!(merge(&[]), Err(CampaignError::NoInputs)));
+    assert!(matches!(
+        merge(&[]),
+        Err(CampaignError::Merge(MergeError::NoInputs))
+    ));
     assert!(!out.path().join("runs.csv").exists());
 
     // both shards: the unsharded bytes
@@ -384,13 +409,13 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     fs::remove_file(&runs).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
+        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &runs),
         "{err:?}"
     );
     fs::write(&runs, &text[..text.len() - 3]).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
+        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &runs),
         "{err:?}"
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
