@@ -136,12 +136,12 @@ struct MergeArgs {
     /// The shard folders (each written by `mixplat sweep --shard K/M`).
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
-    /// The merged folder (a complete, resumable sweep folder with configs.csv and
-    /// vehicles.csv).
+    /// The merged folder: a complete, resumable campaign folder with configs.csv and
+    /// vehicles.csv (a ring campaign: runs.csv and volatility.csv).
     #[arg(long)]
     out: PathBuf,
     /// The ring campaign file the shards ran (required for ring shard folders, which hold
-    /// `ring.json`): the merged folder gets runs.csv and volatility.csv.
+    /// `ring.json`).
     #[arg(long)]
     campaign: Option<PathBuf>,
 }

@@ -508,7 +508,9 @@ fn merge_error(failure: MergeFailure<CampaignError>) -> CampaignError {
 
 /// Assembles the final files of a sharded campaign from the shard folders into `out`,
 /// after checking that every folder holds this campaign (its `ring.json`) and that every
-/// chunk is intact in exactly one of them.
+/// chunk is intact in exactly one of them. The manifest and the chunks are copied into
+/// `out` too, so it becomes a complete campaign folder: resuming it recomputes nothing,
+/// and it can be merged again.
 ///
 /// Errors name the folder given twice or holding another campaign, the chunk held twice,
 /// the corrupt chunk file, or the chunks no folder holds.
@@ -521,6 +523,17 @@ pub fn merge(
     set.check_jobs(campaign).map_err(merge_error)?;
     let chunks = set.chunks(campaign).map_err(merge_error)?;
     fs::create_dir_all(out).map_err(io(out))?;
+    chunked::claim_folder(campaign, out)?;
+    // the volatility file first, as a run writes them: a runs file never exists alone
+    set.copy_chunks(&chunks, out, |dir, c| {
+        let (runs, volatility) = chunk_paths(dir, c);
+        if campaign.volatility {
+            vec![volatility, runs]
+        } else {
+            vec![runs]
+        }
+    })
+    .map_err(merge_error)?;
     write_final(campaign, dirs, &chunks, out)
 }
 

@@ -402,6 +402,25 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
             "{f}"
         );
     }
+    // the merged folder is a complete campaign folder: resuming it computes nothing and
+    // rewrites the same bytes, and it merges again on its own
+    let resumed = run_campaign(&campaign, out.path(), &quiet()).unwrap();
+    assert_eq!(resumed.chunks_computed, 0);
+    assert_eq!(resumed.chunks_reused, resumed.chunks_total);
+    let again_out = TempDir::new("sweep", "ring-out-again");
+    campaign::merge(&campaign, &[out.path().to_path_buf()], again_out.path()).unwrap();
+    for f in ["runs.csv", "volatility.csv", "ring.json"] {
+        assert_eq!(
+            fs::read(out.path().join(f)).unwrap(),
+            fs::read(full.path().join(f)).unwrap(),
+            "{f}"
+        );
+        assert_eq!(
+            fs::read(again_out.path().join(f)).unwrap(),
+            fs::read(full.path().join(f)).unwrap(),
+            "{f}"
+        );
+    }
 
     // a chunk cut short between its two files, or torn, is named
     let runs = b.path().join("chunks/ring-000001-runs.csv");
