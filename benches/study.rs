@@ -2,7 +2,7 @@
 //! the braking scenario, on all cores (one element = one simulation).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use mixplat::study::run_study;
+use mixplat::platoon::study::run_study;
 use mixplat::{PlatoonSetup, ScenarioKind};
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 

@@ -10,7 +10,7 @@
 //!    atomically to `<out>/checkpoint.json`; a rerun continues from there.
 //! 2. Keep the `--top` (1000) configurations with the worst predicted Δa and the worst
 //!    predicted Δd, **simulate** them in both scenarios with the study engine
-//!    ([`mixplat::study::run_study`], full non-linear simulator, `--comm` beacons), and
+//!    ([`mixplat::platoon::study::run_study`], full non-linear simulator, `--comm` beacons), and
 //!    the same for a seeded random sample of `--sample` (1000) configurations.
 //! 3. Report the worst simulated Δa(c) and Δd(c) of each set side by side
 //!    (`<out>/summary.txt`, `<out>/{top,sample}_{sinusoidal,braking}.csv`).
@@ -18,15 +18,15 @@
 //! `--limit K` screens only the first K configurations (a slice, to time it: the full
 //! screen time is extrapolated), `--threads T` sets the worker count.
 //!
-//! A thin wrapper around [`mixplat::analysis::exhaustive`].
+//! A thin wrapper around [`mixplat::experiments::exhaustive`].
 //!
 //! `cargo run --release --example exhaustive16 -- --help` lists the flags.
 
 use std::path::PathBuf;
 
 use clap::Parser;
-use mixplat::analysis::exhaustive::{run_logged, ExhaustiveParams};
 use mixplat::cli::CommArg;
+use mixplat::experiments::exhaustive::{run_logged, ExhaustiveParams};
 
 #[derive(Parser)]
 #[command(about = "Analytic screen of every N = 16 configuration, then simulation of the worst")]

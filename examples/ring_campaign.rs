@@ -9,8 +9,8 @@
 //! ```
 
 use clap::Parser;
-use mixplat::ring::campaign::{merge, run_campaign};
-use mixplat::ring::cli::{RingArgs, RingDefaults};
+use mixplat::campaign::ring::{merge, run_campaign};
+use mixplat::cli::ring::{RingArgs, RingDefaults};
 use mixplat::ring::RingSetup;
 
 #[derive(Parser)]

@@ -12,9 +12,10 @@
 //! product.
 
 use anyhow::{ensure, Context as _};
-use mixplat::ring::campaign::{jobs_for_pairs, run_campaign, RingCampaign};
-use mixplat::ring::cli::{RingCli, RingDefaults};
-use mixplat::ring::{acc_capacity_vph, output};
+use mixplat::campaign::ring::{jobs_for_pairs, run_campaign, RingCampaign};
+use mixplat::cli::ring::{RingCli, RingDefaults};
+use mixplat::output::ring as ring_output;
+use mixplat::ring::acc_capacity_vph;
 
 fn main() -> anyhow::Result<()> {
     let args = &RingCli::parse_about("Ring throughput vs density for three (N, R) panels");
@@ -62,9 +63,9 @@ fn main() -> anyhow::Result<()> {
         println!("shard done; merge the shard folders for the final files");
         return Ok(());
     };
-    print!("{}", output::format_runs_table(&rows));
+    print!("{}", ring_output::format_runs_table(&rows));
     let svg = out.join("figure_throughput.svg");
-    output::write_throughput_svg(&svg, &rows, &pairs)?;
+    ring_output::write_throughput_svg(&svg, &rows, &pairs)?;
     for f in outcome.files.iter().chain([&svg]) {
         println!("wrote {}", f.display());
     }

@@ -9,9 +9,9 @@
 //! Defaults: seeds 1..3, 300 s + 600 s at dt = 0.05 s.
 
 use anyhow::Context as _;
-use mixplat::ring::campaign::run_campaign;
-use mixplat::ring::cli::{RingCli, RingDefaults};
-use mixplat::ring::output;
+use mixplat::campaign::ring::run_campaign;
+use mixplat::cli::ring::{RingCli, RingDefaults};
+use mixplat::output::ring as ring_output;
 
 fn main() -> anyhow::Result<()> {
     let args = &RingCli::parse_about("Ring volatility box plots");
@@ -31,7 +31,7 @@ fn main() -> anyhow::Result<()> {
     }
     let path = out.join("volatility.csv");
     let text = std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
-    let rows = output::parse_volatility(&text).map_err(anyhow::Error::msg)?;
+    let rows = ring_output::parse_volatility(&text).map_err(anyhow::Error::msg)?;
     println!(
         "{:>5} {:>5} {:>8} {:>10}",
         "comp", "D", "vehicles", "median ξ"
@@ -56,7 +56,7 @@ fn main() -> anyhow::Result<()> {
         );
     }
     let svg = out.join("figure_volatility.svg");
-    output::write_volatility_svg(&svg, &rows)?;
+    ring_output::write_volatility_svg(&svg, &rows)?;
     for f in outcome.files.iter().chain([&svg]) {
         println!("wrote {}", f.display());
     }

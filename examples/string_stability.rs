@@ -5,14 +5,14 @@
 //! Writes one SVG per configuration of |a_i/a_0| against frequency, one curve per
 //! vehicle, into `results/string_stability/`.
 //!
-//! A thin wrapper around [`mixplat::analysis::stability_report`].
+//! A thin wrapper around [`mixplat::experiments::stability_report`].
 //!
 //! `cargo run --release --example string_stability -- --help` lists the flags.
 
 use std::path::PathBuf;
 
 use clap::Parser;
-use mixplat::analysis::stability_report::{run_logged, StringStabilityParams};
+use mixplat::experiments::stability_report::{run_logged, StringStabilityParams};
 
 #[derive(Parser)]
 #[command(about = "Eigenvalues, string stability and predicted vs simulated amplitudes")]

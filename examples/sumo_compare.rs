@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use mixplat::study::run_study;
+use mixplat::platoon::study::run_study;
 use mixplat::{CommMode, PlatoonSetup, ScenarioKind};
 use vehicles::Configuration;
 

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Parser;
-use mixplat::report::write_atomic;
+use mixplat::output::write_atomic;
 use mixplat::vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
 use mixplat::vehicles::{Configuration, ControllerKind};
 

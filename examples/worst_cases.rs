@@ -22,12 +22,12 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use clap::Parser;
+use mixplat::campaign::sweep::{merge, run_sweep, Shard, Sweep, SweepGroup, SweepOptions};
 use mixplat::cli::thread_pool;
 use mixplat::metrics::ConfigMetrics;
-use mixplat::report::{
+use mixplat::output::{
     worst_case_cells, worst_case_line, worst_cases, write_atomic, MetricKey, WORST_CASES_HEADER,
 };
-use mixplat::sweep::{merge, run_sweep, Shard, Sweep, SweepGroup, SweepOptions};
 use mixplat::{PlatoonSetup, ScenarioKind};
 use plotters::prelude::*;
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
@@ -68,7 +68,7 @@ struct Cli {
     #[arg(long, value_delimiter = ',')]
     merge: Option<Vec<PathBuf>>,
     /// Jobs per resumable chunk.
-    #[arg(long, default_value_t = mixplat::sweep::DEFAULT_CHUNK_SIZE)]
+    #[arg(long, default_value_t = mixplat::campaign::sweep::DEFAULT_CHUNK_SIZE)]
     chunk_size: usize,
 }
 

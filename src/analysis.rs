@@ -47,16 +47,13 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod exhaustive;
-pub mod stability_report;
-
 use std::f64::consts::PI;
 
 use nalgebra::{Complex, DMatrix, DVector};
 use vehicles::connectivity::extended_connectivity;
 use vehicles::{Configuration, ControllerKind, ControllerParams};
 
-use crate::scenario::{PlatoonSetup, Scenario, KMH};
+use crate::platoon::scenario::{PlatoonSetup, Scenario, KMH};
 
 /// Complex numbers of the frequency responses.
 pub type C64 = Complex<f64>;

@@ -2,7 +2,7 @@
 //!
 //! A file is either one **experiment** (`kind = "sinusoidal"` or `kind = "braking"`: one
 //! set-up, a list of configurations, run by `mixplat run`) or a **campaign**
-//! (`kind = "campaign"`: a parameter grid × seeds on the [`crate::sweep`] engine, run by
+//! (`kind = "campaign"`: a parameter grid × seeds on the [`crate::campaign::sweep`] engine, run by
 //! `mixplat sweep`), or a ring-road file (`kind = "ring"`: one ring run;
 //! `kind = "ring_campaign"`: a ring grid on the ring campaign engine; see [`ring`]), or
 //! one of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`,
@@ -20,7 +20,7 @@
 //! `alphabet` (every configuration of N over the alphabet; default N = 4 over `PLG`),
 //! `name` (default: the file name; the output folder is `results/<name>/`) and
 //! `[output]` ([`OutputSpec`]). An experiment's `[scenario]` may also set
-//! `leader_profile = "profile.csv"`: V0 follows that CSV ([`crate::profile`]; the path is
+//! `leader_profile = "profile.csv"`: V0 follows that CSV ([`crate::platoon::profile`]; the path is
 //! relative to the file's folder) from `start_s` on instead of the scenario's manoeuvre,
 //! whose end rule still ends the run ([`PlatoonSetup::leader_profile`]). Campaign keys: `name`, `chunk_size` and `[grid]`
 //! ([`CampaignGrid`]).
@@ -53,7 +53,7 @@
 //!
 //! [`run_experiment`] is `mixplat run`: its `configs.csv`, `vehicles.csv` and figure are
 //! byte for byte those of the matching example (`scenarios/braking_4cars.toml` and
-//! `braking_4cars`). A campaign runs on [`crate::sweep::run_sweep`]; once complete,
+//! `braking_4cars`). A campaign runs on [`crate::campaign::sweep::run_sweep`]; once complete,
 //! [`worst_cases_csv`] gives the study's worst cases per (group, alphabet)
 //! (`scenarios/worst_cases.toml` reproduces the `worst_cases` example's `configs.csv`,
 //! `vehicles.csv` and `worst_cases.csv`).
@@ -76,17 +76,17 @@ use toml::Spanned;
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
+use crate::campaign::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
 use crate::cli::ExampleError;
 use crate::error::SetupError;
 use crate::metrics::ConfigMetrics;
-use crate::platoon::PlatoonSimulation;
-use crate::profile::LeaderProfile;
-use crate::report;
-use crate::scenario::{
+use crate::output;
+use crate::platoon::profile::LeaderProfile;
+use crate::platoon::scenario::{
     BrakingParams, CommMode, PlatoonSetup, Scenario, ScenarioKind, SinusoidalParams,
 };
-use crate::study::{self, StudyResult};
-use crate::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
+use crate::platoon::study::{self, StudyResult};
+use crate::platoon::PlatoonSimulation;
 
 pub mod experiments;
 pub mod ring;
@@ -274,7 +274,7 @@ pub struct OutputSpec {
     /// The study's figure `figure_<scenario>_n<N>.svg`. Default true.
     pub svg: bool,
     /// A per-step trace CSV per configuration, `trace_<config>.csv` (columns
-    /// `time_s,vehicle,lane,x,v,a,u,gap`, see [`crate::trace`]), streamed to disk.
+    /// `time_s,vehicle,lane,x,v,a,u,gap`, see [`crate::output::trace`]), streamed to disk.
     /// Default false; at most [`MAX_TRACED_CONFIGS`] configurations.
     pub trace: bool,
 }
@@ -311,10 +311,10 @@ pub enum FileKind {
     /// The beacon-loss experiment ([`crate::experiments::beacon_loss`]).
     #[serde(rename = "beacon_loss")]
     BeaconLoss,
-    /// The string-stability report ([`crate::analysis::stability_report`]).
+    /// The string-stability report ([`crate::experiments::stability_report`]).
     #[serde(rename = "string_stability")]
     StringStability,
-    /// The exhaustive N = 16 screen ([`crate::analysis::exhaustive`]).
+    /// The exhaustive N = 16 screen ([`crate::experiments::exhaustive`]).
     #[serde(rename = "exhaustive")]
     Exhaustive,
 }
@@ -378,7 +378,7 @@ pub struct Experiment {
     pub output: OutputSpec,
 }
 
-/// A campaign, validated: a [`Sweep`] ready for [`crate::sweep::run_sweep`].
+/// A campaign, validated: a [`Sweep`] ready for [`crate::campaign::sweep::run_sweep`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Campaign {
     /// Its name (the default output folder is `results/<name>/`).
@@ -960,7 +960,7 @@ impl<'a> Doc<'a> {
         self.de(rest, file_keys)
     }
 
-    /// `[scenario] leader_profile`: a CSV file (see [`crate::profile`]) relative to the
+    /// `[scenario] leader_profile`: a CSV file (see [`crate::platoon::profile`]) relative to the
     /// file's folder, or the profile's `[time_s, speed_mps]` points inline (as
     /// [`experiment_to_toml`] writes them).
     fn leader_profile(&self) -> Result<Option<LeaderProfile>, ConfigFileError> {
@@ -1482,7 +1482,7 @@ fn nonempty<T: PartialEq + Clone>(
 pub struct ExperimentOutcome {
     /// The study's result.
     pub result: StudyResult,
-    /// The printed table ([`report::format_table`]).
+    /// The printed table ([`output::format_table`]).
     pub table: String,
     /// The files written, CSVs first.
     pub written: Vec<PathBuf>,
@@ -1497,11 +1497,12 @@ pub struct ExperimentOutcome {
 /// temporary file; the traces are renamed into place after the other outputs.
 pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome, ExampleError> {
     let result = study::run_study(&exp.setup, &exp.configs)?;
-    let table = report::format_table(&result);
+    let table = output::format_table(&result);
     let mut traces = Vec::new();
     if exp.output.trace {
         for c in &exp.configs {
-            let file = crate::trace::TraceFile::create(&out.join(format!("trace_{c}.csv")))?;
+            let file =
+                crate::output::trace::TraceFile::create(&out.join(format!("trace_{c}.csv")))?;
             let mut sim = PlatoonSimulation::new(&exp.setup, c)?;
             sim.set_trace_sink(Box::new(file.clone()));
             let _ = sim.run();
@@ -1509,21 +1510,21 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome,
         }
     }
     let written = if exp.output.csv && exp.output.svg {
-        report::write_study_outputs(out, std::slice::from_ref(&result))?
+        output::write_study_outputs(out, std::slice::from_ref(&result))?
     } else {
         let mut written = Vec::new();
         if exp.output.csv {
-            let configs = report::configs_csv(&result.configs)?;
-            let vehicles = report::vehicles_csv(&result.configs)?;
+            let configs = output::configs_csv(&result.configs)?;
+            let vehicles = output::vehicles_csv(&result.configs)?;
             for (name, text) in [("configs.csv", configs), ("vehicles.csv", vehicles)] {
                 let path = out.join(name);
-                report::write_atomic(&path, text.as_bytes())?;
+                output::write_atomic(&path, text.as_bytes())?;
                 written.push(path);
             }
         }
         if exp.output.svg {
             let path = out.join(format!("figure_{}_n{}.svg", result.scenario, result.n));
-            report::write_figure_svg(&path, &result)?;
+            output::write_figure_svg(&path, &result)?;
             written.push(path);
         }
         written
@@ -1559,7 +1560,7 @@ fn extremes<'a>(campaign: &'a Campaign, rows: &'a [ConfigMetrics]) -> Vec<Pick<'
         let picked = group_rows
             .iter()
             .filter(|m| sel.configs.contains(&m.config));
-        for (criterion, m) in report::worst_cases(picked) {
+        for (criterion, m) in output::worst_cases(picked) {
             out.push((sel, criterion, m));
         }
     }
@@ -1569,19 +1570,19 @@ fn extremes<'a>(campaign: &'a Campaign, rows: &'a [ConfigMetrics]) -> Vec<Pick<'
 /// `worst_cases.csv` of a finished campaign: for each (group, alphabet) selection the
 /// configuration with the worst Δa(c), the one with the worst Δd(c) and the one with the
 /// best η_c (NaN ignored, ties to the first in job order); `rows` are the sweep's rows in
-/// job order ([`crate::sweep::SweepOutcome::rows`]). Header
+/// job order ([`crate::campaign::sweep::SweepOutcome::rows`]). Header
 /// `scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta`
 /// (for `scenarios/worst_cases.toml`, the `worst_cases` example's file byte for byte),
 /// followed by `seed,comm,election` when the grid varies them.
 pub fn worst_cases_csv(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
-    let mut csv = String::from(report::WORST_CASES_HEADER);
+    let mut csv = String::from(output::WORST_CASES_HEADER);
     if campaign.varied_axes {
         csv.push_str(",seed,comm,election");
     }
     csv.push('\n');
     for (sel, criterion, m) in extremes(campaign, rows) {
         let g = &campaign.sweep.groups()[sel.group];
-        csv.push_str(&report::worst_case_cells(
+        csv.push_str(&output::worst_case_cells(
             g.setup.scenario.kind(),
             g.n(),
             &sel.alphabet,
@@ -1619,7 +1620,7 @@ pub fn worst_cases_summary(campaign: &Campaign, rows: &[ConfigMetrics]) -> Strin
         }
         out.push_str(&format!(
             "{label:<28} {criterion:<13} {}\n",
-            crate::report::worst_case_line(m)
+            crate::output::worst_case_line(m)
         ));
     }
     out

@@ -12,10 +12,11 @@
 //!   [`PlatoonSimulation::finish`]), with the same outcome bit for bit.
 //! - [`metrics`] reduces runs to the study's Δa, Δa⁺, Δd and η against the
 //!   [`Baselines`](metrics::Baselines) of the same (scenario, N).
-//! - [`study`] runs a list of configurations with their baselines; [`report`] prints the
-//!   table and writes `configs.csv`, `vehicles.csv` and the SVG figure atomically.
-//! - [`sweep`] runs large campaigns (many (scenario, N) groups) in resumable, shardable
-//!   chunks; [`ring`] the multi-lane ring road (SPEC §7) and its campaigns.
+//! - [`platoon::study`] runs a list of configurations with their baselines; [`output`]
+//!   prints the table and writes `configs.csv`, `vehicles.csv` and the SVG figure
+//!   atomically.
+//! - [`campaign`] runs large campaigns (many (scenario, N) groups, or ring grids) in
+//!   resumable, shardable chunks; [`ring`] is the multi-lane ring road (SPEC §7).
 //! - [`experiments`] and [`analysis`] hold the reference study's other experiments
 //!   (egoLeader, beacon loss, string stability, the exhaustive N = 16 screen) behind
 //!   validated parameter structs; [`config_file`] reads every kind from TOML for the
@@ -38,28 +39,23 @@
 #![forbid(unsafe_code)]
 
 pub mod analysis;
-mod chunked;
+pub mod campaign;
 pub mod cli;
 pub mod config_file;
 mod error;
 pub mod experiments;
 pub mod metrics;
+pub mod output;
 pub mod platoon;
-pub mod profile;
-pub mod report;
 pub mod ring;
-pub mod scenario;
-pub mod study;
-pub mod sweep;
-pub mod trace;
 
 pub use error::SetupError;
 pub use net_models;
-pub use platoon::{Event, PlatoonSimulation, RunOutcome, Trace};
-pub use scenario::{
+pub use platoon::scenario::{
     BrakingParams, CommMode, CommSettings, PlatoonSetup, Scenario, ScenarioKind, SinusoidLeader,
     SinusoidalParams, KMH,
 };
+pub use platoon::{Event, PlatoonSimulation, RunOutcome, Trace};
 pub use sim_core;
 pub use vehicles;
 

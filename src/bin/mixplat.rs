@@ -18,10 +18,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
+use mixplat::campaign::sweep::{merge, run_sweep, Shard, SweepOptions};
 use mixplat::config_file::{self, ScenarioFile};
 use mixplat::experiments::{self, ExperimentParams};
-use mixplat::report;
-use mixplat::sweep::{merge, run_sweep, Shard, SweepOptions};
+use mixplat::output;
 use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
 use vehicles::Configuration;
 
@@ -186,7 +186,7 @@ fn print_ring(outcome: &config_file::RingRunOutcome) {
         c.vehicle_updates as f64
     );
     if let Some(rows) = &c.rows {
-        put!("{}", mixplat::ring::output::format_runs_table(rows));
+        put!("{}", mixplat::output::ring::format_runs_table(rows));
     }
     for p in &outcome.files {
         say!("wrote {}", p.display());
@@ -226,13 +226,15 @@ fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path
                 )
                 .into());
             }
-            mixplat::analysis::stability_report::run_logged(p, out, &mut |piece| put!("{piece}"))?;
+            mixplat::experiments::stability_report::run_logged(p, out, &mut |piece| {
+                put!("{piece}")
+            })?;
         }
         ExperimentParams::Exhaustive(p) => {
             if let Some(seed) = args.seed {
                 p.seed = seed;
             }
-            mixplat::analysis::exhaustive::run_logged(p, out, &mut |piece| put!("{piece}"))?;
+            mixplat::experiments::exhaustive::run_logged(p, out, &mut |piece| put!("{piece}"))?;
         }
         _ => return Err(format!("{}: not runnable", args.scenario.display()).into()),
     }
@@ -378,7 +380,7 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         if let Some(c) = &campaign {
             put!("{}", config_file::worst_cases_summary(c, rows));
             let path = out.join("worst_cases.csv");
-            report::write_atomic(&path, config_file::worst_cases_csv(c, rows).as_bytes())?;
+            output::write_atomic(&path, config_file::worst_cases_csv(c, rows).as_bytes())?;
             files.push(path);
         }
         for p in &files {
@@ -405,7 +407,7 @@ fn merge_dirs(args: &MergeArgs) -> Result<()> {
             )
             .into());
         };
-        let files = mixplat::ring::campaign::merge(&ring.campaign, &args.dirs, &args.out)?;
+        let files = mixplat::campaign::ring::merge(&ring.campaign, &args.dirs, &args.out)?;
         say!("merged {} ring folders", args.dirs.len());
         for p in &files {
             say!("wrote {}", p.display());

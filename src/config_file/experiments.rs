@@ -9,8 +9,8 @@
 //! `name` (default: the file name; the output folder is `results/<name>/`). `mixplat run`
 //! runs them ([`run_ego_leader`](crate::experiments::run_ego_leader),
 //! [`run_beacon_loss`](crate::experiments::run_beacon_loss),
-//! [`stability_report::run`](crate::analysis::stability_report::run),
-//! [`exhaustive::run`](crate::analysis::exhaustive::run)); `--seed` overrides the `seed`
+//! [`stability_report::run`](crate::experiments::stability_report::run),
+//! [`exhaustive::run`](crate::experiments::exhaustive::run)); `--seed` overrides the `seed`
 //! of an `ego_leader` or `exhaustive` file.
 //!
 //! ```
@@ -36,8 +36,8 @@
 use serde::Deserialize;
 
 use super::{file_header, locate_key, ConfigFileError, Doc, FileKind};
-use crate::analysis::exhaustive::ExhaustiveParams;
-use crate::analysis::stability_report::StringStabilityParams;
+use crate::experiments::exhaustive::ExhaustiveParams;
+use crate::experiments::stability_report::StringStabilityParams;
 use crate::experiments::{
     beacon_loss, BeaconLossParams, EgoLeaderParams, ExperimentParams, ParamError,
 };
@@ -95,8 +95,8 @@ impl NamedExperiment {
                 self.name,
                 p.configs.len(),
                 p.points,
-                crate::analysis::stability_report::OMEGA_MIN,
-                crate::analysis::stability_report::OMEGA_MAX,
+                crate::experiments::stability_report::OMEGA_MIN,
+                crate::experiments::stability_report::OMEGA_MAX,
                 p.amplitude_kmh,
                 p.duration_s
             ),

@@ -1,6 +1,6 @@
 //! Ring-road files (SPEC §7): `kind = "ring"` (one run) and `kind = "ring_campaign"` (a
 //! grid of densities × compositions × (N, R) × seeds on the ring campaign engine,
-//! [`crate::ring::campaign`], chunked, resumable and shardable).
+//! [`crate::campaign::ring`], chunked, resumable and shardable).
 //!
 //! Every [`RingSetup`] field is a top-level key with the same name, meaning and default
 //! (`length_m`, `lanes`, `density_per_km`, `seed`, `start = "rest"`/`"moving"`,
@@ -42,13 +42,14 @@ use serde::{Deserialize, Serialize};
 use super::{
     entry, file_header, locate_key, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN,
 };
-use crate::report::OutputError;
-use crate::ring::campaign::{
+use crate::campaign::ring::{
     jobs, jobs_for_pairs, run_campaign, CampaignError, CampaignOutcome, RingCampaign, RingJob,
     DEFAULT_RING_CHUNK,
 };
-use crate::ring::{output, Composition, RingError, RingSetup, RingSimulation};
-use crate::sweep::SweepOptions;
+use crate::campaign::sweep::SweepOptions;
+use crate::output::ring as ring_output;
+use crate::output::OutputError;
+use crate::ring::{Composition, RingError, RingSetup, RingSimulation};
 
 /// Most vehicles one ring run may hold (`round(density_per_km · length_m / 1000)`).
 pub const MAX_RING_VEHICLES: usize = 100_000;
@@ -88,7 +89,7 @@ pub struct RingOutputSpec {
     pub figure: RingFigure,
     /// A per-step trace CSV, `trace.csv` next to `runs.csv` (columns
     /// `time_s,vehicle,lane,x,v,a,u,gap`, one row per vehicle and control step, see
-    /// [`crate::trace`] and [`crate::ring::RingSimulation::set_trace_sink`]). Default
+    /// [`crate::output::trace`] and [`crate::ring::RingSimulation::set_trace_sink`]). Default
     /// false; only for `kind = "ring"` files (not yet supported for ring campaigns).
     pub trace: bool,
 }
@@ -246,7 +247,7 @@ pub fn run_ring(
             RingFigure::None => {}
             RingFigure::Throughput => {
                 let svg = out.join("figure_throughput.svg");
-                output::write_throughput_svg(&svg, rows, &file.panels)?;
+                ring_output::write_throughput_svg(&svg, rows, &file.panels)?;
                 files.push(svg);
             }
             RingFigure::Volatility => {
@@ -256,10 +257,10 @@ pub fn run_ring(
                         path: path.clone(),
                         message: e.to_string(),
                     })?;
-                let vol = output::parse_volatility(&text)
+                let vol = ring_output::parse_volatility(&text)
                     .map_err(|message| RingRunError::Volatility { path, message })?;
                 let svg = out.join("figure_volatility.svg");
-                output::write_volatility_svg(&svg, &vol)?;
+                ring_output::write_volatility_svg(&svg, &vol)?;
                 files.push(svg);
             }
         }
@@ -270,12 +271,12 @@ pub fn run_ring(
     Ok(RingRunOutcome { campaign, files })
 }
 
-/// Re-runs the single job of `file` with a [`crate::trace::TraceFile`] on `trace.csv`.
+/// Re-runs the single job of `file` with a [`crate::output::trace::TraceFile`] on `trace.csv`.
 fn write_trace(file: &RingFile, out: &Path) -> Result<PathBuf, RingRunError> {
     let path = out.join("trace.csv");
     let setup = file.campaign.jobs[0].setup(&file.campaign.base);
     let mut sim = RingSimulation::new(&setup).map_err(RingRunError::Trace)?;
-    let trace = crate::trace::TraceFile::create(&path)?;
+    let trace = crate::output::trace::TraceFile::create(&path)?;
     sim.set_trace_sink(Box::new(trace.clone()));
     drop(sim.run());
     trace.finish()?;

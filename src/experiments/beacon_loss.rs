@@ -45,8 +45,8 @@ use vehicles::{Configuration, ControllerKind};
 
 use super::{ExperimentError, ParamError};
 use crate::metrics::{config_metrics, ConfigMetrics};
-use crate::report::{csv_text, write_files, OutputError, PALETTE};
-use crate::study::{run_study, Scorer};
+use crate::output::{csv_text, write_files, OutputError, PALETTE};
+use crate::platoon::study::{run_study, Scorer};
 use crate::{PlatoonSetup, PlatoonSimulation, RunOutcome, ScenarioKind};
 
 /// Largest N a beacon-loss study may ask for (its first step is exhaustive: 3^(N−1)
@@ -265,8 +265,8 @@ fn run_one(
         ..scorer.setup().clone()
     };
     let out = PlatoonSimulation::new(&setup, &pick.config)?.run();
-    let metrics =
-        config_metrics(&out.summary, scorer.baselines()).map_err(crate::study::StudyError::from)?;
+    let metrics = config_metrics(&out.summary, scorer.baselines())
+        .map_err(crate::platoon::study::StudyError::from)?;
     Ok((metrics, out))
 }
 

@@ -19,7 +19,7 @@ use vehicles::{Configuration, ControllerKind};
 
 use super::{ExperimentError, ParamError};
 use crate::config_file::MAX_VEHICLES;
-use crate::report::{write_files, OutputError};
+use crate::output::{write_files, OutputError};
 use crate::{PlatoonSetup, PlatoonSimulation, Scenario, ScenarioKind, Trace};
 
 /// The `ego_leader` experiment's parameters (the example's flags but `--out`).

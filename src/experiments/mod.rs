@@ -9,20 +9,22 @@
 //!   `kind = "beacon_loss"` files).
 //!
 //! The analysis experiments live in [`crate::analysis`] and are files of the same family:
-//! [`crate::analysis::stability_report`] (`kind = "string_stability"`) and
-//! [`crate::analysis::exhaustive`] (`kind = "exhaustive"`).
+//! [`crate::experiments::stability_report`] (`kind = "string_stability"`) and
+//! [`crate::experiments::exhaustive`] (`kind = "exhaustive"`).
 //!
 //! The runs use the current rayon pool (install one to choose the thread count, as
-//! [`crate::sweep::run_sweep`] does); outputs go through [`crate::report::write_atomic`].
+//! [`crate::campaign::sweep::run_sweep`] does); outputs go through [`crate::output::write_atomic`].
 
-use crate::analysis::exhaustive::ExhaustiveParams;
-use crate::analysis::stability_report::StringStabilityParams;
 use crate::error::SetupError;
-use crate::report::OutputError;
-use crate::study::StudyError;
+use crate::experiments::exhaustive::ExhaustiveParams;
+use crate::experiments::stability_report::StringStabilityParams;
+use crate::output::OutputError;
+use crate::platoon::study::StudyError;
 
 pub mod beacon_loss;
 pub mod ego_leader;
+pub mod exhaustive;
+pub mod stability_report;
 
 pub use beacon_loss::{run_beacon_loss, BeaconLossOutcome, BeaconLossParams};
 pub use ego_leader::{run_ego_leader, EgoLeaderOutcome, EgoLeaderParams};
@@ -84,9 +86,9 @@ pub enum ExperimentParams {
     EgoLeader(EgoLeaderParams),
     /// [`beacon_loss`].
     BeaconLoss(BeaconLossParams),
-    /// [`crate::analysis::stability_report`].
+    /// [`crate::experiments::stability_report`].
     StringStability(StringStabilityParams),
-    /// [`crate::analysis::exhaustive`].
+    /// [`crate::experiments::exhaustive`].
     Exhaustive(ExhaustiveParams),
 }
 

@@ -19,8 +19,8 @@
 //! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
 //! one sweep per lane per step.
 
+use crate::output::trace::TraceSink;
 use crate::platoon::schedule_on;
-use crate::trace::TraceSink;
 use net_models::{Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, Role};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
@@ -31,7 +31,7 @@ use vehicles::{
     FirstOrderLag, RadarTarget, VehicleState,
 };
 
-use super::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED};
+use super::lane_change::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED};
 use super::population::{self, Population};
 use super::{RingError, RingSetup};
 
@@ -497,7 +497,7 @@ impl RingSimulation {
     }
 
     /// Streams the state of every vehicle at every control step (`t = 0, dt, …`, up
-    /// to the end or the collision step) to `sink` (e.g. a [`crate::trace::TraceFile`]):
+    /// to the end or the collision step) to `sink` (e.g. a [`crate::output::trace::TraceFile`]):
     /// lane, ring position `x` in `[0, L)`, speed, realised acceleration, stored command
     /// `u` (for EIDM drivers the applied acceleration) and the bumper gap to the leader in
     /// the lane (empty when alone in it), on the start-of-step state. Nothing else changes.

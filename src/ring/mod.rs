@@ -9,10 +9,11 @@
 //!   [`RingSimulation::run`] drives it on a [`sim_core::EventQueue`] ([`kernel`]) to a
 //!   [`RingOutcome`]: the `runs.csv` row, one volatility per vehicle, the detector series,
 //!   lane-change statistics and the collision, if any.
-//! - [`mobil`] is the lane-change decision (Kesting, Treiber, Helbing 2007, asymmetric).
-//! - [`campaign`] runs lists of ring jobs in parallel, chunked, resumable and shardable;
-//!   [`output`] writes `runs.csv` / `volatility.csv` and the figures; [`cli`] holds the
-//!   examples' shared flags.
+//! - [`lane_change`] holds the lane-change decision: [`lane_change::mobil`] (Kesting,
+//!   Treiber, Helbing 2007, asymmetric).
+//! - [`crate::campaign::ring`] runs lists of ring jobs in parallel, chunked, resumable and
+//!   shardable; [`crate::output::ring`] writes `runs.csv` / `volatility.csv` and the
+//!   figures; [`crate::cli::ring`] holds the examples' shared flags.
 //!
 //! ```
 //! use mixplat::ring::{Composition, RingSetup, RingSimulation};
@@ -42,9 +43,9 @@
 //!   member other than V0).
 //! - **No passing on the right** is applied inside the MOBIL incentive (the asymmetric
 //!   form's `a^eur`) and, for human drivers above 60 km/h, in the car-following of every
-//!   step as SUMO's LC2013 does it (see [`mobil`]).
+//!   step as SUMO's LC2013 does it (see [`lane_change::mobil`]).
 //! - **MOBIL safety** adds to the paper's criterion the changer's own `ã_c ≥ −b_safe` and
-//!   a closing-speed margin on both new gaps (see [`mobil`]); both removed rear-end
+//!   a closing-speed margin on both new gaps (see [`lane_change::mobil`]); both removed rear-end
 //!   collisions that the bare criterion produced.
 //! - **Collided runs** end at the first negative gap; `runs.csv` reports them (empty
 //!   throughput and mean speed, the collision time) and `volatility.csv` leaves them out.
@@ -55,11 +56,8 @@
 //!   follower's position), so a platoon straddling the wrap point sees consistent
 //!   positions.
 
-pub mod campaign;
-pub mod cli;
 pub mod kernel;
-pub mod mobil;
-pub mod output;
+pub mod lane_change;
 pub mod population;
 
 use std::fmt;
@@ -72,7 +70,7 @@ use vehicles::{ControllerParams, EidmParams, ParamError, PowertrainParams};
 pub use kernel::{
     LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind, VehicleRecord,
 };
-pub use mobil::MobilParams;
+pub use lane_change::mobil::MobilParams;
 
 /// km/h → m/s.
 const KMH: f64 = 1.0 / 3.6;

@@ -6,17 +6,17 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use mixplat::analysis::exhaustive::{self, ExhaustiveParams};
-use mixplat::analysis::stability_report::{self, StringStabilityParams};
+use mixplat::campaign::sweep::run_sweep;
 use mixplat::cli::{run_single_platoon_example, SinglePlatoonArgs};
 use mixplat::config_file::{
     load_file, parse_str, run_experiment, worst_cases_csv, ConfigFileError, Experiment,
     NamedExperiment, ScenarioFile,
 };
+use mixplat::experiments::exhaustive::{self, ExhaustiveParams};
+use mixplat::experiments::stability_report::{self, StringStabilityParams};
 use mixplat::experiments::{
     run_beacon_loss, run_ego_leader, BeaconLossParams, EgoLeaderParams, ExperimentParams,
 };
-use mixplat::sweep::run_sweep;
 use mixplat::{PlatoonSetup, ScenarioKind};
 use sim_core::rand::RngExt as _;
 use sim_core::{RngStreams, SimRng};
@@ -114,7 +114,7 @@ fn braking_4cars_toml_reproduces_the_example_byte_for_byte() {
     }
     assert_eq!(
         outcome.table,
-        mixplat::report::format_table(&example.result)
+        mixplat::output::format_table(&example.result)
     );
 }
 
@@ -131,9 +131,10 @@ fn smoke_toml_writes_only_what_output_asks_for() {
         .collect();
     files.sort();
     assert_eq!(files, ["configs.csv", "vehicles.csv"]);
-    let direct = mixplat::study::run_study(&PlatoonSetup::new(ScenarioKind::Braking), &exp.configs)
-        .expect("study");
-    let csv = mixplat::report::configs_csv(&direct.configs).unwrap();
+    let direct =
+        mixplat::platoon::study::run_study(&PlatoonSetup::new(ScenarioKind::Braking), &exp.configs)
+            .expect("study");
+    let csv = mixplat::output::configs_csv(&direct.configs).unwrap();
     assert_eq!(
         fs::read_to_string(dir.path().join("configs.csv")).unwrap(),
         csv
@@ -204,7 +205,7 @@ fn smoke_sweep_runs_resumes_and_matches_the_studies() {
     );
     // each group equals a study of the same set-up
     for (g, chunk) in sweep.groups().iter().zip(rows.chunks(4)) {
-        let study = mixplat::study::run_study(&g.setup, &g.configs).unwrap();
+        let study = mixplat::platoon::study::run_study(&g.setup, &g.configs).unwrap();
         assert_eq!(study.configs, chunk);
     }
 }

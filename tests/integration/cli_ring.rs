@@ -5,10 +5,10 @@
 use std::fs;
 
 use clap::Parser;
+use mixplat::campaign::ring::{jobs_for_pairs, run_campaign};
+use mixplat::cli::ring::{RingCli, RingDefaults};
 use mixplat::config_file::{load_file, parse_str, run_ring, RingFigure, RingFile, ScenarioFile};
-use mixplat::ring::campaign::{jobs_for_pairs, run_campaign};
-use mixplat::ring::cli::{RingCli, RingDefaults};
-use mixplat::ring::output::RunRow;
+use mixplat::output::ring::RunRow;
 use mixplat::ring::{Composition, Followers, RingSetup, RingSimulation};
 
 use crate::common::{
@@ -426,9 +426,15 @@ fn an_unfinished_trace_leaves_nothing_behind() {
     let dir = TempDir::new("cli-ring", "trace-abandon");
     let path = dir.path().join("t.csv");
     {
-        let file = mixplat::trace::TraceFile::create(&path).unwrap();
+        let file = mixplat::output::trace::TraceFile::create(&path).unwrap();
         let mut sink = file.clone();
-        mixplat::trace::TraceSink::sample(&mut sink, 0.0, &[Default::default()], &[f64::NAN], &[]);
+        mixplat::output::trace::TraceSink::sample(
+            &mut sink,
+            0.0,
+            &[Default::default()],
+            &[f64::NAN],
+            &[],
+        );
         // dropped without finish: an error path
     }
     assert!(!path.exists());
@@ -437,7 +443,7 @@ fn an_unfinished_trace_leaves_nothing_behind() {
 
 #[test]
 fn v0_tracks_a_custom_leader_profile() {
-    use mixplat::profile::LeaderProfile;
+    use mixplat::platoon::profile::LeaderProfile;
     let profile =
         LeaderProfile::parse_csv("time_s,speed_kmh\n0,100\n10,80\n20,80\n30,110\n", "p.csv")
             .unwrap();

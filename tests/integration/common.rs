@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use mixplat::campaign::sweep::SweepOptions;
 use mixplat::config_file::ScenarioFile;
-use mixplat::sweep::SweepOptions;
 
 /// A fresh folder under the system temp dir, removed on drop.
 pub struct TempDir(PathBuf);

@@ -1,7 +1,7 @@
 //! Same configuration and seed → bit-identical outputs.
 
-use mixplat::report::{configs_csv, vehicles_csv};
-use mixplat::study::run_study;
+use mixplat::output::{configs_csv, vehicles_csv};
+use mixplat::platoon::study::run_study;
 use mixplat::{PlatoonSetup, ScenarioKind};
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 

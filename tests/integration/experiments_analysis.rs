@@ -1,12 +1,12 @@
-//! The analysis experiments as library calls (`mixplat::analysis::stability_report`,
-//! `mixplat::analysis::exhaustive`): the files they write, a physical fact they must
+//! The analysis experiments as library calls (`mixplat::experiments::stability_report`,
+//! `mixplat::experiments::exhaustive`): the files they write, a physical fact they must
 //! report, resumability, and parameter validation.
 
 use std::fs;
 use std::path::Path;
 
-use mixplat::analysis::exhaustive::{self, ExhaustiveParams};
-use mixplat::analysis::stability_report::{self, StringStabilityParams};
+use mixplat::experiments::exhaustive::{self, ExhaustiveParams};
+use mixplat::experiments::stability_report::{self, StringStabilityParams};
 
 use crate::common::TempDir;
 

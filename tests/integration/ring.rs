@@ -3,13 +3,13 @@
 
 use std::fs;
 
-use mixplat::ring::campaign::{jobs, merge, run_campaign, RingCampaign};
-use mixplat::ring::output::{runs_lines, RunRow};
+use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
+use mixplat::campaign::sweep::{Shard, SweepOptions};
+use mixplat::output::ring::{runs_lines, RunRow};
 use mixplat::ring::{
     acc_capacity_vph, Composition, Followers, RingError, RingSetup, RingSimulation, Start,
 };
 use mixplat::sim_core::VehicleId;
-use mixplat::sweep::{Shard, SweepOptions};
 
 use crate::common::{quiet, with_threads, TempDir};
 

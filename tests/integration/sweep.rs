@@ -5,13 +5,13 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use mixplat::report::{configs_csv, vehicles_csv};
-use mixplat::ring::campaign::{self, jobs, run_campaign, CampaignError, RingCampaign};
-use mixplat::ring::RingSetup;
-use mixplat::study::run_study;
-use mixplat::sweep::{
+use mixplat::campaign::ring::{self as campaign, jobs, run_campaign, CampaignError, RingCampaign};
+use mixplat::campaign::sweep::{
     merge, run_sweep, MergeError, Shard, Sweep, SweepError, SweepGroup, SweepOptions,
 };
+use mixplat::output::{configs_csv, vehicles_csv};
+use mixplat::platoon::study::run_study;
+use mixplat::ring::RingSetup;
 use mixplat::{PlatoonSetup, ScenarioKind};
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 

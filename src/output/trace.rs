@@ -19,7 +19,7 @@
 //!   removed and the target is left untouched.
 //!
 //! ```
-//! use mixplat::trace::TraceFile;
+//! use mixplat::output::trace::TraceFile;
 //! use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
 //!
 //! let dir = std::env::temp_dir().join(format!("mixplat-trace-doc-{}", std::process::id()));
@@ -46,7 +46,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use vehicles::VehicleState;
 
-use crate::report::OutputError;
+use crate::output::OutputError;
 
 /// The trace CSV header.
 pub const TRACE_HEADER: &str = "time_s,vehicle,lane,x,v,a,u,gap";

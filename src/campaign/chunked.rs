@@ -1,4 +1,4 @@
-//! The chunk engine shared by [`crate::sweep`] and [`crate::ring::campaign`]: an ordered
+//! The chunk engine shared by [`crate::campaign::sweep`] and [`crate::campaign::ring`]: an ordered
 //! job list cut into chunks, each chunk's rows written as files (atomically, the last file
 //! written marks the chunk as complete), a manifest guarding the output folder against
 //! another job list, reuse of every chunk that parses back to its own bytes, shard
@@ -21,8 +21,8 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::report::{write_atomic, OutputError};
-use crate::sweep::{Shard, SweepOptions};
+use crate::campaign::sweep::{Shard, SweepOptions};
+use crate::output::{write_atomic, OutputError};
 
 /// Folder of the chunk files inside an output folder.
 pub(crate) const CHUNKS_DIR: &str = "chunks";
@@ -255,9 +255,9 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum MergeKind {
-    /// A sweep ([`crate::sweep`]): chunks `chunk-NNNNNN`, manifest `sweep.json`.
+    /// A sweep ([`crate::campaign::sweep`]): chunks `chunk-NNNNNN`, manifest `sweep.json`.
     Sweep,
-    /// A ring campaign ([`crate::ring::campaign`]): chunks `ring-NNNNNN`, manifest
+    /// A ring campaign ([`crate::campaign::ring`]): chunks `ring-NNNNNN`, manifest
     /// `ring.json`.
     RingCampaign,
 }
@@ -272,8 +272,8 @@ impl MergeKind {
     }
 }
 
-/// Why shard folders do not merge, for sweeps ([`crate::sweep::merge`]) and ring campaigns
-/// ([`crate::ring::campaign::merge`]) alike.
+/// Why shard folders do not merge, for sweeps ([`crate::campaign::sweep::merge`]) and ring campaigns
+/// ([`crate::campaign::ring::merge`]) alike.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MergeError {

@@ -35,6 +35,10 @@
 //! ([`RunOutcome::delta`]) and, with `record_trace`, kept per step ([`Trace::delta`]).
 //! Other vehicles (including user-written controllers) cost nothing and report 0.
 
+pub mod profile;
+pub mod scenario;
+pub mod study;
+
 use net_models::{
     AgeMeter, AgeStats, Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, PerLinkRngs, Role,
 };
@@ -47,9 +51,9 @@ use vehicles::{
 
 use crate::error::SetupError;
 use crate::metrics::{Collision, CommSummary, DeltaMeter, DeltaStats, MetricWindow, RunSummary};
-use crate::profile::LeaderProfile;
-use crate::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
-use crate::trace::TraceSink;
+use crate::output::trace::TraceSink;
+use crate::platoon::profile::LeaderProfile;
+use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
 
 const PHASE_SAMPLE: Phase = Phase(0);
 const PHASE_BEACON_SEND: Phase = Phase(1);
@@ -347,7 +351,7 @@ impl PlatoonSimulation {
 
     /// Streams the state of every vehicle at each sample instant (every step from t = 0,
     /// the instants of [`Trace::time_s`]) to `sink`, lane 0, without keeping it in memory
-    /// (e.g. a [`crate::trace::TraceFile`]). Nothing else changes.
+    /// (e.g. a [`crate::output::trace::TraceFile`]). Nothing else changes.
     pub fn set_trace_sink(&mut self, sink: Box<dyn TraceSink + Send>) {
         self.trace_sink = Some(sink);
     }
@@ -356,7 +360,7 @@ impl PlatoonSimulation {
     /// scenario's own leader instructions are not scheduled; its end rule still ends the
     /// run): one [`Event::LeaderProfile`] per profile point, each a
     /// [`LeaderMode::ProfileSegment`] (feed-forward of the profile's acceleration plus
-    /// a CC correction towards the interpolated speed; see [`crate::profile`]). It must be
+    /// a CC correction towards the interpolated speed; see [`crate::platoon::profile`]). It must be
     /// set before the first [`PlatoonSimulation::run_until`]; later it has no effect.
     pub fn set_leader_profile(&mut self, profile: &LeaderProfile) {
         self.leader_profile = Some(profile.clone());

@@ -30,7 +30,7 @@
 //! Only the follower in the lane the vehicle enters counts in the left rule and only the
 //! old follower in the right rule, as in the paper's asymmetric model.
 
-use super::RingError;
+use crate::ring::RingError;
 use serde::{Deserialize, Serialize};
 
 /// MOBIL parameters (defaults SPEC §7).
@@ -92,7 +92,7 @@ fn check(
     ok: bool,
     expected: &'static str,
 ) -> Result<(), RingError> {
-    super::check(ok, field, value, expected)
+    crate::ring::check(ok, field, value, expected)
 }
 
 impl MobilParams {

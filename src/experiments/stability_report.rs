@@ -8,7 +8,7 @@
 //! The `string_stability` example is a thin wrapper around [`run_logged`].
 //!
 //! ```
-//! use mixplat::analysis::stability_report::{run, StringStabilityParams};
+//! use mixplat::experiments::stability_report::{run, StringStabilityParams};
 //! let params = StringStabilityParams {
 //!     configs: vec!["-AA".into()],
 //!     duration_s: 40.0,
@@ -30,14 +30,14 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
-use super::{
+use crate::analysis::{
     frequency_grid, sinusoid_input, trace_amplitudes, AnalysisError, Domain, LinearModel,
     ModelParams, SinusoidPrediction, StringStability,
 };
 use crate::config_file::MAX_VEHICLES;
 use crate::experiments::ParamError;
-use crate::report::{write_atomic, OutputError};
-use crate::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
+use crate::output::{write_atomic, OutputError};
+use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
 use crate::{PlatoonSimulation, SetupError};
 
 /// The configurations of the report when none are given: the study's four example

@@ -1,7 +1,7 @@
 //! Ring campaigns (SPEC §7: 380 experiments × 10 seeds, or any subset), on the chunk
 //! engine the sweeps run on: [`SweepOptions`] (shard `K/M`, time-boxing, progress bar),
-//! [`Shard`](crate::sweep::Shard) ownership of chunks,
-//! [`report::write_atomic`](crate::report::write_atomic) for every file.
+//! [`Shard`](crate::campaign::sweep::Shard) ownership of chunks,
+//! [`output::write_atomic`](crate::output::write_atomic) for every file.
 //!
 //! ```text
 //! DIR/ring.json                              manifest: base set-up, job keys, hash
@@ -28,14 +28,14 @@ use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::output::{self, RunRow, RUNS_HEADER, VOLATILITY_HEADER};
-use super::{Composition, Followers, RingError, RingSetup, RingSimulation};
-use crate::chunked::{
+use crate::campaign::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
     ShardSet, CHUNKS_DIR,
 };
-use crate::report::OutputError;
-use crate::sweep::{MergeError, MergeKind, SweepOptions};
+use crate::campaign::sweep::{MergeError, MergeKind, SweepOptions};
+use crate::output::ring::{self as ring_output, RunRow, RUNS_HEADER, VOLATILITY_HEADER};
+use crate::output::OutputError;
+use crate::ring::{Composition, Followers, RingError, RingSetup, RingSimulation};
 
 /// Every composition label, in the figures' order.
 pub const COMPOSITION_LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
@@ -74,7 +74,7 @@ impl RingJob {
     /// The `composition,n,r,density,seed` cells of its rows.
     pub fn key(&self) -> String {
         let s = self.composition.platoon_shape();
-        output::key_cells(
+        ring_output::key_cells(
             self.composition.label(),
             s.map(|x| x.0),
             s.map(|x| x.1),
@@ -305,7 +305,7 @@ fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> ChunkState<Vec<R
     if campaign.volatility && !vol.exists() {
         return ChunkState::Corrupt(vol, "missing".into());
     }
-    let rows = match output::parse_runs(&text) {
+    let rows = match ring_output::parse_runs(&text) {
         Ok(rows) => rows,
         Err(reason) => return ChunkState::Corrupt(runs, reason),
     };
@@ -323,7 +323,7 @@ fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> ChunkState<Vec<R
         return ChunkState::Corrupt(runs, reason);
     }
     // exact bytes: the text must be what we would write for these rows
-    match output::runs_lines(&rows) {
+    match ring_output::runs_lines(&rows) {
         Ok(lines) if format!("{RUNS_HEADER}\n{lines}") == text => ChunkState::Valid(rows),
         Ok(_) => ChunkState::Corrupt(runs, "rows do not re-serialise to the file's bytes".into()),
         Err(e) => ChunkState::Corrupt(runs, e.to_string()),
@@ -414,7 +414,12 @@ impl ChunkedJob for RingCampaign {
                 })?;
                 let o = sim.run();
                 let vol = if self.volatility {
-                    output::volatility_lines(&job.composition, job.density_per_km, job.seed, &o)
+                    ring_output::volatility_lines(
+                        &job.composition,
+                        job.density_per_km,
+                        job.seed,
+                        &o,
+                    )
                 } else {
                     String::new()
                 };
@@ -435,7 +440,7 @@ impl ChunkedJob for RingCampaign {
             }
             files.push((vol_path, text.into_bytes()));
         }
-        let text = format!("{RUNS_HEADER}\n{}", output::runs_lines(&rows)?);
+        let text = format!("{RUNS_HEADER}\n{}", ring_output::runs_lines(&rows)?);
         files.push((runs_path, text.into_bytes()));
         bar.inc(1);
         Ok(ComputedChunk {
@@ -486,7 +491,7 @@ fn write_final(
 ) -> Result<Vec<PathBuf>, CampaignError> {
     let mut runs = format!("{RUNS_HEADER}\n");
     for (_, rows) in chunks {
-        runs.push_str(&output::runs_lines(rows)?);
+        runs.push_str(&ring_output::runs_lines(rows)?);
     }
     let mut files = vec![("runs.csv", runs)];
     if campaign.volatility {
@@ -498,7 +503,7 @@ fn write_final(
         }
         files.push(("volatility.csv", vol));
     }
-    Ok(crate::report::write_files(out, files)?)
+    Ok(crate::output::write_files(out, files)?)
 }
 
 /// The campaign error for a merge that failed.

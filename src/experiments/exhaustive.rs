@@ -21,7 +21,7 @@
 //! The `exhaustive16` example is a thin wrapper around [`run_logged`].
 //!
 //! ```
-//! use mixplat::analysis::exhaustive::{run, ExhaustiveParams};
+//! use mixplat::experiments::exhaustive::{run, ExhaustiveParams};
 //! let params = ExhaustiveParams {
 //!     n: 5,
 //!     top: 3,
@@ -49,15 +49,15 @@ use serde::{Deserialize, Serialize};
 use vehicles::topology::{parse_alphabet, sample_configurations};
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
-use super::{
+use crate::analysis::{
     config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
 use crate::config_file::MAX_VEHICLES;
 use crate::experiments::ParamError;
 use crate::metrics::ConfigMetrics;
-use crate::report::{configs_csv, write_atomic, OutputError};
-use crate::scenario::{CommMode, PlatoonSetup, ScenarioKind};
-use crate::study::{run_study, Scorer, StudyError};
+use crate::output::{configs_csv, write_atomic, OutputError};
+use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
+use crate::platoon::study::{run_study, Scorer, StudyError};
 
 /// Configurations per parallel work item.
 const BLOCK: u64 = 4096;

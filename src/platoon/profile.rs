@@ -21,12 +21,12 @@
 //! - Errors name the line and the column of the offending field.
 //!
 //! ```
-//! use mixplat::profile::LeaderProfile;
+//! use mixplat::platoon::profile::LeaderProfile;
 //! let p = LeaderProfile::parse_csv("time_s,speed_kmh\n0,36\n10,72\n", "p.csv")?;
 //! assert_eq!(p.speed_at(5.0), 15.0); // m/s, halfway between 10 and 20
 //! let e = LeaderProfile::parse_csv("time_s,speed_kmh\n0,36\n10,x\n", "p.csv").unwrap_err();
 //! assert_eq!(e.to_string(), "p.csv:3:4: `speed_kmh`: `x` is not a number");
-//! # Ok::<(), mixplat::profile::ProfileError>(())
+//! # Ok::<(), mixplat::platoon::profile::ProfileError>(())
 //! ```
 
 use std::path::{Path, PathBuf};

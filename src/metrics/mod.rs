@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 use sim_core::VehicleId;
 use vehicles::{Configuration, ControllerKind};
 
-use crate::scenario::ScenarioKind;
+use crate::platoon::scenario::ScenarioKind;
 
 /// Where and when a run collided (any bumper-to-bumper gap below 0).
 #[derive(Debug, Clone, Copy, PartialEq)]

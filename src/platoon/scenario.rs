@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use vehicles::{ControllerParams, PowertrainParams};
 
 use crate::error::SetupError;
-use crate::profile::LeaderProfile;
+use crate::platoon::profile::LeaderProfile;
 
 /// km/h → m/s.
 pub const KMH: f64 = 1.0 / 3.6;

@@ -7,8 +7,8 @@ use vehicles::{Configuration, ControllerKind};
 
 use crate::error::SetupError;
 use crate::metrics::{config_metrics, Baselines, ConfigMetrics, MetricsError, RunSummary};
+use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
 use crate::platoon::PlatoonSimulation;
-use crate::scenario::{PlatoonSetup, ScenarioKind};
 
 /// Why a study could not be completed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -58,7 +58,7 @@ impl StudyResult {
 }
 
 /// The baseline runs of one (set-up, N), computed once, ready to score any number of
-/// configurations of that N against (shared by [`run_study`] and [`crate::sweep`]).
+/// configurations of that N against (shared by [`run_study`] and [`crate::campaign::sweep`]).
 #[derive(Debug, Clone)]
 pub struct Scorer {
     setup: PlatoonSetup,

@@ -7,9 +7,11 @@ use std::path::PathBuf;
 
 use clap::{Args, CommandFactory as _, FromArgMatches as _, Parser};
 
-use super::campaign::{self, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES};
-use super::{RingError, RingSetup, Start};
-use crate::sweep::{Shard, SweepOptions};
+use crate::campaign::ring::{
+    self as campaign, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES,
+};
+use crate::campaign::sweep::{Shard, SweepOptions};
+use crate::ring::{RingError, RingSetup, Start};
 
 /// Parses a seed list: `1..10` (inclusive) or `1,2,5`.
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {

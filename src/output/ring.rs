@@ -8,9 +8,9 @@ use std::fmt::Write as _;
 
 use plotters::prelude::*;
 
-use super::campaign::COMPOSITION_LABELS as COMPOSITIONS;
-use super::{Composition, RingOutcome};
-use crate::report::{OutputError, PALETTE};
+use crate::campaign::ring::COMPOSITION_LABELS as COMPOSITIONS;
+use crate::output::{OutputError, PALETTE};
+use crate::ring::{Composition, RingOutcome};
 
 /// Header of `runs.csv`.
 pub const RUNS_HEADER: &str = "composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh";
@@ -277,7 +277,7 @@ pub fn write_throughput_svg(
     panels: &[(usize, f64)],
 ) -> Result<(), OutputError> {
     let svg = throughput_svg(rows, panels).map_err(plot_err(path))?;
-    crate::report::write_atomic(path, svg.as_bytes())
+    crate::output::write_atomic(path, svg.as_bytes())
 }
 
 fn mean_by_density(rows: &[&RunRow], value: impl Fn(&RunRow) -> Option<f64>) -> Vec<(f64, f64)> {
@@ -408,7 +408,7 @@ pub fn write_volatility_svg(
     rows: &[VolatilityRow],
 ) -> Result<(), OutputError> {
     let svg = volatility_svg(rows).map_err(plot_err(path))?;
-    crate::report::write_atomic(path, svg.as_bytes())
+    crate::output::write_atomic(path, svg.as_bytes())
 }
 
 fn volatility_svg(rows: &[VolatilityRow]) -> Result<String, String> {

@@ -17,7 +17,7 @@
 //!
 //! - **Deterministic**: rows come out in job order, byte for byte the same on any number
 //!   of threads (every run is seeded by the set-up alone).
-//! - **Resumable**: every file is written with [`report::write_atomic`], so a killed run
+//! - **Resumable**: every file is written with [`output::write_atomic`], so a killed run
 //!   (even `kill -9`) loses at most the chunks in flight and never leaves a corrupt file.
 //!   A rerun into the same folder reuses every chunk that parses back to exactly its own
 //!   bytes with the expected configurations (a corrupt or partial chunk is recomputed).
@@ -31,7 +31,7 @@
 //! - A progress bar (rate, ETA) is drawn on stderr only when stderr is a terminal.
 //!
 //! ```no_run
-//! use mixplat::sweep::{run_sweep, Sweep, SweepGroup, SweepOptions, DEFAULT_CHUNK_SIZE};
+//! use mixplat::campaign::sweep::{run_sweep, Sweep, SweepGroup, SweepOptions, DEFAULT_CHUNK_SIZE};
 //! use mixplat::{PlatoonSetup, ScenarioKind};
 //! use vehicles::topology::{parse_alphabet, AllConfigurations};
 //!
@@ -41,7 +41,7 @@
 //!     .map(|n| SweepGroup::new(setup.clone(), AllConfigurations::new(n, &plg).collect()));
 //! let sweep = Sweep::new(groups.to_vec(), DEFAULT_CHUNK_SIZE)?;
 //! // on a cluster: each task runs `shard: Some("K/M".parse()?)` into its own folder,
-//! // then `mixplat::sweep::merge(&folders, out)` assembles the final files
+//! // then `mixplat::campaign::sweep::merge(&folders, out)` assembles the final files
 //! let outcome = run_sweep(&sweep, "results/sweep".as_ref(), &SweepOptions::default())?;
 //! assert_eq!(outcome.rows.map(|r| r.len()), Some(27 + 2187));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -59,15 +59,15 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vehicles::Configuration;
 
-use crate::chunked::{
+use crate::campaign::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
     ShardSet, CHUNKS_DIR,
 };
-pub use crate::chunked::{MergeError, MergeKind};
+pub use crate::campaign::chunked::{MergeError, MergeKind};
 use crate::metrics::ConfigMetrics;
-use crate::report::{self, OutputError};
-use crate::scenario::{PlatoonSetup, ScenarioKind};
-use crate::study::{follower_kinds, Scorer, StudyError};
+use crate::output::{self, OutputError};
+use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
+use crate::platoon::study::{follower_kinds, Scorer, StudyError};
 
 /// Jobs per chunk unless told otherwise.
 pub const DEFAULT_CHUNK_SIZE: usize = 64;
@@ -154,12 +154,12 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
 /// Chunk c belongs to shard `c mod M + 1`.
 ///
 /// ```
-/// use mixplat::sweep::Shard;
+/// use mixplat::campaign::sweep::Shard;
 /// let s: Shard = "2/4".parse()?;
 /// assert_eq!((s.index, s.count), (2, 4));
 /// assert!(s.owns(1) && s.owns(5) && !s.owns(2));
 /// assert!("0/4".parse::<Shard>().unwrap_err().to_string().contains("1-based"));
-/// # Ok::<(), mixplat::sweep::SweepError>(())
+/// # Ok::<(), mixplat::campaign::sweep::SweepError>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Shard {
@@ -560,17 +560,17 @@ fn parse_chunk(
                     row.config
                 ));
             }
-            row.vehicles.push(report::parse_vehicles_record(&r, i)?);
+            row.vehicles.push(output::parse_vehicles_record(&r, i)?);
         }
     }
     if records.next().is_some() {
         return Err("vehicles file has too many rows".into());
     }
     // exact round trip: header, quoting, numbers, line endings
-    if report::configs_csv(&rows).map_err(|e| e.to_string())? != configs_text {
+    if output::configs_csv(&rows).map_err(|e| e.to_string())? != configs_text {
         return Err("configs rows do not re-serialise to the file's bytes".into());
     }
-    if report::vehicles_csv(&rows).map_err(|e| e.to_string())? != vehicles_text {
+    if output::vehicles_csv(&rows).map_err(|e| e.to_string())? != vehicles_text {
         return Err("vehicles rows do not re-serialise to the file's bytes".into());
     }
     Ok(rows)
@@ -617,9 +617,9 @@ fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> 
 
 /// Writes `configs.csv` and `vehicles.csv` of all rows into `dir`.
 fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, SweepError> {
-    let configs = report::configs_csv(rows)?;
-    let vehicles = report::vehicles_csv(rows)?;
-    Ok(report::write_files(
+    let configs = output::configs_csv(rows)?;
+    let vehicles = output::vehicles_csv(rows)?;
+    Ok(output::write_files(
         dir,
         [("configs.csv", configs), ("vehicles.csv", vehicles)],
     )?)
@@ -755,8 +755,8 @@ impl ChunkedJob for Sweep {
         }
         let (cp, vp) = chunk_paths(dir, chunk);
         // vehicles first: a configs chunk never exists without its vehicles
-        let vehicles = report::vehicles_csv(&rows)?.into_bytes();
-        let configs = report::configs_csv(&rows)?.into_bytes();
+        let vehicles = output::vehicles_csv(&rows)?.into_bytes();
+        let configs = output::configs_csv(&rows)?.into_bytes();
         Ok(ComputedChunk {
             rows,
             files: vec![(vp, vehicles), (cp, configs)],
@@ -794,7 +794,7 @@ pub fn run_sweep(
             .all(|c| rows[c].is_some())
         {
             let marker = dir.join(format!("shard-{}-of-{}.done", shard.index, shard.count));
-            report::write_atomic(&marker, format!("{}\n", sweep.hash).as_bytes())?;
+            output::write_atomic(&marker, format!("{}\n", sweep.hash).as_bytes())?;
         }
     }
     let (rows, files) = if rows.iter().all(Option::is_some) {

@@ -5,16 +5,19 @@
 //! a NaN or infinite value is an error naming the file and column, never written silently.
 //!
 //! ```no_run
-//! # fn demo(results: &[mixplat::study::StudyResult]) -> Result<(), mixplat::report::OutputError> {
-//! use mixplat::report;
+//! # fn demo(results: &[mixplat::platoon::study::StudyResult]) -> Result<(), mixplat::output::OutputError> {
+//! use mixplat::output;
 //! for r in results {
-//!     println!("{}", report::format_table(r));
+//!     println!("{}", output::format_table(r));
 //! }
-//! let written = report::write_study_outputs("results/single".as_ref(), results)?;
+//! let written = output::write_study_outputs("results/single".as_ref(), results)?;
 //! # let _ = written;
 //! # Ok(())
 //! # }
 //! ```
+
+pub mod ring;
+pub mod trace;
 
 use std::fmt::Write as _;
 use std::fs;
@@ -28,7 +31,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::metrics::{CommSummary, ConfigMetrics, VehicleMetrics};
-use crate::study::StudyResult;
+use crate::platoon::study::StudyResult;
 
 /// Name of the per-configuration CSV file.
 const CONFIGS_FILE: &str = "configs.csv";
@@ -311,7 +314,7 @@ fn field<T: std::str::FromStr>(
 /// Parses one data row of [`vehicles_csv`] back into the metrics of follower `vehicle`
 /// (exact: numbers are written shortest round-trip). Scenario, N and configuration
 /// (columns 0–2) are the caller's to check; column 3 must be `vehicle`. Errors name the
-/// column. Used by [`crate::sweep`] to reread its chunk files.
+/// column. Used by [`crate::campaign::sweep`] to reread its chunk files.
 pub(crate) fn parse_vehicles_record(
     r: &csv::StringRecord,
     vehicle: usize,
@@ -884,7 +887,7 @@ mod tests {
 
     use super::*;
     use crate::metrics::{Baselines, RunSummary, VehicleSummary};
-    use crate::scenario::ScenarioKind;
+    use crate::platoon::scenario::ScenarioKind;
 
     fn metrics(
         config: &str,

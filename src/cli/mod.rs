@@ -1,5 +1,7 @@
 //! Flags shared by the single-platoon examples (`braking_4cars`, `sinusoidal_4cars`, …).
 
+pub mod ring;
+
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
@@ -7,7 +9,7 @@ use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::Configuration;
 
 use crate::error::SetupError;
-use crate::scenario::{CommMode, PlatoonSetup, ScenarioKind};
+use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
 
 /// `--comm` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -98,7 +100,7 @@ impl SinglePlatoonArgs {
 #[derive(Debug)]
 pub struct ExampleOutcome {
     /// Study result.
-    pub result: crate::study::StudyResult,
+    pub result: crate::platoon::study::StudyResult,
     /// Files written.
     pub written: Vec<PathBuf>,
 }
@@ -112,10 +114,10 @@ pub enum ExampleError {
     Setup(#[from] SetupError),
     /// The study failed.
     #[error(transparent)]
-    Study(#[from] crate::study::StudyError),
+    Study(#[from] crate::platoon::study::StudyError),
     /// Writing outputs failed.
     #[error(transparent)]
-    Output(#[from] crate::report::OutputError),
+    Output(#[from] crate::output::OutputError),
 }
 
 /// Runs one single-platoon example end to end: the study of the flags' configurations,
@@ -127,10 +129,10 @@ pub fn run_single_platoon_example(
 ) -> Result<ExampleOutcome, ExampleError> {
     let setup = args.setup(kind);
     let configs = args.configurations()?;
-    let result = crate::study::run_study(&setup, &configs)?;
-    print!("{}", crate::report::format_table(&result));
+    let result = crate::platoon::study::run_study(&setup, &configs)?;
+    print!("{}", crate::output::format_table(&result));
     let written =
-        crate::report::write_study_outputs(&args.out_dir(example), std::slice::from_ref(&result))?;
+        crate::output::write_study_outputs(&args.out_dir(example), std::slice::from_ref(&result))?;
     for p in &written {
         println!("wrote {}", p.display());
     }
