@@ -33,7 +33,8 @@ use crate::campaign::chunked::{
     ShardSet, CHUNKS_DIR,
 };
 use crate::campaign::sweep::{MergeError, MergeKind, SweepOptions};
-use crate::output::ring::{self as ring_output, RunRow, RUNS_HEADER, VOLATILITY_HEADER};
+use crate::output::csv::{runs, volatility};
+use crate::output::ring::{self as ring_output, RunRow};
 use crate::output::OutputError;
 use crate::ring::{Composition, Followers, RingError, RingSetup, RingSimulation};
 
@@ -286,28 +287,32 @@ fn chunk_paths(dir: &Path, c: usize) -> (PathBuf, PathBuf) {
     )
 }
 
-/// The chunk's rows if its files exist and match its jobs (the volatility file, written
-/// first, must exist; its rows are not parsed back).
+/// The chunk's rows if its files exist and match its jobs. Both files are read under
+/// their schemas ([`runs::SCHEMA`], [`volatility::SCHEMA`]: a header that does not match
+/// is an error naming the file and the column) and must re-serialise to their own bytes;
+/// the volatility file (written first) must exist when the campaign writes one.
 fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> ChunkState<Vec<RunRow>> {
-    let (runs, vol) = chunk_paths(dir, c);
-    let text = match fs::read_to_string(&runs) {
+    let (runs_path, vol_path) = chunk_paths(dir, c);
+    let text = match fs::read_to_string(&runs_path) {
         Ok(text) => text,
         // the volatility file alone: a chunk cut short between its two files
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return if campaign.volatility && vol.exists() {
-                ChunkState::Corrupt(runs, "missing".into())
+            return if campaign.volatility && vol_path.exists() {
+                ChunkState::Corrupt(runs_path, "missing".into())
             } else {
                 ChunkState::Missing
             };
         }
-        Err(e) => return ChunkState::Corrupt(runs, e.to_string()),
+        Err(e) => return ChunkState::Corrupt(runs_path, e.to_string()),
     };
-    if campaign.volatility && !vol.exists() {
-        return ChunkState::Corrupt(vol, "missing".into());
+    if campaign.volatility {
+        if let Err(reason) = check_volatility_chunk(&vol_path) {
+            return ChunkState::Corrupt(vol_path, reason);
+        }
     }
-    let rows = match ring_output::parse_runs(&text) {
+    let rows = match runs::SCHEMA.read_all(&runs_path.display().to_string(), &text) {
         Ok(rows) => rows,
-        Err(reason) => return ChunkState::Corrupt(runs, reason),
+        Err(e) => return ChunkState::Corrupt(runs_path, e.to_string()),
     };
     let jobs = campaign.chunk_jobs(c);
     let expected: Vec<String> = campaign.jobs[jobs.clone()]
@@ -320,13 +325,34 @@ fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> ChunkState<Vec<R
             "its rows are not those of jobs {}..{}",
             jobs.start, jobs.end
         );
-        return ChunkState::Corrupt(runs, reason);
+        return ChunkState::Corrupt(runs_path, reason);
     }
     // exact bytes: the text must be what we would write for these rows
-    match ring_output::runs_lines(&rows) {
-        Ok(lines) if format!("{RUNS_HEADER}\n{lines}") == text => ChunkState::Valid(rows),
-        Ok(_) => ChunkState::Corrupt(runs, "rows do not re-serialise to the file's bytes".into()),
-        Err(e) => ChunkState::Corrupt(runs, e.to_string()),
+    match runs::SCHEMA.write(&rows, true) {
+        Ok(written) if written == text => ChunkState::Valid(rows),
+        Ok(_) => ChunkState::Corrupt(
+            runs_path,
+            "rows do not re-serialise to the file's bytes".into(),
+        ),
+        Err(e) => ChunkState::Corrupt(runs_path, e.to_string()),
+    }
+}
+
+/// Checks that a chunk's volatility file exists, reads under its schema and re-serialises
+/// to its own bytes.
+fn check_volatility_chunk(path: &Path) -> Result<(), String> {
+    let text = match fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err("missing".into()),
+        Err(e) => return Err(e.to_string()),
+    };
+    let rows = volatility::SCHEMA
+        .read_all(&path.display().to_string(), &text)
+        .map_err(|e| e.to_string())?;
+    match volatility::SCHEMA.write(&rows, true) {
+        Ok(written) if written == text => Ok(()),
+        Ok(_) => Err("rows do not re-serialise to the file's bytes".into()),
+        Err(e) => Err(e.to_string()),
     }
 }
 
@@ -402,45 +428,38 @@ impl ChunkedJob for RingCampaign {
         c: usize,
         bar: &ProgressBar,
     ) -> Result<ComputedChunk<Vec<RunRow>>, CampaignError> {
-        let results: Vec<(RunRow, String, u64)> = self.jobs[self.chunk_jobs(c)]
-            .par_iter()
-            .enumerate()
-            .map(|(k, job)| {
-                let setup = job.setup(&self.base);
-                let sim = RingSimulation::new(&setup).map_err(|source| CampaignError::Setup {
-                    job: self.chunk_jobs(c).start + k,
-                    key: job.key(),
-                    source,
-                })?;
-                let o = sim.run();
-                let vol = if self.volatility {
-                    ring_output::volatility_lines(
-                        &job.composition,
-                        job.density_per_km,
-                        job.seed,
-                        &o,
-                    )
-                } else {
-                    String::new()
-                };
-                Ok((
-                    RunRow::new(&job.composition, job.density_per_km, job.seed, &o),
-                    vol,
-                    o.vehicle_updates,
-                ))
-            })
-            .collect::<Result<_, CampaignError>>()?;
+        let results: Vec<(RunRow, Vec<volatility::VolatilityRow>, u64)> = self.jobs
+            [self.chunk_jobs(c)]
+        .par_iter()
+        .enumerate()
+        .map(|(k, job)| {
+            let setup = job.setup(&self.base);
+            let sim = RingSimulation::new(&setup).map_err(|source| CampaignError::Setup {
+                job: self.chunk_jobs(c).start + k,
+                key: job.key(),
+                source,
+            })?;
+            let o = sim.run();
+            let vol = if self.volatility {
+                volatility::volatility_rows(&job.composition, job.density_per_km, job.seed, &o)
+            } else {
+                Vec::new()
+            };
+            Ok((
+                RunRow::new(&job.composition, job.density_per_km, job.seed, &o),
+                vol,
+                o.vehicle_updates,
+            ))
+        })
+        .collect::<Result<_, CampaignError>>()?;
         let rows: Vec<RunRow> = results.iter().map(|r| r.0.clone()).collect();
         let (runs_path, vol_path) = chunk_paths(dir, c);
         let mut files = Vec::with_capacity(2);
         if self.volatility {
-            let mut text = format!("{VOLATILITY_HEADER}\n");
-            for r in &results {
-                text.push_str(&r.1);
-            }
+            let text = volatility::SCHEMA.write(results.iter().flat_map(|r| &r.1), true)?;
             files.push((vol_path, text.into_bytes()));
         }
-        let text = format!("{RUNS_HEADER}\n{}", ring_output::runs_lines(&rows)?);
+        let text = runs::SCHEMA.write(&rows, true)?;
         files.push((runs_path, text.into_bytes()));
         bar.inc(1);
         Ok(ComputedChunk {
@@ -489,19 +508,16 @@ fn write_final(
     chunks: &[chunked::Held<Vec<RunRow>>],
     out: &Path,
 ) -> Result<Vec<PathBuf>, CampaignError> {
-    let mut runs = format!("{RUNS_HEADER}\n");
-    for (_, rows) in chunks {
-        runs.push_str(&ring_output::runs_lines(rows)?);
-    }
-    let mut files = vec![("runs.csv", runs)];
+    let runs = runs::SCHEMA.write(chunks.iter().flat_map(|(_, rows)| rows), true)?;
+    let mut files = vec![(runs::FILE, runs)];
     if campaign.volatility {
-        let mut vol = format!("{VOLATILITY_HEADER}\n");
+        let mut vol = format!("{}\n", volatility::SCHEMA.header());
         for (c, &(k, _)) in chunks.iter().enumerate() {
             let (_, vp) = chunk_paths(&dirs[k], c);
             let text = fs::read_to_string(&vp).map_err(io(&vp))?;
             vol.extend(text.lines().skip(1).map(|l| format!("{l}\n")));
         }
-        files.push(("volatility.csv", vol));
+        files.push((volatility::FILE, vol));
     }
     Ok(crate::output::write_files(out, files)?)
 }

@@ -65,6 +65,8 @@ use crate::campaign::chunked::{
 };
 pub use crate::campaign::chunked::{MergeError, MergeKind};
 use crate::metrics::ConfigMetrics;
+use crate::output::csv::vehicles::VehicleRow;
+use crate::output::csv::{self as schema};
 use crate::output::{self, OutputError};
 use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
 use crate::platoon::study::{follower_kinds, Scorer, StudyError};
@@ -487,90 +489,92 @@ fn chunk_paths(dir: &Path, chunk: usize) -> (PathBuf, PathBuf) {
     )
 }
 
-fn field<T: FromStr>(record: &csv::StringRecord, i: usize, name: &str) -> Result<T, String> {
-    let text = record
-        .get(i)
-        .ok_or_else(|| format!("missing column `{name}`"))?;
-    text.parse()
-        .map_err(|_| format!("bad `{name}` value `{text}`"))
+/// A configuration's row to read `configs.csv` cells into (zeros, no vehicles yet).
+fn blank_row(scenario: ScenarioKind, config: &Configuration) -> ConfigMetrics {
+    ConfigMetrics {
+        scenario,
+        config: config.clone(),
+        delta_a: 0.0,
+        delta_a_vehicle: 0,
+        delta_a_peak: 0.0,
+        delta_a_peak_vehicle: 0,
+        delta_d: 0.0,
+        delta_d_vehicle: 0,
+        eta: 0.0,
+        collided: false,
+        vehicles: Vec::with_capacity(config.len() - 1),
+    }
 }
 
 /// Parses the rows of a chunk back (exact: CSV numbers are shortest round-trip) and
 /// checks them against the chunk's jobs; the file must re-serialise to its own bytes.
+/// Both files are read by column name under their schemas ([`schema::configs::SCHEMA`],
+/// [`schema::vehicles::SCHEMA`]); a header that does not match is an error naming the file and
+/// the column.
 fn parse_chunk(
     sweep: &Sweep,
     chunk: usize,
-    configs_text: &str,
-    vehicles_text: &str,
+    (configs_file, configs_text): (&str, &str),
+    (vehicles_file, vehicles_text): (&str, &str),
 ) -> Result<Vec<ConfigMetrics>, String> {
     let jobs = sweep.chunk_jobs(chunk);
     let mut rows = Vec::with_capacity(jobs.len());
-    let mut reader = csv::Reader::from_reader(configs_text.as_bytes());
-    let mut records = reader.records();
+    let text_of = |e: OutputError| e.to_string();
+    let mut reader = schema::configs::SCHEMA
+        .reader(configs_file, configs_text)
+        .map_err(text_of)?;
     for job in jobs.clone() {
         let (g, config) = sweep.job(job);
         let scenario = sweep.groups[g].setup.scenario.kind();
-        let r = records
-            .next()
-            .ok_or_else(|| format!("{} rows, expected {}", job - jobs.start, jobs.len()))?
-            .map_err(|e| e.to_string())?;
-        let expect = [
-            scenario.to_string(),
-            config.len().to_string(),
-            config.to_string(),
-        ];
-        if (0..3).any(|i| r.get(i) != Some(expect[i].as_str())) {
+        let mut row = blank_row(scenario, config);
+        if !reader.read_into(&mut row).map_err(text_of)? {
             return Err(format!(
-                "row {} is `{}`, expected job {job} ({})",
-                job - jobs.start + 1,
-                r.iter().take(3).collect::<Vec<_>>().join(","),
-                expect.join(",")
+                "{} rows, expected {}",
+                job - jobs.start,
+                jobs.len()
             ));
         }
-        rows.push(ConfigMetrics {
-            scenario,
-            config: config.clone(),
-            delta_a: field(&r, 3, "delta_a")?,
-            delta_a_vehicle: field(&r, 4, "delta_a_vehicle")?,
-            delta_a_peak: field(&r, 5, "delta_a_peak")?,
-            delta_a_peak_vehicle: field(&r, 6, "delta_a_peak_vehicle")?,
-            delta_d: field(&r, 7, "delta_d")?,
-            delta_d_vehicle: field(&r, 8, "delta_d_vehicle")?,
-            eta: field(&r, 9, "eta")?,
-            collided: field(&r, 10, "collided")?,
-            vehicles: Vec::with_capacity(config.len() - 1),
-        });
+        if row.scenario != scenario || row.config != *config {
+            return Err(format!(
+                "row {} is `{},{},{}`, expected job {job} ({scenario},{},{config})",
+                job - jobs.start + 1,
+                row.scenario,
+                row.n(),
+                row.config,
+                config.len(),
+            ));
+        }
+        rows.push(row);
     }
-    if records.next().is_some() {
+    if !reader.at_end().map_err(text_of)? {
         return Err(format!("more than {} rows", jobs.len()));
     }
-    let mut reader = csv::Reader::from_reader(vehicles_text.as_bytes());
-    let mut records = reader.records();
+    let mut reader = schema::vehicles::SCHEMA
+        .reader(vehicles_file, vehicles_text)
+        .map_err(text_of)?;
     for row in &mut rows {
         for i in 1..row.config.len() {
-            let r = records
-                .next()
-                .ok_or("vehicles file has too few rows")?
-                .map_err(|e| e.to_string())?;
-            if r.get(2) != Some(row.config.to_string().as_str())
-                || r.get(3) != Some(i.to_string().as_str())
-            {
+            let mut v = VehicleRow::blank(row.scenario, row.config.clone(), i);
+            if !reader.read_into(&mut v).map_err(text_of)? {
+                return Err("vehicles file has too few rows".into());
+            }
+            if v.scenario != row.scenario || v.config != row.config || v.metrics.vehicle != i {
                 return Err(format!(
                     "vehicles row for {} V{i} not where expected",
                     row.config
                 ));
             }
-            row.vehicles.push(output::parse_vehicles_record(&r, i)?);
+            row.vehicles.push(v.metrics);
         }
     }
-    if records.next().is_some() {
+    if !reader.at_end().map_err(text_of)? {
         return Err("vehicles file has too many rows".into());
     }
     // exact round trip: header, quoting, numbers, line endings
-    if output::configs_csv(&rows).map_err(|e| e.to_string())? != configs_text {
+    if output::configs_csv(&rows).map_err(text_of)? != configs_text {
         return Err("configs rows do not re-serialise to the file's bytes".into());
     }
-    if output::vehicles_csv(&rows).map_err(|e| e.to_string())? != vehicles_text {
+    if output::vehicles_csv(&rows).map_err(text_of)? != vehicles_text {
         return Err("vehicles rows do not re-serialise to the file's bytes".into());
     }
     Ok(rows)
@@ -594,7 +598,8 @@ fn read_chunk(sweep: &Sweep, dir: &Path, chunk: usize) -> ChunkState<Vec<ConfigM
     let (Ok(c), Ok(v)) = (String::from_utf8(c), String::from_utf8(v)) else {
         return ChunkState::Corrupt(cp, "not UTF-8".into());
     };
-    match parse_chunk(sweep, chunk, &c, &v) {
+    let name = |p: &Path| p.display().to_string();
+    match parse_chunk(sweep, chunk, (&name(&cp), &c), (&name(&vp), &v)) {
         Ok(rows) => ChunkState::Valid(rows),
         Err(reason) => ChunkState::Corrupt(cp, reason),
     }
@@ -621,7 +626,10 @@ fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, Sweep
     let vehicles = output::vehicles_csv(rows)?;
     Ok(output::write_files(
         dir,
-        [("configs.csv", configs), ("vehicles.csv", vehicles)],
+        [
+            (schema::configs::FILE, configs),
+            (schema::vehicles::FILE, vehicles),
+        ],
     )?)
 }
 

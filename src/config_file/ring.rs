@@ -257,8 +257,11 @@ pub fn run_ring(
                         path: path.clone(),
                         message: e.to_string(),
                     })?;
-                let vol = ring_output::parse_volatility(&text)
-                    .map_err(|message| RingRunError::Volatility { path, message })?;
+                let vol =
+                    ring_output::parse_volatility(&text).map_err(|e| RingRunError::Volatility {
+                        path,
+                        message: e.to_string(),
+                    })?;
                 let svg = out.join("figure_volatility.svg");
                 ring_output::write_volatility_svg(&svg, &vol)?;
                 files.push(svg);

@@ -1,0 +1,159 @@
+//! `runs.csv` of a ring campaign: one row per run ([`RunRow`]).
+//!
+//! Header exactly
+//! `composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh`.
+//! Optional values (n and r of eidm/acc, throughput and mean speed of a collided run,
+//! collision time of a clean run) are empty cells, never NaN.
+
+use crate::output::csv::{num_column, opt_column, opt_num_column, text_column, Column, Schema};
+use crate::output::OutputError;
+use crate::ring::{Composition, RingOutcome};
+
+/// The file's name.
+pub const FILE: &str = "runs.csv";
+
+/// One `runs.csv` row.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunRow {
+    /// Composition label (`eidm`, `acc`, `P`, `L`, `G`, `mix`).
+    pub composition: String,
+    /// Platoon size N (platoon compositions only).
+    pub n: Option<usize>,
+    /// Penetration R (platoon compositions only).
+    pub r: Option<f64>,
+    /// Density D [veh/km].
+    pub density: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Road throughput [veh/h] (`None`: collided).
+    pub throughput_vph: Option<f64>,
+    /// Free-flow reference [veh/h].
+    pub free_flow_vph: f64,
+    /// The run collided.
+    pub collided: bool,
+    /// Collision instant \[s\].
+    pub collision_time_s: Option<f64>,
+    /// Mean speed [km/h] (`None`: collided).
+    pub mean_speed_kmh: Option<f64>,
+}
+
+impl RunRow {
+    /// The row of one run.
+    pub fn new(composition: &Composition, density: f64, seed: u64, o: &RingOutcome) -> Self {
+        let shape = composition.platoon_shape();
+        Self {
+            composition: composition.label().to_owned(),
+            n: shape.map(|s| s.0),
+            r: shape.map(|s| s.1),
+            density,
+            seed,
+            throughput_vph: o.throughput_vph,
+            free_flow_vph: o.free_flow_vph,
+            collided: o.collision.is_some(),
+            collision_time_s: o.collision.map(|c| c.time_s),
+            mean_speed_kmh: o.mean_speed_kmh,
+        }
+    }
+
+    /// The (composition, n, r, density, seed) key as CSV cells.
+    pub fn key(&self) -> String {
+        key_cells(&self.composition, self.n, self.r, self.density, self.seed)
+    }
+}
+
+/// `composition,n,r,density,seed` cells: the key columns of `runs.csv` and
+/// `volatility.csv` (the cells [`SCHEMA`] and [`super::volatility::SCHEMA`] write).
+pub fn key_cells(
+    composition: &str,
+    n: Option<usize>,
+    r: Option<f64>,
+    density: f64,
+    seed: u64,
+) -> String {
+    let opt = |v: Option<String>| v.unwrap_or_default();
+    format!(
+        "{composition},{},{},{density},{seed}",
+        opt(n.map(|x| x.to_string())),
+        opt(r.map(|x| x.to_string()))
+    )
+}
+
+/// The columns of `runs.csv`, in order.
+pub const COLUMNS: &[Column<RunRow>] = &[
+    text_column!("composition", composition),
+    opt_column!("n", n),
+    opt_column!("r", r),
+    text_column!("density", density),
+    text_column!("seed", seed),
+    opt_num_column!("throughput_vph", throughput_vph),
+    num_column!("free_flow_vph", free_flow_vph),
+    text_column!("collided", collided),
+    opt_num_column!("collision_time_s", collision_time_s),
+    opt_num_column!("mean_speed_kmh", mean_speed_kmh),
+];
+
+/// The schema of `runs.csv` (rows named by their key in errors).
+pub const SCHEMA: Schema<RunRow> = Schema::new(FILE, COLUMNS, RunRow::key);
+
+/// `runs.csv` lines of `rows` (no header; [`SCHEMA`]`.header()` is the header).
+pub fn runs_lines(rows: &[RunRow]) -> Result<String, OutputError> {
+    SCHEMA.write(rows, false)
+}
+
+/// Parses a `runs.csv` file (header first, checked: see
+/// [`Schema::reader`](crate::output::csv::Schema::reader)).
+pub fn parse_runs(text: &str) -> Result<Vec<RunRow>, OutputError> {
+    SCHEMA.read_all(FILE, text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::fixtures::run_rows as rows;
+
+    #[test]
+    fn runs_rows_round_trip_with_empty_cells() {
+        let rows = rows();
+        let text = format!("{}\n{}", SCHEMA.header(), runs_lines(&rows).unwrap());
+        assert!(text.starts_with(
+            "composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh\n"
+        ));
+        assert!(text.contains("\nacc,,,20,3,2266.5,2301,false,,113.5\n"));
+        assert!(text.contains("\nP,8,0.5,60,1,,6900,true,12.5,\n"));
+        assert_eq!(parse_runs(&text).unwrap(), rows);
+        // the key cells are the first five cells of a row
+        for (row, line) in rows.iter().zip(text.lines().skip(1)) {
+            assert!(line.starts_with(&format!("{},", row.key())), "{line}");
+        }
+    }
+
+    #[test]
+    fn a_file_without_its_header_or_with_a_bad_cell_is_refused() {
+        let rows = rows();
+        let lines = runs_lines(&rows).unwrap();
+        let err = parse_runs(&lines).unwrap_err().to_string();
+        assert!(
+            err.contains("runs.csv") && err.contains("unknown column `acc`"),
+            "{err}"
+        );
+        let text = format!("{}\n{}", SCHEMA.header(), lines.replace(",60,", ",,"));
+        let err = parse_runs(&text).unwrap_err().to_string();
+        assert!(err.contains("line 3") && err.contains("`density`"), "{err}");
+    }
+
+    #[test]
+    fn nan_is_refused() {
+        let row = RunRow {
+            throughput_vph: Some(f64::NAN),
+            ..rows()[0].clone()
+        };
+        assert!(matches!(
+            runs_lines(&[row]),
+            Err(OutputError::NotANumber {
+                file: "runs.csv",
+                column: "throughput_vph",
+                ..
+            })
+        ));
+    }
+}
