@@ -291,6 +291,22 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
 
+    // a chunk whose header does not match its schema is named, with the column
+    fs::write(&torn, &text).unwrap();
+    let vehicles = c.path().join("chunks/chunk-000001-vehicles.csv");
+    let vtext = fs::read_to_string(&vehicles).unwrap();
+    fs::write(&vehicles, vtext.replacen(",min_gap,", ",gap,", 1)).unwrap();
+    let err = merge(&dirs, out.path()).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(&err, SweepError::Merge(MergeError::CorruptChunk { .. })),
+        "{err:?}"
+    );
+    assert!(
+        msg.contains(&vehicles.display().to_string()) && msg.contains("`gap`"),
+        "{msg}"
+    );
+
     // a folder without a manifest is not a sweep folder
     fs::remove_file(c.path().join("sweep.json")).unwrap();
     let err = merge(&dirs, out.path()).unwrap_err();
@@ -438,4 +454,23 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
         "{err:?}"
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
+
+    // a header that does not match the schema is named, with the column, in either file
+    fs::write(&runs, text.replacen(",seed,", ",seeds,", 1)).unwrap();
+    let err = merge(&[&a, &b]).unwrap_err();
+    assert!(
+        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &runs),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("`seeds`"), "{err}");
+    fs::write(&runs, &text).unwrap();
+    let volatility = b.path().join("chunks/ring-000001-volatility.csv");
+    let vtext = fs::read_to_string(&volatility).unwrap();
+    fs::write(&volatility, vtext.replacen(",kind,", ",type,", 1)).unwrap();
+    let err = merge(&[&a, &b]).unwrap_err();
+    assert!(
+        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &volatility),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("`type`"), "{err}");
 }
