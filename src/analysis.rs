@@ -9,7 +9,9 @@
 //! amplitude), communicated values are fresh (the *perfect-communication* limit, in which
 //! PATH's prediction is off and GSBL's is the identity) and every saturation is ignored.
 //!
-//! Two time domains are built from the same per-law description ([`law_terms`]):
+//! Each law states its own linear terms next to its law ([`vehicles::linear::Linearise`]);
+//! this module only assembles them. Two time domains are built from the same per-law
+//! description ([`law_terms`]):
 //! - [`Domain::Discrete`] (the default of everything that predicts simulation output): the
 //!   **exact** step map of the simulator at dt. Per vehicle the state at the start of step
 //!   k is (gap g_i, speed v_i, actual acceleration a_{i,k−1}, stored command u_{i,k−1});
@@ -54,7 +56,11 @@ use std::f64::consts::PI;
 
 use nalgebra::{Complex, DMatrix, DVector};
 use vehicles::connectivity::extended_connectivity;
-use vehicles::{Configuration, ControllerKind, ControllerParams};
+use vehicles::linear::{Dynamics, LinearContext, Linearise};
+use vehicles::{
+    BuiltinController, Configuration, Controller, ControllerKind, ControllerParams, EquilibriumGap,
+    Role,
+};
 
 use crate::scenario::{PlatoonSetup, Scenario, KMH};
 
@@ -89,19 +95,7 @@ pub enum Domain {
     Continuous,
 }
 
-/// One kind of per-vehicle state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum StateKind {
-    /// Gap deviation g_i − g_i* (V_i's radar distance to V(i−1)) \[m\].
-    Gap,
-    /// Speed deviation v_i − v* \[m/s\].
-    Speed,
-    /// Actual acceleration a_i (discrete: of the previous step) \[m/s²\].
-    Accel,
-    /// Controller output u_i (discrete: the stored one of the previous step, which is what
-    /// beacons carry) \[m/s²\].
-    Command,
-}
+pub use vehicles::linear::StateKind;
 
 /// What the linearisation needs besides the configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -181,75 +175,54 @@ fn ego_leaders_into(kinds: &[ControllerKind], election: bool, out: &mut [Option<
     }
 }
 
+/// One law of each kind, built from the parameters: the source of every law's linear
+/// terms and equilibrium gap. (The set point and role they are built with do not enter
+/// either: the neighbours come from the [`LinearContext`].)
+#[derive(Debug, Clone)]
+struct KindLaws([BuiltinController; 5]);
+
+impl KindLaws {
+    fn new(params: &ControllerParams) -> Self {
+        Self(
+            ControllerKind::ALL
+                .map(|kind| BuiltinController::for_kind(kind, Role::default(), params, 0.0)),
+        )
+    }
+
+    #[inline]
+    fn get(&self, kind: ControllerKind) -> &BuiltinController {
+        &self.0[kind.index()]
+    }
+}
+
 /// The linearised law of follower `i` of `kinds` (with its egoLeader `leader`), calling
 /// `push(kind, vehicle, gain)` per term; returns `(dynamic, virtual_leader)`.
+#[inline]
 fn law_terms_with(
+    laws: &KindLaws,
     kinds: &[ControllerKind],
     i: usize,
     leader: Option<usize>,
-    p: &ControllerParams,
     mut push: impl FnMut(StateKind, usize, f64),
 ) -> (bool, bool) {
-    use StateKind::{Accel, Command, Gap, Speed};
-    let n = kinds.len();
-    let pred = i - 1;
-    match kinds[i] {
-        ControllerKind::Independent => (false, false),
-        ControllerKind::Acc => {
-            // u_acc = −(1/H)[(v − v_p) + λ(H v + s0 − g)]
-            let (h, l) = (p.acc.headway_s, p.acc.lambda);
-            push(Speed, i, -(1.0 + l * h) / h);
-            push(Speed, pred, 1.0 / h);
-            push(Gap, i, l / h);
-            (false, false)
-        }
-        ControllerKind::Ploeg => {
-            // u̇ = (1/h)[−u + kp(g − s0 − h v) + kd(v_p − v − h a) + u~_p]
-            let q = &p.ploeg;
-            let c = 1.0 / q.headway_s;
-            push(Command, i, -c);
-            push(Gap, i, c * q.kp);
-            push(Speed, i, -c * (q.kp * q.headway_s + q.kd));
-            push(Speed, pred, c * q.kd);
-            push(Accel, i, -c * q.kd * q.headway_s);
-            push(Command, pred, c);
-            (true, false)
-        }
-        ControllerKind::Path => {
-            // α1 u~_p + α2 u~_L + α3 (v − v~_p) + α4 (v − v~_L) + α5 (d − g)
-            let [a1, a2, a3, a4, a5] = p.path.alphas();
-            let l = leader.unwrap_or(0);
-            push(Command, pred, a1);
-            push(Command, l, a2);
-            push(Speed, i, a3 + a4);
-            push(Speed, pred, -a3);
-            push(Speed, l, -a4);
-            push(Gap, i, -a5);
-            (false, false)
-        }
-        ControllerKind::Gsbl => {
-            // −r(v − v_r) + k(g_i − d) − h(v − v_p) [− k(g_{i+1} − d) − h(v − v_{i+1})]
-            let g = &p.gsbl;
-            push(Speed, i, -g.r - g.h);
-            if let Some(l) = leader {
-                push(Speed, l, g.r);
-            }
-            push(Gap, i, g.k);
-            push(Speed, pred, g.h);
-            if i + 1 < n {
-                push(Gap, i + 1, -g.k);
-                push(Speed, i, -g.h);
-                push(Speed, i + 1, g.h);
-            }
-            (false, leader.is_none())
-        }
-    }
+    let ctx = LinearContext {
+        vehicle: i,
+        leader,
+        follower: (i + 1 < kinds.len()).then_some(i + 1),
+    };
+    let law = laws.get(kinds[i]);
+    let dynamics = law.terms(&ctx, &mut push);
+    (
+        dynamics == Dynamics::Integrating,
+        law.uses_external_reference(&ctx),
+    )
 }
 
 /// The linearised law of every vehicle of `config` (V0's is empty: its command is the
 /// input), in the continuous-time, fresh-data form.
 pub fn law_terms(config: &Configuration, params: &ModelParams) -> Vec<Law> {
     let kinds = config.kinds();
+    let laws = KindLaws::new(&params.controllers);
     let mut leaders = vec![None; kinds.len()];
     ego_leaders_into(kinds, params.election, &mut leaders);
     (0..kinds.len())
@@ -258,19 +231,14 @@ pub fn law_terms(config: &Configuration, params: &ModelParams) -> Vec<Law> {
                 return Law::default();
             }
             let mut terms = Vec::new();
-            let (dynamic, virtual_leader) = law_terms_with(
-                kinds,
-                i,
-                leaders[i],
-                &params.controllers,
-                |kind, vehicle, gain| {
+            let (dynamic, virtual_leader) =
+                law_terms_with(&laws, kinds, i, leaders[i], |kind, vehicle, gain| {
                     terms.push(LawTerm {
                         kind,
                         vehicle,
                         gain,
                     })
-                },
-            );
+                });
             Law {
                 dynamic,
                 terms,
@@ -777,24 +745,21 @@ impl LinearModel {
 /// their own; GSBL that of its follower, `d` if last), V0 first (0).
 pub fn equilibrium_gaps(kinds: &[ControllerKind], p: &ControllerParams, v: f64) -> Vec<f64> {
     let mut gaps = vec![0.0; kinds.len()];
-    equilibrium_gaps_into(kinds, p, v, &mut gaps);
+    equilibrium_gaps_into(kinds, &KindLaws::new(p), v, &mut gaps);
     gaps
 }
 
-fn equilibrium_gaps_into(kinds: &[ControllerKind], p: &ControllerParams, v: f64, out: &mut [f64]) {
+/// Each law's own [`Controller::equilibrium_gap`], resolved from the tail forward.
+fn equilibrium_gaps_into(kinds: &[ControllerKind], laws: &KindLaws, v: f64, out: &mut [f64]) {
     let n = kinds.len();
     for i in (1..n).rev() {
-        out[i] = match kinds[i] {
-            ControllerKind::Independent | ControllerKind::Acc => {
-                p.acc.standstill_m + p.acc.headway_s * v
-            }
-            ControllerKind::Ploeg => p.ploeg.standstill_m + p.ploeg.headway_s * v,
-            ControllerKind::Path => p.path.spacing_m,
-            ControllerKind::Gsbl => {
+        out[i] = match laws.get(kinds[i]).equilibrium_gap(v) {
+            EquilibriumGap::Gap(gap) => gap,
+            EquilibriumGap::SameAsFollower { alone } => {
                 if i + 1 < n {
                     out[i + 1]
                 } else {
-                    p.gsbl.spacing_m
+                    alone
                 }
             }
         };
@@ -874,17 +839,9 @@ pub struct Screen {
     cv: C64,
     cg: C64,
     acc_amp: Vec<f64>,
-    /// homogeneous min-gap prediction per follower letter (A, L, P, G order of kind_slot)
-    hom_min_gap: [Vec<f64>; 4],
-}
-
-fn kind_slot(k: ControllerKind) -> usize {
-    match k {
-        ControllerKind::Independent | ControllerKind::Acc => 0,
-        ControllerKind::Ploeg => 1,
-        ControllerKind::Path => 2,
-        ControllerKind::Gsbl => 3,
-    }
+    /// homogeneous min-gap prediction per follower kind (by `ControllerKind::index`)
+    hom_min_gap: [Vec<f64>; 5],
+    laws: KindLaws,
 }
 
 impl Screen {
@@ -911,6 +868,7 @@ impl Screen {
             cg,
             acc_amp: Vec::new(),
             hom_min_gap: Default::default(),
+            laws: KindLaws::new(&params.controllers),
         };
         let mut work = ScreenWork::default();
         for kind in ControllerKind::FOLLOWERS {
@@ -919,7 +877,7 @@ impl Screen {
             if kind == ControllerKind::Acc {
                 screen.acc_amp = work.accel_amp.clone();
             }
-            screen.hom_min_gap[kind_slot(kind)] =
+            screen.hom_min_gap[kind.index()] =
                 (0..n).map(|i| work.eq_gaps[i] - work.gap_amp[i]).collect();
         }
         screen
@@ -984,10 +942,10 @@ impl Screen {
                 }
             };
             let (dynamic, _) = law_terms_with(
+                &self.laws,
                 kinds,
                 i,
                 work.leaders[i],
-                &self.params.controllers,
                 |kind, j, gain| match kind {
                     StateKind::Speed => add(j, cv * gain),
                     StateKind::Accel => add(j, zinv * gain),
@@ -1036,12 +994,7 @@ impl Screen {
                 (cg * (work.accel[i - 1] - work.accel[i])).norm()
             };
         }
-        equilibrium_gaps_into(
-            kinds,
-            &self.params.controllers,
-            self.speed,
-            &mut work.eq_gaps,
-        );
+        equilibrium_gaps_into(kinds, &self.laws, self.speed, &mut work.eq_gaps);
     }
 
     /// Predicted steady-state amplitudes of `kinds` (acceleration, gap), V0 first.
@@ -1092,7 +1045,7 @@ impl Screen {
                 r.delta_a = da;
                 r.delta_a_vehicle = i;
             }
-            let dd = (work.eq_gaps[i] - g) - self.hom_min_gap[kind_slot(*kind)][i];
+            let dd = (work.eq_gaps[i] - g) - self.hom_min_gap[kind.index()][i];
             if dd < r.delta_d {
                 r.delta_d = dd;
                 r.delta_d_vehicle = i;

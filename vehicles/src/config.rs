@@ -24,6 +24,26 @@ impl ControllerKind {
     /// All follower kinds, in letter order A, L, P, G.
     pub const FOLLOWERS: [ControllerKind; 4] = [Self::Acc, Self::Ploeg, Self::Path, Self::Gsbl];
 
+    /// Every kind, V0's first, in the order of [`index`](Self::index).
+    pub const ALL: [ControllerKind; 5] = [
+        Self::Independent,
+        Self::Acc,
+        Self::Ploeg,
+        Self::Path,
+        Self::Gsbl,
+    ];
+
+    /// Position of this kind in [`ALL`](Self::ALL) (for tables indexed by kind).
+    pub const fn index(self) -> usize {
+        match self {
+            Self::Independent => 0,
+            Self::Acc => 1,
+            Self::Ploeg => 2,
+            Self::Path => 3,
+            Self::Gsbl => 4,
+        }
+    }
+
     /// The configuration letter of this kind.
     pub const fn letter(self) -> char {
         match self {
@@ -45,6 +65,37 @@ impl ControllerKind {
             'G' => Self::Gsbl,
             _ => return None,
         })
+    }
+
+    /// The letter as a label (`"-"`, `"A"`, `"L"`, `"P"`, `"G"`): the `controller` column
+    /// of the CSV outputs and the ring's composition label of a homogeneous follower set.
+    pub const fn label(self) -> &'static str {
+        match self {
+            Self::Independent => "-",
+            Self::Acc => "A",
+            Self::Ploeg => "L",
+            Self::Path => "P",
+            Self::Gsbl => "G",
+        }
+    }
+
+    /// Parses a [`label`](Self::label): exactly one configuration letter.
+    ///
+    /// ```
+    /// use vehicles::ControllerKind;
+    /// assert_eq!(ControllerKind::from_label("L"), Some(ControllerKind::Ploeg));
+    /// assert_eq!(ControllerKind::from_label("LL"), None);
+    /// for kind in ControllerKind::ALL {
+    ///     assert_eq!(ControllerKind::from_label(kind.label()), Some(kind));
+    ///     assert_eq!(kind.label().chars().next(), Some(kind.letter()));
+    /// }
+    /// ```
+    pub fn from_label(label: &str) -> Option<Self> {
+        let mut chars = label.chars();
+        match (chars.next(), chars.next()) {
+            (Some(letter), None) => Self::from_letter(letter),
+            _ => None,
+        }
     }
 
     /// Human-readable name (`ACC`, `PLOEG`, …).

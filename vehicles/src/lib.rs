@@ -10,6 +10,8 @@
 //!   [`ControlInputs`] (own state, radar, the latest received beacons). The built-ins
 //!   ([`Acc`], [`Ploeg`], [`Path`], [`Gsbl`], V0's [`LeaderDriver`]) sit in
 //!   [`BuiltinController`]; a user's `Box<dyn Controller>` works the same way.
+//! - [`linear`]: each built-in law also states its linear terms about the steady state
+//!   ([`Linearise`]), from which the root crate's analysis assembles its matrices.
 //!
 //! ```
 //! use vehicles::powertrain::{FirstOrderLag, PowertrainParams, VehicleState};
@@ -42,6 +44,7 @@ mod controller;
 pub mod controllers;
 pub mod eidm;
 mod error;
+pub mod linear;
 pub mod powertrain;
 pub mod topology;
 
@@ -53,4 +56,5 @@ pub use controllers::{
 };
 pub use eidm::{Eidm, EidmParams};
 pub use error::ParamError;
+pub use linear::{Dynamics, LinearContext, Linearise, StateKind};
 pub use powertrain::{FirstOrderLag, PowertrainParams, VehicleState};

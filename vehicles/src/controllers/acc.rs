@@ -3,8 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ControllerKind;
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::error::{non_negative, positive, ParamError};
+use crate::linear::{Dynamics, LinearContext, Linearise, StateKind};
 
 /// Cruise-control (speed keeping) parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -125,6 +127,20 @@ impl Controller for Acc {
     }
 
     fn letter(&self) -> char {
-        'A'
+        ControllerKind::Acc.letter()
+    }
+}
+
+impl Linearise for Acc {
+    /// The ACC branch of `min(u_cc, u_acc)` (u_cc sits at its cap when the set point is
+    /// above the cruising speed): Rajamani eq. 6.18,
+    /// `u_acc = −(1/H)[(v − v_p) + λ(H v + s₀ − g)]`.
+    #[inline]
+    fn terms(&self, ctx: &LinearContext, push: &mut dyn FnMut(StateKind, usize, f64)) -> Dynamics {
+        let (h, l) = (self.params.headway_s, self.params.lambda);
+        push(StateKind::Speed, ctx.vehicle, -(1.0 + l * h) / h);
+        push(StateKind::Speed, ctx.predecessor(), 1.0 / h);
+        push(StateKind::Gap, ctx.vehicle, l / h);
+        Dynamics::Static
     }
 }

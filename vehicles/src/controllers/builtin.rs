@@ -9,6 +9,7 @@ use crate::controllers::{
     PloegParams,
 };
 use crate::error::ParamError;
+use crate::linear::{Dynamics, LinearContext, Linearise, StateKind};
 
 /// Where a vehicle sits in its platoon: which neighbours it has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -86,6 +87,17 @@ impl BuiltinController {
         }
     }
 
+    /// The kind of law it runs.
+    pub fn kind(&self) -> ControllerKind {
+        match self {
+            Self::Leader(_) => ControllerKind::Independent,
+            Self::Acc(_) => ControllerKind::Acc,
+            Self::Ploeg(_) => ControllerKind::Ploeg,
+            Self::Path(_) => ControllerKind::Path,
+            Self::Gsbl(_) => ControllerKind::Gsbl,
+        }
+    }
+
     /// V0's driver, if this is one (scenario events change its mode).
     pub fn as_leader_mut(&mut self) -> Option<&mut LeaderDriver> {
         match self {
@@ -121,11 +133,42 @@ impl Controller for BuiltinController {
         self.inner().data_needs()
     }
 
+    #[inline]
     fn equilibrium_gap(&self, speed: f64) -> EquilibriumGap {
-        self.inner().equilibrium_gap(speed)
+        match self {
+            Self::Leader(c) => c.equilibrium_gap(speed),
+            Self::Acc(c) => c.equilibrium_gap(speed),
+            Self::Ploeg(c) => c.equilibrium_gap(speed),
+            Self::Path(c) => c.equilibrium_gap(speed),
+            Self::Gsbl(c) => c.equilibrium_gap(speed),
+        }
     }
 
     fn letter(&self) -> char {
-        self.inner().letter()
+        self.kind().letter()
+    }
+}
+
+impl Linearise for BuiltinController {
+    #[inline]
+    fn terms(&self, ctx: &LinearContext, push: &mut dyn FnMut(StateKind, usize, f64)) -> Dynamics {
+        match self {
+            Self::Leader(c) => c.terms(ctx, push),
+            Self::Acc(c) => c.terms(ctx, push),
+            Self::Ploeg(c) => c.terms(ctx, push),
+            Self::Path(c) => c.terms(ctx, push),
+            Self::Gsbl(c) => c.terms(ctx, push),
+        }
+    }
+
+    #[inline]
+    fn uses_external_reference(&self, ctx: &LinearContext) -> bool {
+        match self {
+            Self::Leader(c) => c.uses_external_reference(ctx),
+            Self::Acc(c) => c.uses_external_reference(ctx),
+            Self::Ploeg(c) => c.uses_external_reference(ctx),
+            Self::Path(c) => c.uses_external_reference(ctx),
+            Self::Gsbl(c) => c.uses_external_reference(ctx),
+        }
     }
 }

@@ -11,9 +11,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ControllerKind;
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::controllers::Role;
 use crate::error::{finite, non_negative, positive, ParamError};
+use crate::linear::{Dynamics, LinearContext, Linearise, StateKind};
 
 /// GSBL parameters, including the override heuristic's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -231,6 +233,33 @@ impl Controller for Gsbl {
     }
 
     fn letter(&self) -> char {
-        'G'
+        ControllerKind::Gsbl.letter()
+    }
+}
+
+impl Linearise for Gsbl {
+    /// The law of Giordano et al. 2019 (the module's equation) in Cruise mode with the
+    /// nominal r: `u = −r(v − v_r) + k(g_i − d) − h(v − v_{i−1}) [− k(g_{i+1} − d) −
+    /// h(v − v_{i+1})]`, v_r the egoLeader's speed (an external reference without one),
+    /// the bracket only with a follower. The neighbours are those of `ctx`.
+    #[inline]
+    fn terms(&self, ctx: &LinearContext, push: &mut dyn FnMut(StateKind, usize, f64)) -> Dynamics {
+        let (g, i) = (&self.params, ctx.vehicle);
+        push(StateKind::Speed, i, -g.r - g.h);
+        if let Some(l) = ctx.leader {
+            push(StateKind::Speed, l, g.r);
+        }
+        push(StateKind::Gap, i, g.k);
+        push(StateKind::Speed, ctx.predecessor(), g.h);
+        if let Some(f) = ctx.follower {
+            push(StateKind::Gap, f, -g.k);
+            push(StateKind::Speed, i, -g.h);
+            push(StateKind::Speed, f, g.h);
+        }
+        Dynamics::Static
+    }
+
+    fn uses_external_reference(&self, ctx: &LinearContext) -> bool {
+        ctx.leader.is_none()
     }
 }

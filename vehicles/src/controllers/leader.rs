@@ -2,8 +2,10 @@
 //! speed profile (Plexe scenarios: a CC set point, or a fixed acceleration command that
 //! bypasses the controller, SUMO's `ccfa`).
 
+use crate::config::ControllerKind;
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::controllers::acc::{cruise_control, Acc, AccParams};
+use crate::linear::{Dynamics, LinearContext, Linearise, StateKind};
 
 /// What V0 is told to do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -91,6 +93,19 @@ impl Controller for LeaderDriver {
     }
 
     fn letter(&self) -> char {
-        '-'
+        ControllerKind::Independent.letter()
+    }
+}
+
+impl Linearise for LeaderDriver {
+    /// V0 drives by its own profile: its command is the linear model's input, and no
+    /// state of the platoon enters it (no terms).
+    #[inline]
+    fn terms(
+        &self,
+        _ctx: &LinearContext,
+        _push: &mut dyn FnMut(StateKind, usize, f64),
+    ) -> Dynamics {
+        Dynamics::Input
     }
 }

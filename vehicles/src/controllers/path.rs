@@ -5,9 +5,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ControllerKind;
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::controllers::ploeg::radar_or_far;
 use crate::error::{finite, non_negative, ParamError};
+use crate::linear::{Dynamics, LinearContext, Linearise, StateKind};
 
 /// PATH parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -125,7 +127,25 @@ impl Controller for Path {
     }
 
     fn letter(&self) -> char {
-        'P'
+        ControllerKind::Path.letter()
+    }
+}
+
+impl Linearise for Path {
+    /// Rajamani eq. 7.39 with fresh data (no prediction):
+    /// `u = α1 u~_{i−1} + α2 u~_L + α3 (v − v~_{i−1}) + α4 (v − v~_L) + α5 (d − g)`;
+    /// without an egoLeader, V0 stands in for it.
+    #[inline]
+    fn terms(&self, ctx: &LinearContext, push: &mut dyn FnMut(StateKind, usize, f64)) -> Dynamics {
+        let [a1, a2, a3, a4, a5] = self.alphas;
+        let (i, pred, l) = (ctx.vehicle, ctx.predecessor(), ctx.leader.unwrap_or(0));
+        push(StateKind::Command, pred, a1);
+        push(StateKind::Command, l, a2);
+        push(StateKind::Speed, i, a3 + a4);
+        push(StateKind::Speed, pred, -a3);
+        push(StateKind::Speed, l, -a4);
+        push(StateKind::Gap, i, -a5);
+        Dynamics::Static
     }
 }
 

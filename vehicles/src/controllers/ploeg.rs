@@ -7,8 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ControllerKind;
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::error::{non_negative, positive, ParamError};
+use crate::linear::{Dynamics, LinearContext, Linearise, StateKind};
 
 /// PLOEG parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -82,7 +84,24 @@ impl Controller for Ploeg {
     }
 
     fn letter(&self) -> char {
-        'L'
+        ControllerKind::Ploeg.letter()
+    }
+}
+
+impl Linearise for Ploeg {
+    /// The controller state equation of Ploeg et al. 2011 (SUMO `_ploeg`), linear as is:
+    /// `u̇ = (1/h)[−u + k_p(g − s₀ − h v) + k_d(v_p − v − h a) + u~_{i−1}]`.
+    #[inline]
+    fn terms(&self, ctx: &LinearContext, push: &mut dyn FnMut(StateKind, usize, f64)) -> Dynamics {
+        let (p, i, pred) = (&self.params, ctx.vehicle, ctx.predecessor());
+        let c = 1.0 / p.headway_s;
+        push(StateKind::Command, i, -c);
+        push(StateKind::Gap, i, c * p.kp);
+        push(StateKind::Speed, i, -c * (p.kp * p.headway_s + p.kd));
+        push(StateKind::Speed, pred, c * p.kd);
+        push(StateKind::Accel, i, -c * p.kd * p.headway_s);
+        push(StateKind::Command, pred, c);
+        Dynamics::Integrating
     }
 }
 
