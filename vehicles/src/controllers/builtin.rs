@@ -172,3 +172,124 @@ impl Linearise for BuiltinController {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use net_models::Beacon;
+    use proptest::prelude::*;
+    use sim_core::{SimDuration, SimTime};
+
+    use super::*;
+    use crate::controller::{EgoState, RadarTarget};
+
+    /// A platoon cruising at `speed`: the ego at `position` with every neighbour its law
+    /// reads placed at its equilibrium, and beacons sent `age` ago with the state they had
+    /// then (positions one age of travel back, the same speed, no acceleration or command).
+    struct SteadyState {
+        time_s: f64,
+        ego: EgoState,
+        radar: RadarTarget,
+        predecessor: Beacon,
+        leader: Beacon,
+        follower: Beacon,
+        needs: DataNeeds,
+    }
+
+    impl SteadyState {
+        fn new(
+            law: &BuiltinController,
+            speed: f64,
+            position: f64,
+            follower_gap: f64,
+            role: Role,
+            age: SimDuration,
+        ) -> Self {
+            let (length, now) = (4.0, SimTime::from_nanos(12_340_000_000));
+            let sent_at = SimTime::from_nanos(now.as_nanos() - age.as_nanos());
+            let travelled = now.as_secs_f64() - sent_at.as_secs_f64();
+            let (gap, follower_gap) = match law.equilibrium_gap(speed) {
+                EquilibriumGap::Gap(gap) => (gap, follower_gap),
+                // in the middle of a platoon: the gap of its follower, whatever law that runs
+                EquilibriumGap::SameAsFollower { .. }
+                    if role.has_predecessor && role.has_follower =>
+                {
+                    (follower_gap, follower_gap)
+                }
+                // at the tail: its own spacing; at the head the spring to its follower is
+                // the only one, so the steady state has the follower at that spacing
+                EquilibriumGap::SameAsFollower { alone } => (alone, alone),
+            };
+            let beacon = |front_now: f64| Beacon {
+                sent_at,
+                position: front_now - speed * travelled,
+                speed,
+                length,
+                ..Beacon::default()
+            };
+            let predecessor_front = position + gap + length;
+            Self {
+                time_s: now.as_secs_f64(),
+                ego: EgoState {
+                    position,
+                    speed,
+                    length,
+                    ..EgoState::default()
+                },
+                radar: RadarTarget { gap, speed },
+                predecessor: beacon(predecessor_front),
+                // the egoLeader somewhere further ahead, at the same speed
+                leader: beacon(predecessor_front + 3.0 * (gap + length)),
+                follower: beacon(position - length - follower_gap),
+                needs: law.data_needs(),
+            }
+        }
+
+        fn inputs(&self) -> ControlInputs<'_> {
+            let n = &self.needs;
+            ControlInputs {
+                time_s: self.time_s,
+                dt_s: 0.01,
+                ego: self.ego,
+                radar: n.radar.then_some(self.radar),
+                predecessor: n.predecessor_beacon.then_some(&self.predecessor),
+                leader: n.leader_beacon.then_some(&self.leader),
+                follower: n.follower_beacon.then_some(&self.follower),
+            }
+        }
+    }
+
+    proptest! {
+        /// Every built-in follower law, in every role, asks for nothing at its own
+        /// equilibrium gap. ACC, PLOEG and PATH give exactly 0 (each gap term cancels the
+        /// gap the law itself states); GSBL reconstructs its follower's gap from beacon
+        /// positions, so its two gap terms cancel only to the rounding of positions of a
+        /// few km (≈ 1e-12 m): 1e-9 m/s² bounds that with a wide margin, while a 1 mm gap
+        /// error gives more than 1e-6 m/s² in every law (least in PLOEG's Euler step:
+        /// dt·k_p/h × 1 mm = 4e-6 m/s²).
+        #[test]
+        fn at_equilibrium_every_builtin_follower_commands_zero(
+            speed in 1.0..40.0f64,
+            kind in prop::sample::select(ControllerKind::FOLLOWERS.to_vec()),
+            (has_predecessor, has_follower, has_leader) in any::<(bool, bool, bool)>(),
+            set_point_margin in 0.0..20.0f64,
+            position in 0.0..5_000.0f64,
+            follower_gap in 2.0..80.0f64,
+            age_ms in 0u64..500,
+        ) {
+            let role = Role { has_predecessor, has_follower, has_leader };
+            // the steady state cruises at `speed`: ACC's set point may lie above it (its CC
+            // then saturates and the spacing law decides), GSBL's external reference is it
+            let desired_speed = match kind {
+                ControllerKind::Gsbl => speed,
+                _ => speed + set_point_margin,
+            };
+            let mut law =
+                BuiltinController::for_kind(kind, role, &ControllerParams::default(), desired_speed);
+            prop_assert_eq!(law.kind(), kind);
+            let age = SimDuration::from_nanos(age_ms * 1_000_000);
+            let steady = SteadyState::new(&law, speed, position, follower_gap, role, age);
+            let u = law.desired_acceleration(&steady.inputs());
+            prop_assert!(u.abs() < 1e-9, "{:?} in {:?} at {} m/s: u = {}", kind, role, speed, u);
+        }
+    }
+}
