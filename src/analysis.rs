@@ -49,9 +49,6 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod exhaustive;
-pub mod stability_report;
-
 use std::f64::consts::PI;
 
 use nalgebra::{Complex, DMatrix, DVector};
@@ -62,7 +59,7 @@ use vehicles::{
     Role,
 };
 
-use crate::scenario::{PlatoonSetup, Scenario, KMH};
+use crate::platoon::scenario::{PlatoonSetup, Scenario, KMH};
 
 /// Complex numbers of the frequency responses.
 pub type C64 = Complex<f64>;
