@@ -93,13 +93,13 @@ pub mod ring;
 
 pub use experiments::{named_to_toml, NamedExperiment};
 
+pub use crate::platoon::scenario::MAX_VEHICLES;
+
 pub use ring::{
     ring_to_toml, run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunError,
     RingRunOutcome, MAX_RING_JOBS, MAX_RING_VEHICLES,
 };
 
-/// Largest platoon a file may ask for (vehicles, V0 included).
-pub const MAX_VEHICLES: usize = 64;
 /// Most configurations one experiment may run (larger sets belong in a campaign with
 /// `grid.sample`).
 pub const MAX_EXPERIMENT_CONFIGS: usize = 100_000;

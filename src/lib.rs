@@ -39,13 +39,18 @@
 #![forbid(unsafe_code)]
 
 pub mod analysis;
+#[cfg(feature = "files")]
 pub mod campaign;
+#[cfg(feature = "cli")]
 pub mod cli;
+#[cfg(feature = "cli")]
 pub mod config_file;
 mod error;
+#[cfg(all(feature = "files", feature = "plots"))]
 pub mod experiments;
 pub mod metrics;
 pub mod output;
+mod par;
 pub mod platoon;
 pub mod ring;
 
@@ -60,6 +65,6 @@ pub use sim_core;
 pub use vehicles;
 
 /// The README's Rust snippets, compiled and run as doc-tests.
-#[cfg(doctest)]
+#[cfg(all(doctest, feature = "cli"))]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;

@@ -14,15 +14,13 @@
 //! failure or the campaign's own error.
 
 use std::fs;
-use std::io::IsTerminal as _;
 use std::ops::{AddAssign, Range};
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
-
+use crate::campaign::progress::{progress_bar, ProgressBar};
 use crate::campaign::sweep::{Shard, SweepOptions};
 use crate::output::{write_atomic, OutputError};
+use crate::par::prelude::*;
 
 /// Folder of the chunk files inside an output folder.
 pub(crate) const CHUNKS_DIR: &str = "chunks";
@@ -158,21 +156,6 @@ pub(crate) fn remove_stale_temporaries(dir: &Path) {
             }
         }
     }
-}
-
-/// A progress bar of `len` `unit`s on stderr, hidden unless `enabled`, stderr is a
-/// terminal and there is something to do.
-fn progress_bar(enabled: bool, len: u64, unit: &str) -> ProgressBar {
-    if !(enabled && std::io::stderr().is_terminal()) || len == 0 {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template(&format!(
-        "{{elapsed_precise}} {{wide_bar}} {{pos}}/{{len}} {unit}, {{per_sec}}, ETA {{eta}}"
-    )) {
-        bar.set_style(style);
-    }
-    bar
 }
 
 /// Checks `dir`'s manifest against `job` (an error if it records another job list) or

@@ -24,18 +24,18 @@ use std::fs;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use indicatif::ProgressBar;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
     ShardSet, CHUNKS_DIR,
 };
+use crate::campaign::progress::ProgressBar;
 use crate::campaign::sweep::{MergeError, MergeKind, SweepOptions};
+use crate::output::csv::runs::RunRow;
 use crate::output::csv::{runs, volatility};
-use crate::output::ring::{self as ring_output, RunRow};
 use crate::output::OutputError;
+use crate::par::prelude::*;
 use crate::ring::{Composition, Followers, RingError, RingSetup, RingSimulation};
 
 /// Every composition label, in the figures' order.
@@ -75,7 +75,7 @@ impl RingJob {
     /// The `composition,n,r,density,seed` cells of its rows.
     pub fn key(&self) -> String {
         let s = self.composition.platoon_shape();
-        ring_output::key_cells(
+        runs::key_cells(
             self.composition.label(),
             s.map(|x| x.0),
             s.map(|x| x.1),

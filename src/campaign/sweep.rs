@@ -54,8 +54,6 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use indicatif::ProgressBar;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vehicles::Configuration;
 
@@ -64,10 +62,12 @@ use crate::campaign::chunked::{
     ShardSet, CHUNKS_DIR,
 };
 pub use crate::campaign::chunked::{MergeError, MergeKind};
+use crate::campaign::progress::ProgressBar;
 use crate::metrics::ConfigMetrics;
 use crate::output::csv::vehicles::VehicleRow;
 use crate::output::csv::{self as schema};
 use crate::output::{self, OutputError};
+use crate::par::prelude::*;
 use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
 use crate::platoon::study::{follower_kinds, Scorer, StudyError};
 

@@ -38,7 +38,6 @@ use std::time::Instant;
 
 use net_models::{BernoulliParams, ChannelSpec, GilbertElliottParams, LossSpec};
 use plotters::prelude::*;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
@@ -46,6 +45,7 @@ use vehicles::{Configuration, ControllerKind};
 use super::{ExperimentError, ParamError};
 use crate::metrics::{config_metrics, ConfigMetrics};
 use crate::output::{csv_text, write_files, OutputError, PALETTE};
+use crate::par::prelude::*;
 use crate::platoon::study::{run_study, Scorer};
 use crate::{PlatoonSetup, PlatoonSimulation, RunOutcome, ScenarioKind};
 
@@ -582,7 +582,7 @@ pub fn run_beacon_loss(
         study_s: study_done,
         sweep_s: sweep_done - study_done,
         total_s: started.elapsed().as_secs_f64(),
-        threads: rayon::current_num_threads(),
+        threads: crate::par::current_num_threads(),
     })
 }
 

@@ -44,7 +44,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vehicles::topology::{parse_alphabet, sample_configurations};
 use vehicles::{ConfigError, Configuration, ControllerKind};
@@ -52,10 +51,11 @@ use vehicles::{ConfigError, Configuration, ControllerKind};
 use crate::analysis::{
     config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
-use crate::config_file::MAX_VEHICLES;
 use crate::experiments::ParamError;
 use crate::metrics::ConfigMetrics;
 use crate::output::{configs_csv, write_atomic, OutputError};
+use crate::par::prelude::*;
+use crate::platoon::scenario::MAX_VEHICLES;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
 use crate::platoon::study::{run_study, Scorer, StudyError};
 
@@ -82,7 +82,8 @@ pub struct ExhaustiveParams {
     /// (all of them).
     pub limit: Option<u64>,
     /// Worker threads (≥ 1) of a pool made for this run. Default `None`: rayon's global
-    /// pool (all cores).
+    /// pool (all cores). Without the `parallel` feature the search runs on the calling
+    /// thread whatever this is.
     pub threads: Option<usize>,
     /// Configurations per checkpointed chunk (≥ 1). Default 2^19.
     pub chunk: u64,
@@ -392,14 +393,10 @@ pub fn run_logged(
 ) -> Result<ExhaustiveOutcome, ExhaustiveError> {
     let (letters, total) = params.search_space()?;
     match params.threads {
-        Some(threads) => rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| ExhaustiveError::ThreadPool {
-                threads,
-                message: e.to_string(),
-            })?
-            .install(|| search(params, &letters, total, out_dir, log)),
+        Some(threads) => {
+            crate::par::install(threads, || search(params, &letters, total, out_dir, log))
+                .map_err(|message| ExhaustiveError::ThreadPool { threads, message })?
+        }
         None => search(params, &letters, total, out_dir, log),
     }
 }
@@ -565,7 +562,7 @@ fn search(
     };
     let screened_now = ckpt.next - started_at;
     let elapsed_now = clock.elapsed().as_secs_f64();
-    let threads = rayon::current_num_threads();
+    let threads = crate::par::current_num_threads();
     let mut summary = String::new();
     line!(
         summary,

@@ -1,5 +1,6 @@
 //! SVG figures: the study's three-panel figure here, the ring's in [`ring`].
 
+#[cfg(feature = "files")]
 pub mod ring;
 
 use std::path::Path;

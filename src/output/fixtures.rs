@@ -10,6 +10,7 @@ use vehicles::Configuration;
 use crate::metrics::{
     Baselines, CommSummary, ConfigMetrics, RunSummary, VehicleMetrics, VehicleSummary,
 };
+#[cfg(feature = "files")]
 use crate::output::ring::RunRow;
 use crate::platoon::scenario::ScenarioKind;
 use crate::platoon::study::StudyResult;
@@ -115,6 +116,7 @@ pub(crate) fn temp_folder(tag: &str) -> PathBuf {
 }
 
 /// Two ring runs: a clean `acc` run and a collided platoon run.
+#[cfg(feature = "files")]
 pub(crate) fn run_rows() -> Vec<RunRow> {
     vec![
         RunRow {

@@ -82,7 +82,7 @@ pub fn write_files<'a, T: AsRef<[u8]>>(
     Ok(written)
 }
 
-#[cfg(test)]
+#[cfg(all(test, any(feature = "files", feature = "plots")))]
 mod tests {
     use super::*;
     use crate::output::fixtures::temp_folder;

@@ -1,11 +1,13 @@
 //! Outputs, one file per job, every file written atomically:
 //!
 //! - [`io`]: atomic writing ([`write_atomic`], [`write_files`]);
-//! - [`csv`]: one column list per CSV schema driving its header, writer and reader
-//!   (`configs.csv`, `vehicles.csv`, `worst_cases.csv`, the ring's `runs.csv` and
-//!   `volatility.csv`);
-//! - [`table`]: the readable tables; [`figure`]: the SVG figures;
-//! - [`ring`]: the ring's outputs gathered; [`trace`]: the per-step trace writer.
+//! - [`csv`] (feature `files`): one column list per CSV schema driving its header, writer
+//!   and reader (`configs.csv`, `vehicles.csv`, `worst_cases.csv`, the ring's `runs.csv`
+//!   and `volatility.csv`);
+//! - [`table`] (feature `files`): the readable tables; [`figure`] (feature `plots`): the
+//!   SVG figures;
+//! - [`ring`] (feature `files`; its figures with `plots`): the ring's outputs gathered;
+//!   [`trace`]: the per-step trace writer.
 //!
 //! CSV numbers use Rust's shortest round-trip formatting of `f64` (`.` decimals, no units);
 //! a NaN or infinite value is an error naming the file and column, never written silently.
@@ -22,28 +24,43 @@
 //! # }
 //! ```
 
+#[cfg(feature = "files")]
 pub mod csv;
+#[cfg(feature = "plots")]
 pub mod figure;
 pub mod io;
+#[cfg(feature = "files")]
 pub mod ring;
+#[cfg(feature = "files")]
 pub mod table;
 pub mod trace;
 
-#[cfg(test)]
+// The shared fixtures of the tests of the CSV, table and figure modules (and of `io`).
+#[cfg(all(test, any(feature = "files", feature = "plots")))]
 mod fixtures;
 
-use std::path::{Path, PathBuf};
+#[cfg(all(feature = "files", feature = "plots"))]
+use std::path::Path;
+use std::path::PathBuf;
 
+#[cfg(feature = "files")]
 pub use self::csv::configs::configs_csv;
+#[cfg(all(feature = "files", feature = "plots"))]
 pub(crate) use self::csv::csv_text;
+#[cfg(feature = "files")]
 pub use self::csv::vehicles::vehicles_csv;
+#[cfg(feature = "files")]
 pub use self::csv::worst_cases::{
     extreme_by, worst_case_cells, worst_cases, MetricKey, WORST_CASES_HEADER, WORST_CASE_CRITERIA,
 };
+#[cfg(feature = "plots")]
 pub use self::figure::{write_figure_svg, PALETTE};
 pub use self::io::{write_atomic, write_files};
+#[cfg(feature = "files")]
 pub use self::table::{format_table, worst_case_line};
+#[cfg(all(feature = "files", feature = "plots"))]
 use crate::metrics::ConfigMetrics;
+#[cfg(all(feature = "files", feature = "plots"))]
 use crate::platoon::study::StudyResult;
 
 /// Errors writing outputs.
@@ -109,6 +126,10 @@ pub enum OutputError {
 /// `_2`, `_3`… suffix), into `dir`. Returns the written paths, CSVs first.
 ///
 /// Both CSVs are formatted before anything is written, so a NaN leaves no files behind.
+///
+/// Needs the `files` and `plots` features (it always writes the figures); with `files`
+/// alone, write [`configs_csv`] and [`vehicles_csv`] with [`write_files`].
+#[cfg(all(feature = "files", feature = "plots"))]
 pub fn write_study_outputs(
     dir: &Path,
     results: &[StudyResult],
@@ -144,7 +165,7 @@ pub fn write_study_outputs(
     Ok(written)
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "files", feature = "plots"))]
 mod tests {
     use std::fs;
 

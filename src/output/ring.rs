@@ -10,5 +10,6 @@ pub use crate::output::csv::runs::{key_cells, parse_runs, runs_lines, RunRow};
 pub use crate::output::csv::volatility::{
     parse_volatility, volatility_lines, volatility_rows, VolatilityRow,
 };
+#[cfg(feature = "plots")]
 pub use crate::output::figure::ring::{write_throughput_svg, write_volatility_svg};
 pub use crate::output::table::format_runs_table;

@@ -13,6 +13,9 @@ use crate::platoon::profile::LeaderProfile;
 /// km/h → m/s.
 pub const KMH: f64 = 1.0 / 3.6;
 
+/// Largest platoon a file or an experiment may ask for (vehicles, V0 included).
+pub const MAX_VEHICLES: usize = 64;
+
 /// Which manoeuvre V0 performs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -2,11 +2,11 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use rayon::prelude::*;
 use vehicles::{Configuration, ControllerKind};
 
 use crate::error::SetupError;
 use crate::metrics::{config_metrics, Baselines, ConfigMetrics, MetricsError, RunSummary};
+use crate::par::prelude::*;
 use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
 use crate::platoon::PlatoonSimulation;
 
