@@ -22,6 +22,13 @@
 //!   validated parameter structs; [`config_file`] reads every kind from TOML for the
 //!   `mixplat` command line.
 //!
+//! Cargo features: the simulator needs none. `parallel` spreads runs over a rayon pool
+//! (same results, same order, without it); `files` adds [`campaign`] and the CSV schemas
+//! and tables of [`output`]; `plots` adds the SVG figures; `files` and `plots` together add
+//! [`experiments`]; `cli` (the default) adds [`cli`], [`config_file`], progress bars and the
+//! `mixplat` binary, and turns on the other three. The README's *Embedding the library*
+//! lists them.
+//!
 //! ```
 //! use mixplat::{metrics, PlatoonSetup, PlatoonSimulation, ScenarioKind};
 //! use mixplat::metrics::Baselines;
