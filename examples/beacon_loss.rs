@@ -43,7 +43,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use mixplat::cli::thread_pool;
-use mixplat::experiments::{run_beacon_loss, BeaconLossParams};
+use mixplat::experiments::{run_printing, BeaconLossParams};
 
 #[derive(Parser)]
 #[command(about = "Platoons under beacon loss: Bernoulli 0..0.7 and Gilbert-Elliott (issue 4)")]
@@ -69,8 +69,6 @@ fn main() -> anyhow::Result<()> {
         n: cli.n,
         seeds: cli.seeds,
     };
-    let outcome =
-        pool.install(|| run_beacon_loss(&params, &cli.out, &mut |line| println!("{line}")))?;
-    print!("{}", outcome.report());
+    pool.install(|| run_printing(&params, &cli.out))?;
     Ok(())
 }

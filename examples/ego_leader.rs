@@ -15,7 +15,7 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use mixplat::experiments::{run_ego_leader, EgoLeaderParams};
+use mixplat::experiments::{run_printing, EgoLeaderParams};
 
 #[derive(Parser)]
 #[command(about = "-PLPP, sinusoidal: gaps of V3 and V4 with and without egoLeader election")]
@@ -37,8 +37,6 @@ fn main() -> anyhow::Result<()> {
         seed: cli.seed,
         config: cli.config,
     };
-    let outcome = run_ego_leader(&params, &cli.out)?;
-    print!("{}", outcome.report);
-    outcome.check()?;
+    run_printing(&params, &cli.out)?;
     Ok(())
 }

@@ -26,7 +26,8 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use mixplat::cli::CommArg;
-use mixplat::experiments::exhaustive::{run_logged, ExhaustiveParams};
+use mixplat::experiments::exhaustive::ExhaustiveParams;
+use mixplat::experiments::run_printing;
 
 #[derive(Parser)]
 #[command(about = "Analytic screen of every N = 16 configuration, then simulation of the worst")]
@@ -95,6 +96,6 @@ fn main() -> anyhow::Result<()> {
         refine: cli.refine,
         refine_starts: cli.refine_starts,
     };
-    run_logged(&params, &cli.out, &mut |piece| print!("{piece}"))?;
+    run_printing(&params, &cli.out)?;
     Ok(())
 }

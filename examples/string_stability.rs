@@ -12,7 +12,8 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use mixplat::experiments::stability_report::{run_logged, StringStabilityParams};
+use mixplat::experiments::run_printing;
+use mixplat::experiments::stability_report::StringStabilityParams;
 
 #[derive(Parser)]
 #[command(about = "Eigenvalues, string stability and predicted vs simulated amplitudes")]
@@ -44,6 +45,6 @@ fn main() -> anyhow::Result<()> {
         duration_s: cli.duration,
         points: cli.points,
     };
-    run_logged(&params, &cli.out, &mut |piece| print!("{piece}"))?;
+    run_printing(&params, &cli.out)?;
     Ok(())
 }

@@ -5,9 +5,10 @@
 //! (`kind = "campaign"`: a parameter grid × seeds on the [`crate::campaign::sweep`] engine, run by
 //! `mixplat sweep`), or a ring-road file (`kind = "ring"`: one ring run;
 //! `kind = "ring_campaign"`: a ring grid on the ring campaign engine; see [`ring`]), or
-//! one of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`,
-//! `"string_stability"`, `"exhaustive"`: the parameters of [`crate::experiments`] and
-//! [`crate::analysis`], run by `mixplat run`; see [`experiments`]).
+//! one of the library's experiments (a kind of the registry [`crate::experiments::KINDS`]:
+//! `kind = "ego_leader"`, `"beacon_loss"`, `"string_stability"`, `"exhaustive"`,
+//! `"worst_cases"`: the parameters of [`crate::experiments`], run by `mixplat run`; see
+//! [`experiments`]).
 //!
 //! Every [`PlatoonSetup`] field is a top-level key of both kinds of file, with the same
 //! name, meaning and default (`cruise_speed_kmh`, `dt_s`, `election`, `seed`, the tables
@@ -73,12 +74,13 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 use toml::Spanned;
-use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
+use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
 use crate::campaign::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
 use crate::cli::ExampleError;
 use crate::error::SetupError;
+use crate::experiments::worst_cases;
 use crate::metrics::ConfigMetrics;
 use crate::output;
 use crate::platoon::profile::LeaderProfile;
@@ -239,9 +241,7 @@ pub enum ConfigFileError {
         source: Box<crate::experiments::ParamError>,
     },
     /// The top-level `kind` key is missing.
-    #[error(
-        "{at}: missing top-level key `kind` (one of \"sinusoidal\", \"braking\", \"campaign\", \"ring\", \"ring_campaign\", \"ego_leader\", \"beacon_loss\", \"string_stability\", \"exhaustive\")"
-    )]
+    #[error("{at}: missing top-level key `kind` (one of {})", kind_list())]
     MissingKind {
         /// The file.
         at: Location,
@@ -290,8 +290,7 @@ impl Default for OutputSpec {
 }
 
 /// The top-level `kind` of a file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum FileKind {
     /// A sinusoidal single-platoon experiment.
@@ -300,23 +299,86 @@ pub enum FileKind {
     Braking,
     /// A campaign of single-platoon experiments (`[grid]`).
     Campaign,
-    /// One ring-road run (SPEC §7).
+    /// One ring-road run (see `docs/model.md`, *Ring road*).
     Ring,
     /// A ring-road campaign (`[grid]` of densities, compositions, N, R, seeds).
-    #[serde(rename = "ring_campaign")]
     RingCampaign,
-    /// The egoLeader experiment ([`crate::experiments::ego_leader`]).
-    #[serde(rename = "ego_leader")]
-    EgoLeader,
-    /// The beacon-loss experiment ([`crate::experiments::beacon_loss`]).
-    #[serde(rename = "beacon_loss")]
-    BeaconLoss,
-    /// The string-stability report ([`crate::experiments::stability_report`]).
-    #[serde(rename = "string_stability")]
-    StringStability,
-    /// The exhaustive N = 16 screen ([`crate::experiments::exhaustive`]).
-    #[serde(rename = "exhaustive")]
-    Exhaustive,
+    /// One of the library's experiments: its [`crate::experiments::Experiment::KIND`]
+    /// (one of [`crate::experiments::KINDS`]).
+    Experiment(&'static str),
+}
+
+/// The kinds of the file-level schemas, before the library's experiments.
+const SCHEMA_KINDS: [(&str, FileKind); 5] = [
+    ("sinusoidal", FileKind::Sinusoidal),
+    ("braking", FileKind::Braking),
+    ("campaign", FileKind::Campaign),
+    ("ring", FileKind::Ring),
+    ("ring_campaign", FileKind::RingCampaign),
+];
+
+impl FileKind {
+    /// The `kind` value as written in a file.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Experiment(kind) => kind,
+            other => SCHEMA_KINDS
+                .iter()
+                .find(|(_, k)| *k == other)
+                .map_or("", |(name, _)| name),
+        }
+    }
+
+    /// Every `kind` a file may have, in order.
+    fn all() -> &'static [&'static str] {
+        static ALL: std::sync::OnceLock<Vec<&'static str>> = std::sync::OnceLock::new();
+        ALL.get_or_init(|| {
+            SCHEMA_KINDS
+                .iter()
+                .map(|(name, _)| *name)
+                .chain(crate::experiments::KINDS.iter().copied())
+                .collect()
+        })
+    }
+}
+
+/// `"sinusoidal", "braking", …`: every kind, quoted.
+fn kind_list() -> String {
+    FileKind::all()
+        .iter()
+        .map(|k| format!("\"{k}\""))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl Serialize for FileKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for FileKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        /// Reads the kind from a string, so that the deserializer places its errors.
+        struct Kind;
+        impl serde::de::Visitor<'_> for Kind {
+            type Value = FileKind;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "one of {}", kind_list())
+            }
+            fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<FileKind, E> {
+                if let Some((_, kind)) = SCHEMA_KINDS.iter().find(|(k, _)| *k == name) {
+                    return Ok(*kind);
+                }
+                crate::experiments::KINDS
+                    .iter()
+                    .find(|k| **k == name)
+                    .map(|k| FileKind::Experiment(k))
+                    .ok_or_else(|| E::unknown_variant(name, FileKind::all()))
+            }
+        }
+        d.deserialize_str(Kind)
+    }
 }
 
 /// The parameter grid of a campaign file (`[grid]`): one sweep group per
@@ -396,17 +458,7 @@ pub struct Campaign {
     pub grid: CampaignGrid,
 }
 
-/// One reported selection of a campaign: the configurations of one alphabet (or the
-/// explicit list, `alphabet` empty) within one sweep group.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Selection {
-    /// Index of the sweep group.
-    pub group: usize,
-    /// The alphabet's letters as written in `grid.alphabets` (empty for `grid.configs`).
-    pub alphabet: String,
-    /// Its configurations.
-    pub configs: BTreeSet<Configuration>,
-}
+pub use crate::experiments::worst_cases::Selection;
 
 /// (N, jobs, per-alphabet selections) of one planned group.
 type Planned = (
@@ -550,10 +602,7 @@ pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError
         FileKind::Campaign => doc.campaign(default_name).map(ScenarioFile::Campaign),
         FileKind::Ring => doc.ring(default_name).map(ScenarioFile::Ring),
         FileKind::RingCampaign => doc.ring_campaign(default_name).map(ScenarioFile::Ring),
-        FileKind::EgoLeader
-        | FileKind::BeaconLoss
-        | FileKind::StringStability
-        | FileKind::Exhaustive => doc
+        FileKind::Experiment(kind) => doc
             .named_experiment(kind, default_name)
             .map(ScenarioFile::Named),
     }
@@ -1360,25 +1409,14 @@ impl<'a> Doc<'a> {
                             None => sizes
                                 .iter()
                                 .map(|&n| {
-                                    let mut configs = Vec::new();
-                                    let mut seen = BTreeSet::new();
-                                    let mut selections = Vec::new();
-                                    for (name, letters) in grid.alphabets.iter().zip(&alphabets) {
-                                        let all = AllConfigurations::new(n, letters);
-                                        let these: Vec<Configuration> =
-                                            if all.remaining() <= u128::from(grid.exhaustive_max) {
-                                                all.collect()
-                                            } else {
-                                                sample_configurations(n, letters, grid.sample, seed)
-                                            };
-                                        for c in &these {
-                                            if seen.insert(c.clone()) {
-                                                configs.push(c.clone());
-                                            }
-                                        }
-                                        selections
-                                            .push((name.clone(), these.into_iter().collect()));
-                                    }
+                                    let named = grid.alphabets.iter().zip(&alphabets);
+                                    let (configs, selections) = worst_cases::plan_group(
+                                        n,
+                                        named.map(|(a, l)| (a.as_str(), l.as_slice())),
+                                        grid.sample,
+                                        grid.exhaustive_max,
+                                        seed,
+                                    );
                                     (n, configs, selections)
                                 })
                                 .collect(),
@@ -1541,89 +1579,30 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome,
     })
 }
 
-/// The configuration picked by one criterion within one [`Selection`].
-type Pick<'a> = (&'a Selection, &'static str, &'a ConfigMetrics);
-
-/// The extremes of every selection: worst Δa(c), worst Δd(c), best η_c (NaN ignored,
-/// ties to the first in job order). `rows` are the sweep's rows in job order.
-fn extremes<'a>(campaign: &'a Campaign, rows: &'a [ConfigMetrics]) -> Vec<Pick<'a>> {
-    let mut starts = vec![0];
-    for g in campaign.sweep.groups() {
-        starts.push(starts[starts.len() - 1] + g.configs.len());
-    }
-    let mut out = Vec::new();
-    for sel in &campaign.selections {
-        let (Some(&a), Some(&b)) = (starts.get(sel.group), starts.get(sel.group + 1)) else {
-            continue;
-        };
-        let group_rows = rows.get(a..b).unwrap_or(&[]);
-        let picked = group_rows
-            .iter()
-            .filter(|m| sel.configs.contains(&m.config));
-        for (criterion, m) in output::worst_cases(picked) {
-            out.push((sel, criterion, m));
-        }
-    }
-    out
-}
-
 /// `worst_cases.csv` of a finished campaign: for each (group, alphabet) selection the
 /// configuration with the worst Δa(c), the one with the worst Δd(c) and the one with the
-/// best η_c (NaN ignored, ties to the first in job order); `rows` are the sweep's rows in
-/// job order ([`crate::campaign::sweep::SweepOutcome::rows`]). Header
-/// `scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta`
-/// (for `scenarios/worst_cases.toml`, the `worst_cases` example's file byte for byte),
+/// best η_c; `rows` are the sweep's rows in job order
+/// ([`crate::campaign::sweep::SweepOutcome::rows`]). The columns are
+/// [`crate::experiments::worst_cases::worst_cases_csv`]'s (for
+/// `scenarios/worst_cases.toml`, the `worst_cases` example's file byte for byte),
 /// followed by `seed,comm,election` when the grid varies them.
 pub fn worst_cases_csv(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
-    let mut csv = String::from(output::WORST_CASES_HEADER);
-    if campaign.varied_axes {
-        csv.push_str(",seed,comm,election");
-    }
-    csv.push('\n');
-    for (sel, criterion, m) in extremes(campaign, rows) {
-        let g = &campaign.sweep.groups()[sel.group];
-        csv.push_str(&output::worst_case_cells(
-            g.setup.scenario.kind(),
-            g.n(),
-            &sel.alphabet,
-            criterion,
-            m,
-        ));
-        if campaign.varied_axes {
-            let comm = match g.setup.comm.mode {
-                CommMode::Plexe => "plexe",
-                CommMode::Perfect => "perfect",
-            };
-            csv.push_str(&format!(",{},{comm},{}", g.setup.seed, g.setup.election));
-        }
-        csv.push('\n');
-    }
-    csv
+    worst_cases::worst_cases_csv(
+        campaign.sweep.groups(),
+        &campaign.selections,
+        campaign.varied_axes,
+        rows,
+    )
 }
 
 /// A readable summary of [`worst_cases_csv`]: one line per selection and criterion.
 pub fn worst_cases_summary(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
-    let mut out = String::new();
-    for (sel, criterion, m) in extremes(campaign, rows) {
-        let g = &campaign.sweep.groups()[sel.group];
-        let mut label = format!("{} N={}", g.setup.scenario.kind(), g.n());
-        if !sel.alphabet.is_empty() {
-            label.push_str(&format!(" {}", sel.alphabet));
-        }
-        if campaign.varied_axes {
-            label.push_str(&format!(
-                " seed {} {:?}{}",
-                g.setup.seed,
-                g.setup.comm.mode,
-                if g.setup.election { "" } else { " no-election" }
-            ));
-        }
-        out.push_str(&format!(
-            "{label:<28} {criterion:<13} {}\n",
-            crate::output::worst_case_line(m)
-        ));
-    }
-    out
+    worst_cases::worst_cases_summary(
+        campaign.sweep.groups(),
+        &campaign.selections,
+        campaign.varied_axes,
+        rows,
+    )
 }
 
 /// The `kind` and `name` keys of a resolved file ([`experiment_to_toml`],

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! mixplat run scenarios/braking_4cars.toml          # one experiment → results/braking_4cars/
-//! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss, string_stability, exhaustive)
+//! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss, string_stability, exhaustive, worst_cases)
 //! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--resume]
 //! mixplat merge results/wc-1 results/wc-2 --out results/wc
 //! mixplat topology -PGGP                             # connectivity matrices C and C′
@@ -20,7 +20,6 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand};
 use mixplat::campaign::sweep::{merge, run_sweep, Shard, SweepOptions};
 use mixplat::config_file::{self, ScenarioFile};
-use mixplat::experiments::{self, ExperimentParams};
 use mixplat::output;
 use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
 use vehicles::Configuration;
@@ -58,8 +57,8 @@ macro_rules! put {
                   one ring-road run; `kind = \"ring_campaign\"`: densities × compositions × \
                   (N, R) × seeds on the ring campaign engine) writes runs.csv and \
                   volatility.csv. `kind = \"ego_leader\"`, `\"beacon_loss\"`, \
-                  `\"string_stability\"` and `\"exhaustive\"` files run the library's \
-                  experiments of the same names (the examples' runs). See \
+                  `\"string_stability\"`, `\"exhaustive\"` and `\"worst_cases\"` files run \
+                  the library's experiments of the same names (the examples' runs). See \
                   `scenarios/` for examples.",
     after_help = "Examples:\n  \
                   mixplat run scenarios/braking_4cars.toml\n  \
@@ -76,8 +75,8 @@ struct Cli {
 enum Command {
     /// Run one experiment file: the study of its configurations with their baselines;
     /// prints the table and writes configs.csv, vehicles.csv and the SVG figure (a ring
-    /// file: one ring run, runs.csv and volatility.csv; an ego_leader, beacon_loss,
-    /// string_stability or exhaustive file: that experiment and its files).
+    /// file: one ring run, runs.csv and volatility.csv; a file of one of the library's
+    /// experiments, such as ego_leader or beacon_loss: that experiment and its files).
     Run(RunArgs),
     /// Run (or resume) a campaign file on the sweep engine, with a progress bar: writes
     /// configs.csv, vehicles.csv and worst_cases.csv (an experiment file runs as a
@@ -94,15 +93,16 @@ enum Command {
 /// `mixplat run`.
 #[derive(Debug, Args)]
 struct RunArgs {
-    /// The experiment file (`kind = "sinusoidal"`, `"braking"`, `"ring"`, `"ego_leader"`,
-    /// `"beacon_loss"`, `"string_stability"` or `"exhaustive"`).
+    /// The experiment file (`kind = "sinusoidal"`, `"braking"`, `"ring"`, or one of the
+    /// library's experiments: `"ego_leader"`, `"beacon_loss"`, `"string_stability"`,
+    /// `"exhaustive"`, `"worst_cases"`).
     scenario: PathBuf,
     /// Output folder (default `results/<name>/`, name = the file's `name` or its stem).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Master seed (beacon phases; an exhaustive screen's random sample), overriding the
-    /// file's `seed` (not for beacon_loss files, which run seeds 1..=`seeds`, nor for
-    /// string_stability reports, which have no randomness).
+    /// Master seed (beacon phases; an exhaustive screen's or a worst_cases campaign's
+    /// random sample), overriding the file's `seed` (not for beacon_loss files, which run
+    /// seeds 1..=`seeds`, nor for string_stability reports, which have no randomness).
     #[arg(long)]
     seed: Option<u64>,
 }
@@ -193,51 +193,16 @@ fn print_ring(outcome: &config_file::RingRunOutcome) {
     }
 }
 
-/// Runs one of the library's experiments (`kind = "ego_leader"`, `"beacon_loss"`,
-/// `"string_stability"` or `"exhaustive"`), printing what the matching example prints.
+/// Runs one of the library's experiments (a `kind` of the registry in
+/// `mixplat::experiments`), printing what the matching example prints.
 fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path) -> Result<()> {
-    match &mut named.params {
-        ExperimentParams::EgoLeader(p) => {
-            if let Some(seed) = args.seed {
-                p.seed = seed;
-            }
-            let outcome = experiments::run_ego_leader(p, out)?;
-            put!("{}", outcome.report);
-            outcome.check()?;
-        }
-        ExperimentParams::BeaconLoss(p) => {
-            if args.seed.is_some() {
-                return Err(format!(
-                    "{}: a beacon_loss file runs seeds 1..=`seeds` ({}); set `seeds` in the \
-                     file instead of --seed",
-                    args.scenario.display(),
-                    p.seeds
-                )
-                .into());
-            }
-            let outcome = experiments::run_beacon_loss(p, out, &mut |line| say!("{line}"))?;
-            put!("{}", outcome.report());
-        }
-        ExperimentParams::StringStability(p) => {
-            if args.seed.is_some() {
-                return Err(format!(
-                    "{}: a string_stability report has no seed (perfect communication)",
-                    args.scenario.display()
-                )
-                .into());
-            }
-            mixplat::experiments::stability_report::run_logged(p, out, &mut |piece| {
-                put!("{piece}")
-            })?;
-        }
-        ExperimentParams::Exhaustive(p) => {
-            if let Some(seed) = args.seed {
-                p.seed = seed;
-            }
-            mixplat::experiments::exhaustive::run_logged(p, out, &mut |piece| put!("{piece}"))?;
-        }
-        _ => return Err(format!("{}: not runnable", args.scenario.display()).into()),
+    if let Some(seed) = args.seed {
+        named
+            .params
+            .set_seed(seed)
+            .map_err(|why| format!("{}: {why}", args.scenario.display()))?;
     }
+    named.params.run_printing(out)?;
     Ok(())
 }
 

@@ -716,3 +716,51 @@ fn readable_summary(cells: &Cells, picks: &[Pick], channels: &[Channel], seeds: 
     }
     out
 }
+
+impl super::Experiment for BeaconLossParams {
+    const KIND: &'static str = "beacon_loss";
+    type Outcome = BeaconLossOutcome;
+
+    fn validate(&self) -> Result<(), ParamError> {
+        BeaconLossParams::validate(self)
+    }
+
+    fn describe(&self, name: &str) -> String {
+        format!(
+            "beacon_loss experiment `{name}`: N = {}, an ideal-channel study of 3^{} \
+             configurations × {scenarios} scenarios, then {picks} configurations × \
+             {scenarios} scenarios × {channels} channels × {} seeds = {} runs; writes \
+             runs.csv, summary.csv, figure_beacon_loss.svg",
+            self.n,
+            self.n - 1,
+            self.seeds,
+            runs_per_seed() as u64 * self.seeds,
+            scenarios = SCENARIO_COUNT,
+            picks = PICKS,
+            channels = channel_count(),
+        )
+    }
+
+    fn set_seed(&mut self, _seed: u64) -> Result<(), String> {
+        Err(format!(
+            "a beacon_loss file runs seeds 1..=`seeds` ({}); set `seeds` in the file instead \
+             of --seed",
+            self.seeds
+        ))
+    }
+
+    /// `log` receives each progress line with its newline.
+    fn run(
+        &self,
+        out: &Path,
+        log: &mut (dyn FnMut(&str) + Send),
+    ) -> Result<BeaconLossOutcome, ExperimentError> {
+        run_beacon_loss(self, out, &mut |line| log(&format!("{line}\n")))
+    }
+}
+
+impl super::Report for BeaconLossOutcome {
+    fn report(&self) -> String {
+        BeaconLossOutcome::report(self)
+    }
+}

@@ -278,3 +278,43 @@ pub fn run_ego_leader(
         written,
     })
 }
+
+impl super::Experiment for EgoLeaderParams {
+    const KIND: &'static str = "ego_leader";
+    type Outcome = EgoLeaderOutcome;
+
+    fn validate(&self) -> Result<(), ParamError> {
+        EgoLeaderParams::validate(self).map(drop)
+    }
+
+    fn describe(&self, name: &str) -> String {
+        format!(
+            "ego_leader experiment `{name}`: {}, sinusoidal, seed {}, with and without the \
+             egoLeader election; writes gaps.csv, gaps.svg",
+            self.config, self.seed
+        )
+    }
+
+    fn set_seed(&mut self, seed: u64) -> Result<(), String> {
+        self.seed = seed;
+        Ok(())
+    }
+
+    fn run(
+        &self,
+        out: &Path,
+        _log: &mut (dyn FnMut(&str) + Send),
+    ) -> Result<EgoLeaderOutcome, ExperimentError> {
+        run_ego_leader(self, out)
+    }
+}
+
+impl super::Report for EgoLeaderOutcome {
+    fn report(&self) -> String {
+        self.report.clone()
+    }
+
+    fn check(&self) -> Result<(), ExperimentError> {
+        EgoLeaderOutcome::check(self)
+    }
+}

@@ -18,7 +18,8 @@
 //! 3. Report the worst simulated Δa(c) and Δd(c) of each set side by side
 //!    (`<out>/summary.txt`, `<out>/{top,sample}_{sinusoidal,braking}.csv`).
 //!
-//! The `exhaustive16` example is a thin wrapper around [`run_logged`].
+//! The `exhaustive16` example is a thin wrapper around [`run_logged`] (through the
+//! [`Experiment`](crate::experiments::Experiment) impl of [`ExhaustiveParams`]).
 //!
 //! ```
 //! use mixplat::experiments::exhaustive::{run, ExhaustiveParams};
@@ -859,6 +860,58 @@ fn local_search(
         }
     }
     Ok((current, runs))
+}
+
+impl crate::experiments::Experiment for ExhaustiveParams {
+    const KIND: &'static str = "exhaustive";
+    type Outcome = ExhaustiveOutcome;
+
+    fn validate(&self) -> Result<(), ParamError> {
+        ExhaustiveParams::validate(self)
+    }
+
+    fn describe(&self, name: &str) -> String {
+        format!(
+            "exhaustive screen `{name}`: N = {} over {{{}}}{}, top {} by predicted Δa and Δd{}; \
+             resumable checkpoint every {} configurations",
+            self.n,
+            self.alphabet,
+            self.limit
+                .map(|l| format!(" (first {l} configurations)"))
+                .unwrap_or_default(),
+            self.top,
+            if self.no_sim {
+                String::new()
+            } else {
+                format!(
+                    ", simulated with a {}-configuration random sample",
+                    self.sample
+                )
+            },
+            self.chunk
+        )
+    }
+
+    fn set_seed(&mut self, seed: u64) -> Result<(), String> {
+        self.seed = seed;
+        Ok(())
+    }
+
+    /// [`run_logged`]: the whole report goes to `log`.
+    fn run(
+        &self,
+        out: &Path,
+        log: &mut (dyn FnMut(&str) + Send),
+    ) -> Result<ExhaustiveOutcome, crate::experiments::ExperimentError> {
+        Ok(run_logged(self, out, log)?)
+    }
+}
+
+/// Empty: the whole report went to the run's log.
+impl crate::experiments::Report for ExhaustiveOutcome {
+    fn report(&self) -> String {
+        String::new()
+    }
 }
 
 #[cfg(test)]

@@ -5,7 +5,8 @@
 //! configuration of |a_i/a_0| against frequency (`gain_<config>.svg`), one curve per
 //! vehicle.
 //!
-//! The `string_stability` example is a thin wrapper around [`run_logged`].
+//! The `string_stability` example is a thin wrapper around [`run_logged`] (through the
+//! [`Experiment`](crate::experiments::Experiment) impl of [`StringStabilityParams`]).
 //!
 //! ```
 //! use mixplat::experiments::stability_report::{run, StringStabilityParams};
@@ -427,6 +428,47 @@ fn render(config: &Configuration, ss: &StringStability) -> Result<String, String
         root.present().map_err(|x| e(&x))?;
     }
     Ok(svg)
+}
+
+impl crate::experiments::Experiment for StringStabilityParams {
+    const KIND: &'static str = "string_stability";
+    type Outcome = StringStabilityOutcome;
+
+    fn validate(&self) -> Result<(), ParamError> {
+        StringStabilityParams::validate(self)
+    }
+
+    fn describe(&self, name: &str) -> String {
+        format!(
+            "string_stability report `{name}`: {} configurations, {} frequencies in \
+             [{OMEGA_MIN}, {OMEGA_MAX}] rad/s, a {} km/h sinusoid simulated for {} s; writes \
+             one SVG per configuration",
+            self.configs.len(),
+            self.points,
+            self.amplitude_kmh,
+            self.duration_s
+        )
+    }
+
+    fn set_seed(&mut self, _seed: u64) -> Result<(), String> {
+        Err("a string_stability report has no seed (perfect communication)".into())
+    }
+
+    /// [`run_logged`]: the whole report goes to `log`.
+    fn run(
+        &self,
+        out: &Path,
+        log: &mut (dyn FnMut(&str) + Send),
+    ) -> Result<StringStabilityOutcome, crate::experiments::ExperimentError> {
+        Ok(run_logged(self, out, log)?)
+    }
+}
+
+/// Empty: the whole report went to the run's log.
+impl crate::experiments::Report for StringStabilityOutcome {
+    fn report(&self) -> String {
+        String::new()
+    }
 }
 
 #[cfg(test)]

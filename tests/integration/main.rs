@@ -7,6 +7,7 @@ mod cli_ring;
 mod common;
 mod determinism;
 mod experiments_analysis;
+mod experiments_registry;
 mod golden;
 mod physics;
 mod ring;

@@ -1,0 +1,747 @@
+//! The study's single-platoon campaigns and their worst cases (see `docs/model.md`,
+//! *Scenarios* and *Metrics*): for each scenario and platoon size N, every configuration
+//! of each follower alphabet (or a seeded random sample when an alphabet has too many),
+//! run on the resumable, shardable sweep engine ([`crate::campaign::sweep`]; configurations
+//! shared between alphabets run once); then, per (scenario, N, alphabet), the
+//! configuration with the worst Δa(c), the one with the worst Δd(c) and the one with the
+//! best η_c.
+//!
+//! Writes into its folder `configs.csv`, `vehicles.csv` (the sweep's), `worst_cases.csv`
+//! ([`worst_cases_csv`]) and `distribution_<scenario>_n<N>.svg`, strip plots of Δa(c),
+//! Δd(c) and η_c over all configurations grouped by the number of G followers. The
+//! `worst_cases` example is a thin wrapper around [`run_with`]; a campaign file
+//! (`kind = "campaign"`, [`crate::config_file`]) plans its groups with [`plan_group`] and
+//! reports with [`worst_cases_csv`] and [`worst_cases_summary`].
+//!
+//! ```
+//! use mixplat::experiments::worst_cases::{plan, WorstCasesParams};
+//! use mixplat::ScenarioKind;
+//!
+//! let params = WorstCasesParams {
+//!     scenarios: vec![ScenarioKind::Braking],
+//!     n: vec![3],
+//!     alphabets: vec!["PLG".into(), "PL".into()],
+//!     ..WorstCasesParams::default()
+//! };
+//! let (groups, selections) = plan(&params)?;
+//! // N = 3 over {P, L, G}: 9 configurations; the 4 over {P, L} are among them
+//! assert_eq!(groups.len(), 1);
+//! assert_eq!(groups[0].configs.len(), 9);
+//! assert_eq!(selections.len(), 2);
+//! assert_eq!(selections[1].configs.len(), 4);
+//! # Ok::<(), mixplat::experiments::ParamError>(())
+//! ```
+
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
+use vehicles::{Configuration, ControllerKind};
+
+use super::{Experiment, ExperimentError, ParamError, Report};
+use crate::campaign::sweep::{
+    run_sweep, Shard, Sweep, SweepGroup, SweepOptions, SweepOutcome, DEFAULT_CHUNK_SIZE,
+};
+use crate::config_file::{MAX_CAMPAIGN_JOBS, MAX_VEHICLES};
+use crate::metrics::ConfigMetrics;
+use crate::output::{
+    worst_case_cells, worst_case_line, worst_cases, write_atomic, MetricKey, OutputError,
+    WORST_CASES_HEADER,
+};
+use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
+
+/// The campaigns (every field is a flag of the `worst_cases` example with its default,
+/// and a key of a `kind = "worst_cases"` file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WorstCasesParams {
+    /// Scenarios, each run with its default parameters. Default both.
+    pub scenarios: Vec<ScenarioKind>,
+    /// Platoon sizes N (2..=[`MAX_VEHICLES`]). Default `[4, 8, 16]`.
+    pub n: Vec<usize>,
+    /// Follower alphabets; each gets its own worst cases. Default `["PLG", "PL"]`.
+    pub alphabets: Vec<String>,
+    /// Configurations drawn per alphabet when its exhaustive set is too large
+    /// (1..=[`MAX_CAMPAIGN_JOBS`]). Default 1000.
+    pub sample: usize,
+    /// Exhaustive when an alphabet has at most this many configurations of N.
+    /// Default 10 000.
+    pub exhaustive_max: u64,
+    /// Master seed: the random sample and the beacon phases. Default 1.
+    pub seed: u64,
+    /// Jobs per resumable chunk (at least 1). Default
+    /// [`DEFAULT_CHUNK_SIZE`].
+    pub chunk_size: usize,
+}
+
+impl Default for WorstCasesParams {
+    fn default() -> Self {
+        Self {
+            scenarios: vec![ScenarioKind::Sinusoidal, ScenarioKind::Braking],
+            n: vec![4, 8, 16],
+            alphabets: vec!["PLG".into(), "PL".into()],
+            sample: 1000,
+            exhaustive_max: 10_000,
+            seed: 1,
+            chunk_size: DEFAULT_CHUNK_SIZE,
+        }
+    }
+}
+
+/// Drops repeats, keeping the first occurrence.
+fn first_occurrences<T: PartialEq + Clone>(v: &[T]) -> Vec<T> {
+    let mut out: Vec<T> = Vec::with_capacity(v.len());
+    for x in v {
+        if !out.contains(x) {
+            out.push(x.clone());
+        }
+    }
+    out
+}
+
+impl WorstCasesParams {
+    /// Checks every field; errors name the field. Returns the parsed alphabets.
+    fn letters(&self) -> Result<Vec<Vec<ControllerKind>>, ParamError> {
+        if self.scenarios.is_empty() {
+            return Err(ParamError::new(
+                "scenarios",
+                "[]",
+                "\"sinusoidal\" and/or \"braking\"",
+            ));
+        }
+        if self.n.is_empty() {
+            return Err(ParamError::new("n", "[]", "platoon sizes such as [4, 8]"));
+        }
+        if let Some(n) = self.n.iter().find(|n| !(2..=MAX_VEHICLES).contains(*n)) {
+            return Err(ParamError::new(
+                "n",
+                n,
+                format!("2..={MAX_VEHICLES} vehicles (V0 and at least one follower)"),
+            ));
+        }
+        if self.alphabets.is_empty() {
+            return Err(ParamError::new(
+                "alphabets",
+                "[]",
+                "alphabets such as [\"PLG\", \"PL\"]",
+            ));
+        }
+        let mut letters = Vec::with_capacity(self.alphabets.len());
+        for a in &self.alphabets {
+            let parsed =
+                parse_alphabet(a).map_err(|e| ParamError::new("alphabets", a, e.to_string()))?;
+            if parsed.is_empty() {
+                return Err(ParamError::new(
+                    "alphabets",
+                    format!("\"{a}\""),
+                    "follower letters such as \"PLG\" (A, L, P, G)",
+                ));
+            }
+            letters.push(parsed);
+        }
+        if !(1..=MAX_CAMPAIGN_JOBS).contains(&self.sample) {
+            return Err(ParamError::new(
+                "sample",
+                self.sample,
+                format!("1..={MAX_CAMPAIGN_JOBS}"),
+            ));
+        }
+        for (a, l) in self.alphabets.iter().zip(&letters) {
+            for &n in &self.n {
+                let count = AllConfigurations::new(n, l).remaining();
+                if count <= u128::from(self.exhaustive_max) && count > MAX_CAMPAIGN_JOBS as u128 {
+                    return Err(ParamError::new(
+                        "exhaustive_max",
+                        self.exhaustive_max,
+                        format!(
+                            "at most {count} − 1: N = {n} over `{a}` has {count} \
+                             configurations, more than a campaign may hold \
+                             ({MAX_CAMPAIGN_JOBS})"
+                        ),
+                    ));
+                }
+            }
+        }
+        if self.chunk_size == 0 {
+            return Err(ParamError::new("chunk_size", 0, "at least 1"));
+        }
+        Ok(letters)
+    }
+}
+
+/// One reported selection of a campaign: the configurations of one alphabet (or an
+/// explicit list, `alphabet` empty) within one sweep group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    /// Index of the sweep group.
+    pub group: usize,
+    /// The alphabet's letters as written (empty for an explicit list).
+    pub alphabet: String,
+    /// Its configurations.
+    pub configs: BTreeSet<Configuration>,
+}
+
+/// The jobs of one group of N vehicles and its per-alphabet selections: each alphabet's
+/// every configuration if it has at most `exhaustive_max`, else `sample` configurations
+/// drawn with `seed`; the jobs are their union in order of first occurrence.
+pub fn plan_group<'a>(
+    n: usize,
+    alphabets: impl IntoIterator<Item = (&'a str, &'a [ControllerKind])>,
+    sample: usize,
+    exhaustive_max: u64,
+    seed: u64,
+) -> (Vec<Configuration>, Vec<(String, BTreeSet<Configuration>)>) {
+    let mut jobs = Vec::new();
+    let mut seen = BTreeSet::new();
+    let mut selections = Vec::new();
+    for (name, letters) in alphabets {
+        let all = AllConfigurations::new(n, letters);
+        let these: Vec<Configuration> = if all.remaining() <= u128::from(exhaustive_max) {
+            all.collect()
+        } else {
+            sample_configurations(n, letters, sample, seed)
+        };
+        for c in &these {
+            if seen.insert(c.clone()) {
+                jobs.push(c.clone());
+            }
+        }
+        selections.push((name.to_owned(), these.into_iter().collect()));
+    }
+    (jobs, selections)
+}
+
+/// The sweep groups (one per (scenario, N), in that nesting order, with the default
+/// set-up of the scenario and `seed`) and the selections to report, in group order.
+pub fn plan(params: &WorstCasesParams) -> Result<(Vec<SweepGroup>, Vec<Selection>), ParamError> {
+    let letters = params.letters()?;
+    let mut groups = Vec::new();
+    let mut selections = Vec::new();
+    for kind in first_occurrences(&params.scenarios) {
+        let setup = PlatoonSetup {
+            seed: params.seed,
+            ..PlatoonSetup::new(kind)
+        };
+        for n in first_occurrences(&params.n) {
+            let alphabets = params
+                .alphabets
+                .iter()
+                .zip(&letters)
+                .map(|(a, l)| (a.as_str(), l.as_slice()));
+            let (jobs, picked) = plan_group(
+                n,
+                alphabets,
+                params.sample,
+                params.exhaustive_max,
+                params.seed,
+            );
+            for (alphabet, configs) in picked {
+                selections.push(Selection {
+                    group: groups.len(),
+                    alphabet,
+                    configs,
+                });
+            }
+            groups.push(SweepGroup::new(setup.clone(), jobs));
+        }
+    }
+    Ok((groups, selections))
+}
+
+/// The configuration picked by one criterion within one [`Selection`].
+pub type Pick<'a> = (&'a Selection, &'static str, &'a ConfigMetrics);
+
+/// The rows of each selection (`rows`: the sweep's rows in job order), in selection
+/// order.
+fn selected<'a>(
+    groups: &[SweepGroup],
+    selections: &'a [Selection],
+    rows: &'a [ConfigMetrics],
+) -> Vec<(&'a Selection, Vec<&'a ConfigMetrics>)> {
+    let mut starts = vec![0];
+    for g in groups {
+        starts.push(starts[starts.len() - 1] + g.configs.len());
+    }
+    let mut out = Vec::new();
+    for sel in selections {
+        let (Some(&a), Some(&b)) = (starts.get(sel.group), starts.get(sel.group + 1)) else {
+            continue;
+        };
+        let group_rows = rows.get(a..b).unwrap_or(&[]);
+        let picked = group_rows
+            .iter()
+            .filter(|m| sel.configs.contains(&m.config))
+            .collect();
+        out.push((sel, picked));
+    }
+    out
+}
+
+/// The extremes of every selection: worst Δa(c), worst Δd(c), best η_c (NaN ignored,
+/// ties to the first in job order). `rows` are the sweep's rows in job order.
+pub fn extremes<'a>(
+    groups: &[SweepGroup],
+    selections: &'a [Selection],
+    rows: &'a [ConfigMetrics],
+) -> Vec<Pick<'a>> {
+    let mut out = Vec::new();
+    for (sel, picked) in selected(groups, selections, rows) {
+        for (criterion, m) in worst_cases(picked) {
+            out.push((sel, criterion, m));
+        }
+    }
+    out
+}
+
+/// `worst_cases.csv`: for each selection the configuration with the worst Δa(c), the one
+/// with the worst Δd(c) and the one with the best η_c (NaN ignored, ties to the first in
+/// job order); `rows` are the sweep's rows in job order
+/// ([`SweepOutcome::rows`]). Header
+/// `scenario,n,alphabet,criterion,config,delta_a,delta_a_vehicle,delta_d,delta_d_vehicle,eta`,
+/// followed by `seed,comm,election` when `varied_axes` (the groups differ in them).
+pub fn worst_cases_csv(
+    groups: &[SweepGroup],
+    selections: &[Selection],
+    varied_axes: bool,
+    rows: &[ConfigMetrics],
+) -> String {
+    let mut csv = String::from(WORST_CASES_HEADER);
+    if varied_axes {
+        csv.push_str(",seed,comm,election");
+    }
+    csv.push('\n');
+    for (sel, criterion, m) in extremes(groups, selections, rows) {
+        let g = &groups[sel.group];
+        csv.push_str(&worst_case_cells(
+            g.setup.scenario.kind(),
+            g.n(),
+            &sel.alphabet,
+            criterion,
+            m,
+        ));
+        if varied_axes {
+            let comm = match g.setup.comm.mode {
+                CommMode::Plexe => "plexe",
+                CommMode::Perfect => "perfect",
+            };
+            csv.push_str(&format!(",{},{comm},{}", g.setup.seed, g.setup.election));
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+/// A readable summary of [`worst_cases_csv`]: one line per selection and criterion.
+pub fn worst_cases_summary(
+    groups: &[SweepGroup],
+    selections: &[Selection],
+    varied_axes: bool,
+    rows: &[ConfigMetrics],
+) -> String {
+    let mut out = String::new();
+    for (sel, criterion, m) in extremes(groups, selections, rows) {
+        let g = &groups[sel.group];
+        let mut label = format!("{} N={}", g.setup.scenario.kind(), g.n());
+        if !sel.alphabet.is_empty() {
+            label.push_str(&format!(" {}", sel.alphabet));
+        }
+        if varied_axes {
+            label.push_str(&format!(
+                " seed {} {:?}{}",
+                g.setup.seed,
+                g.setup.comm.mode,
+                if g.setup.election { "" } else { " no-election" }
+            ));
+        }
+        out.push_str(&format!(
+            "{label:<28} {criterion:<13} {}\n",
+            worst_case_line(m)
+        ));
+    }
+    out
+}
+
+/// What [`run_with`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorstCasesOutcome {
+    /// The sweep's outcome (its `rows` are `None` when only a shard was computed).
+    pub sweep: SweepOutcome,
+    /// Jobs of the whole campaign.
+    pub jobs: usize,
+    /// Worker threads of the rayon pool it ran on.
+    pub threads: usize,
+    /// Wall time of the sweep \[s\].
+    pub wall_s: f64,
+    /// The shard computed, if only one was.
+    pub shard: Option<Shard>,
+    /// The files written (none of this experiment's own when only a shard was computed).
+    pub written: Vec<PathBuf>,
+}
+
+impl WorstCasesOutcome {
+    /// Whether every chunk is done (and so the worst cases reported).
+    pub fn is_complete(&self) -> bool {
+        self.sweep.rows.is_some()
+    }
+}
+
+/// Runs the campaigns into `out` with the sweep engine's `options` (a shard, the
+/// progress bar), on the current rayon pool, resuming the chunks already in `out`. The
+/// timing line and the per-selection worst cases go to `log` as they are known. Once
+/// every chunk is done (not after computing only a shard: merge the shard folders with
+/// [`crate::campaign::sweep::merge`] first), writes `worst_cases.csv` and the
+/// distribution figures, all formatted before the first is written and each written
+/// atomically. Invalid parameters are rejected before anything runs.
+pub fn run_with(
+    params: &WorstCasesParams,
+    out: &Path,
+    options: &SweepOptions,
+    log: &mut (dyn FnMut(&str) + Send),
+) -> Result<WorstCasesOutcome, ExperimentError> {
+    let (groups, selections) = plan(params)?;
+    let jobs: usize = groups.iter().map(|g| g.configs.len()).sum();
+    let sweep = Sweep::new(groups, params.chunk_size)?;
+    let started = Instant::now();
+    let outcome = run_sweep(&sweep, out, options)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let threads = rayon::current_num_threads();
+    log(&format!(
+        "{jobs} jobs in {} chunks ({} computed, {} reused) on {threads} threads: {wall_s:.2} s \
+         wall, {} simulations ({:.0}/s), {:.3e} vehicle updates/s\n",
+        outcome.chunks_total,
+        outcome.chunks_computed,
+        outcome.chunks_reused,
+        outcome.simulations,
+        outcome.simulations as f64 / wall_s,
+        outcome.vehicle_updates as f64 / wall_s,
+    ));
+    let mut done = WorstCasesOutcome {
+        sweep: outcome,
+        jobs,
+        threads,
+        wall_s,
+        shard: options.shard,
+        written: Vec::new(),
+    };
+    let Some(rows) = &done.sweep.rows else {
+        return Ok(done);
+    };
+    let groups = sweep.groups();
+    for (sel, picked) in selected(groups, &selections, rows) {
+        let g = &groups[sel.group];
+        let (scenario, n) = (g.setup.scenario.kind(), g.n());
+        if picked.len() != sel.configs.len() {
+            return Err(ExperimentError::Result(format!(
+                "{scenario} N={n} {}: {} rows for {} configurations",
+                sel.alphabet,
+                picked.len(),
+                sel.configs.len()
+            )));
+        }
+        let collided = picked.iter().filter(|m| m.collided).count();
+        let mut text = format!(
+            "\n{scenario} scenario, N = {n}, alphabet {} ({} configurations{}):\n",
+            sel.alphabet,
+            picked.len(),
+            if collided > 0 {
+                format!(", {collided} COLLIDED")
+            } else {
+                String::new()
+            }
+        );
+        for (criterion, m) in worst_cases(picked.iter().copied()) {
+            let _ = writeln!(text, "  {criterion:<13} {}", worst_case_line(m));
+        }
+        log(&text);
+    }
+    let mut files = vec![(
+        out.join("worst_cases.csv"),
+        worst_cases_csv(groups, &selections, false, rows),
+    )];
+    for group in groups {
+        let (scenario, n) = (group.setup.scenario.kind(), group.n());
+        let picked: Vec<&ConfigMetrics> = rows
+            .iter()
+            .filter(|m| m.scenario == scenario && m.n() == n)
+            .collect();
+        let path = out.join(format!("distribution_{scenario}_n{n}.svg"));
+        let svg = distribution_svg(scenario, n, &picked).map_err(|message| OutputError::Plot {
+            path: path.clone(),
+            message,
+        })?;
+        files.push((path, svg));
+    }
+    done.written = vec![out.join("configs.csv"), out.join("vehicles.csv")];
+    for (path, text) in files {
+        write_atomic(&path, text.as_bytes())?;
+        done.written.push(path);
+    }
+    Ok(done)
+}
+
+impl Experiment for WorstCasesParams {
+    const KIND: &'static str = "worst_cases";
+    type Outcome = WorstCasesOutcome;
+
+    fn validate(&self) -> Result<(), ParamError> {
+        self.letters().map(drop)
+    }
+
+    fn describe(&self, name: &str) -> String {
+        let jobs = plan(self).map_or(0, |(groups, _)| {
+            groups.iter().map(|g| g.configs.len()).sum::<usize>()
+        });
+        format!(
+            "worst_cases campaigns `{name}`: {} × N {:?} over {:?} (a {}-configuration sample \
+             above {} configurations), seed {}: {jobs} jobs in chunks of {}; writes \
+             configs.csv, vehicles.csv, worst_cases.csv and one distribution SVG per \
+             (scenario, N)",
+            self.scenarios
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+            self.n,
+            self.alphabets,
+            self.sample,
+            self.exhaustive_max,
+            self.seed,
+            self.chunk_size
+        )
+    }
+
+    fn set_seed(&mut self, seed: u64) -> Result<(), String> {
+        self.seed = seed;
+        Ok(())
+    }
+
+    /// [`run_with`] every chunk, with the sweep engine's default options.
+    fn run(
+        &self,
+        out: &Path,
+        log: &mut (dyn FnMut(&str) + Send),
+    ) -> Result<WorstCasesOutcome, ExperimentError> {
+        run_with(self, out, &SweepOptions::default(), log)
+    }
+}
+
+/// The files written, after a blank line (or, after only a shard, how to go on).
+impl Report for WorstCasesOutcome {
+    fn report(&self) -> String {
+        if !self.is_complete() {
+            let shard = self
+                .shard
+                .map_or_else(String::new, |s| format!("shard {s} "));
+            return format!(
+                "{shard}done; merge the shard folders with --merge DIR1,DIR2,… to get the final \
+                 files\n"
+            );
+        }
+        let mut out = String::from("\n");
+        for p in &self.written {
+            let _ = writeln!(out, "wrote {}", p.display());
+        }
+        out
+    }
+}
+
+/// Number of GSBL followers.
+fn g_count(c: &Configuration) -> usize {
+    c.kinds()
+        .iter()
+        .filter(|k| **k == ControllerKind::Gsbl)
+        .count()
+}
+
+/// Strip plots of Δa(c), Δd(c), η_c over `rows` grouped by the number of G followers.
+fn distribution_svg(
+    scenario: ScenarioKind,
+    n: usize,
+    rows: &[&ConfigMetrics],
+) -> Result<String, String> {
+    let mut svg = String::new();
+    draw_distribution(&mut svg, scenario, n, rows).map_err(|e| e.to_string())?;
+    Ok(svg)
+}
+
+fn draw_distribution(
+    svg: &mut String,
+    scenario: ScenarioKind,
+    n: usize,
+    rows: &[&ConfigMetrics],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::with_string(svg, (1200, 1200)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((3, 1));
+    let metrics: [(&str, &str, MetricKey); 3] = [
+        ("Comfort Δa(c)", "Δa(c) [m/s²]", |m| m.delta_a),
+        ("Safety Δd(c)", "Δd(c) [m]", |m| m.delta_d),
+        ("Efficiency η_c", "η_c", |m| m.eta),
+    ];
+    let groups = n.saturating_sub(1);
+    for (panel, (title, y_desc, key)) in panels.iter().zip(metrics) {
+        let values: Vec<f64> = rows
+            .iter()
+            .map(|m| key(m))
+            .filter(|v| v.is_finite())
+            .collect();
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+        let pad = ((hi - lo) * 0.08).max(1e-3);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!(
+                    "{title}, {scenario} scenario, N = {n}: {} configurations",
+                    rows.len()
+                ),
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d(-0.5..(groups as f64 + 0.5), (lo - pad)..(hi + pad))?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .light_line_style(WHITE.mix(0.0))
+            .x_labels(groups + 1)
+            .x_label_formatter(&|x| {
+                if (x - x.round()).abs() < 1e-6 {
+                    format!("{:.0}", x.round())
+                } else {
+                    String::new()
+                }
+            })
+            .x_desc("number of GSBL (G) followers")
+            .y_desc(y_desc)
+            .label_style(("sans-serif", 15))
+            .draw()?;
+        let jitter = |i: usize| ((i as f64 * 0.618_033_988_75).fract() - 0.5) * 0.6;
+        let point = |i: usize, m: &ConfigMetrics| {
+            let color = if m.collided {
+                RED.mix(0.8)
+            } else {
+                BLUE.mix(0.45)
+            };
+            Circle::new(
+                (g_count(&m.config) as f64 + jitter(i), key(m)),
+                2,
+                color.filled(),
+            )
+        };
+        chart.draw_series(
+            rows.iter()
+                .enumerate()
+                .filter(|(_, m)| key(m).is_finite())
+                .map(|(i, m)| point(i, m)),
+        )?;
+        // median of each group
+        for g in 0..=groups {
+            let mut v: Vec<f64> = rows
+                .iter()
+                .filter(|m| g_count(&m.config) == g)
+                .map(|m| key(m))
+                .filter(|v| v.is_finite())
+                .collect();
+            if v.is_empty() {
+                continue;
+            }
+            v.sort_by(f64::total_cmp);
+            let median = v[v.len() / 2];
+            let x = g as f64;
+            chart.draw_series(LineSeries::new(
+                [(x - 0.35, median), (x + 0.35, median)],
+                BLACK.stroke_width(2),
+            ))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plan_shares_configurations_between_alphabets_and_samples_large_sets() {
+        let params = WorstCasesParams {
+            scenarios: vec![ScenarioKind::Sinusoidal, ScenarioKind::Sinusoidal],
+            n: vec![3, 5, 3],
+            alphabets: vec!["PL".into(), "PLG".into()],
+            sample: 7,
+            exhaustive_max: 10,
+            ..WorstCasesParams::default()
+        };
+        let (groups, selections) = plan(&params).unwrap();
+        // repeats dropped: one scenario, N = 3 and 5
+        assert_eq!(groups.len(), 2);
+        // N = 3: 2² + 3² configurations, the 4 {P, L} ones among the 9
+        assert_eq!(groups[0].configs.len(), 9);
+        // N = 5: 2⁴ = 16 > 10 and 3⁴ = 81 > 10: two samples of 7, the union run
+        assert_eq!(selections[2].configs.len(), 7);
+        assert_eq!(selections[3].configs.len(), 7);
+        let union: BTreeSet<_> = selections[2]
+            .configs
+            .union(&selections[3].configs)
+            .collect();
+        assert_eq!(groups[1].configs.len(), union.len());
+        assert_eq!(
+            selections.iter().map(|s| s.group).collect::<Vec<_>>(),
+            [0, 0, 1, 1]
+        );
+    }
+
+    #[test]
+    fn invalid_fields_are_named() {
+        let field = |p: WorstCasesParams| p.validate().unwrap_err().field;
+        let d = WorstCasesParams::default;
+        assert_eq!(
+            field(WorstCasesParams {
+                n: vec![4, 1],
+                ..d()
+            }),
+            "n"
+        );
+        assert_eq!(field(WorstCasesParams { n: vec![], ..d() }), "n");
+        assert_eq!(
+            field(WorstCasesParams {
+                alphabets: vec!["PX".into()],
+                ..d()
+            }),
+            "alphabets"
+        );
+        assert_eq!(field(WorstCasesParams { sample: 0, ..d() }), "sample");
+        assert_eq!(
+            field(WorstCasesParams {
+                chunk_size: 0,
+                ..d()
+            }),
+            "chunk_size"
+        );
+        assert_eq!(
+            field(WorstCasesParams {
+                scenarios: vec![],
+                ..d()
+            }),
+            "scenarios"
+        );
+        // N = 16 over {P, L, G} is 3^15 ≈ 1.4e7 configurations, above the campaign limit
+        assert_eq!(
+            field(WorstCasesParams {
+                exhaustive_max: u64::MAX,
+                ..d()
+            }),
+            "exhaustive_max"
+        );
+        assert!(d().validate().is_ok());
+    }
+}
