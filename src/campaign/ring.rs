@@ -112,13 +112,8 @@ pub fn jobs(
         }
         for &n in ns {
             for &r in rs {
-                for (label, followers) in [
-                    ("P", Followers::Path),
-                    ("L", Followers::Ploeg),
-                    ("G", Followers::Gsbl),
-                    ("mix", Followers::Mix),
-                ] {
-                    if compositions.iter().any(|c| c == label) {
+                for followers in Followers::ALL {
+                    if compositions.iter().any(|c| c == followers.label()) {
                         comps.push(Composition::Platoons { n, r, followers });
                     }
                 }

@@ -49,34 +49,17 @@ pub const DETECTORS: usize = 4;
 pub enum VehicleKind {
     /// Human driver (EIDM), letter `H`.
     Human,
-    /// ACC (single vehicles and platoon heads), letter `A`.
-    Acc,
-    /// PLOEG platoon follower, letter `L`.
-    Ploeg,
-    /// PATH platoon follower, letter `P`.
-    Path,
-    /// GSBL platoon follower, letter `G`.
-    Gsbl,
+    /// An automated vehicle running a built-in law: ACC (single vehicles and platoon
+    /// heads) or a platoon follower's PLOEG, PATH or GSBL.
+    Automated(ControllerKind),
 }
 
 impl VehicleKind {
-    /// The letter used in `volatility.csv` (`H`, `A`, `L`, `P`, `G`).
+    /// The letter used in `volatility.csv` (`H`, or the law's letter `A`, `L`, `P`, `G`).
     pub fn letter(self) -> char {
         match self {
-            Self::Human => 'H',
-            Self::Acc => 'A',
-            Self::Ploeg => 'L',
-            Self::Path => 'P',
-            Self::Gsbl => 'G',
-        }
-    }
-
-    pub(crate) fn from_controller(kind: ControllerKind) -> Self {
-        match kind {
-            ControllerKind::Ploeg => Self::Ploeg,
-            ControllerKind::Path => Self::Path,
-            ControllerKind::Gsbl => Self::Gsbl,
-            _ => Self::Acc,
+            Self::Human => Eidm::LETTER,
+            Self::Automated(kind) => kind.letter(),
         }
     }
 }

@@ -65,7 +65,7 @@ use std::str::FromStr;
 
 use net_models::{ChannelError, ChannelSpec};
 use serde::{Deserialize, Serialize};
-use vehicles::{ControllerParams, EidmParams, ParamError, PowertrainParams};
+use vehicles::{ControllerKind, ControllerParams, EidmParams, ParamError, PowertrainParams};
 
 pub use kernel::{
     LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind, VehicleRecord,
@@ -86,6 +86,41 @@ pub enum Followers {
     Gsbl,
     /// Each follower of each platoon drawn uniformly from {P, L, G} (seeded per platoon).
     Mix,
+}
+
+impl Followers {
+    /// Every choice, in the figures' order (`P`, `L`, `G`, `mix`).
+    pub const ALL: [Followers; 4] = [Self::Path, Self::Ploeg, Self::Gsbl, Self::Mix];
+
+    /// The laws [`Followers::Mix`] draws from, in the draw's order.
+    pub const MIX: [ControllerKind; 3] = [
+        ControllerKind::Path,
+        ControllerKind::Ploeg,
+        ControllerKind::Gsbl,
+    ];
+
+    /// The law of every follower (`None`: [`Followers::Mix`]).
+    pub const fn kind(self) -> Option<ControllerKind> {
+        match self {
+            Self::Path => Some(ControllerKind::Path),
+            Self::Ploeg => Some(ControllerKind::Ploeg),
+            Self::Gsbl => Some(ControllerKind::Gsbl),
+            Self::Mix => None,
+        }
+    }
+
+    /// The composition label: the law's [`label`](ControllerKind::label), or `mix`.
+    pub const fn label(self) -> &'static str {
+        match self.kind() {
+            Some(kind) => kind.label(),
+            None => "mix",
+        }
+    }
+
+    /// Parses a [`label`](Self::label).
+    pub fn from_label(label: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.label() == label)
+    }
 }
 
 /// The traffic of a ring run (SPEC §7).
@@ -112,12 +147,7 @@ impl Composition {
         match self {
             Self::Eidm => "eidm",
             Self::Acc => "acc",
-            Self::Platoons { followers, .. } => match followers {
-                Followers::Path => "P",
-                Followers::Ploeg => "L",
-                Followers::Gsbl => "G",
-                Followers::Mix => "mix",
-            },
+            Self::Platoons { followers, .. } => followers.label(),
         }
     }
 
@@ -131,16 +161,11 @@ impl Composition {
 
     /// The composition named by a `runs.csv` label, with (N, R) for the platoon ones.
     pub fn from_label(label: &str, n: usize, r: f64) -> Option<Self> {
-        let followers = match label {
-            "eidm" => return Some(Self::Eidm),
-            "acc" => return Some(Self::Acc),
-            "P" => Followers::Path,
-            "L" => Followers::Ploeg,
-            "G" => Followers::Gsbl,
-            "mix" => Followers::Mix,
-            _ => return None,
-        };
-        Some(Self::Platoons { n, r, followers })
+        match label {
+            "eidm" => Some(Self::Eidm),
+            "acc" => Some(Self::Acc),
+            _ => Followers::from_label(label).map(|followers| Self::Platoons { n, r, followers }),
+        }
     }
 }
 

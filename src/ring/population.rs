@@ -83,7 +83,7 @@ pub fn build(setup: &RingSetup) -> Result<Population, RingError> {
             let (kind, len) = if setup.composition == Composition::Eidm {
                 (VehicleKind::Human, eidm_len)
             } else {
-                (VehicleKind::Acc, acc_len)
+                (VehicleKind::Automated(ControllerKind::Acc), acc_len)
             };
             let spacing = l / n_total as f64;
             let per_lane = n_total.div_ceil(lanes);
@@ -170,15 +170,9 @@ fn build_with_platoons(
         let mut mix = streams.substream("platoon-mix", k as u64);
         let mut kinds = vec![ControllerKind::Acc];
         for _ in 1..n {
-            kinds.push(match followers {
-                Followers::Path => ControllerKind::Path,
-                Followers::Ploeg => ControllerKind::Ploeg,
-                Followers::Gsbl => ControllerKind::Gsbl,
-                Followers::Mix => [
-                    ControllerKind::Path,
-                    ControllerKind::Ploeg,
-                    ControllerKind::Gsbl,
-                ][mix.random_range(0..3usize)],
+            kinds.push(match followers.kind() {
+                Some(kind) => kind,
+                None => Followers::MIX[mix.random_range(0..Followers::MIX.len())],
             });
         }
         let config = Configuration::from_kinds(kinds).map_err(|e| RingError::Invalid {
@@ -190,7 +184,7 @@ fn build_with_platoons(
         let members: Vec<usize> = (first..first + n).collect();
         for (i, &kind) in config.kinds().iter().enumerate() {
             vehicles.push(InitialVehicle {
-                kind: VehicleKind::from_controller(kind),
+                kind: VehicleKind::Automated(kind),
                 lane,
                 odometer: 0.0,
                 speed: 0.0,
@@ -213,7 +207,7 @@ fn build_with_platoons(
         let index = vehicles.len();
         let mut rng = streams.substream("desired-speed", index as u64);
         vehicles.push(InitialVehicle {
-            kind: VehicleKind::Acc,
+            kind: VehicleKind::Automated(ControllerKind::Acc),
             lane,
             odometer: 0.0,
             speed: 0.0,

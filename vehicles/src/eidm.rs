@@ -440,6 +440,10 @@ pub struct Eidm {
 }
 
 impl Eidm {
+    /// The letter a human driver broadcasts and is listed by (`H`; the automated laws'
+    /// letters are [`ControllerKind::letter`](crate::ControllerKind::letter)).
+    pub const LETTER: char = 'H';
+
     /// A driver with desired speed `desired_speed` [m/s] (overrides
     /// `params.desired_speed`) whose random stream is `RngStreams::new(seed).stream("eidm")`.
     pub fn new(params: EidmParams, desired_speed: f64, seed: u64) -> Result<Self, ParamError> {
@@ -809,7 +813,7 @@ impl Controller for Eidm {
     }
 
     fn letter(&self) -> char {
-        'H'
+        Self::LETTER
     }
 }
 
