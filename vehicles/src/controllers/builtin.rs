@@ -258,6 +258,108 @@ mod tests {
         }
     }
 
+    /// Moves the state `(kind, vehicle)` of the steady state by `eps` in every input that
+    /// measures it (vehicle 2 is the ego, 1 its predecessor, 0 the egoLeader, 3 its
+    /// follower). `false` if no input of this law carries that state.
+    fn perturb(s: &mut SteadyState, kind: StateKind, vehicle: usize, eps: f64) -> bool {
+        match (kind, vehicle) {
+            (StateKind::Gap, 2) => s.radar.gap += eps,
+            (StateKind::Speed, 2) => s.ego.speed += eps,
+            (StateKind::Accel, 2) => s.ego.acceleration += eps,
+            (StateKind::Command, 2) => s.ego.command += eps,
+            (StateKind::Speed, 1) => {
+                s.radar.speed += eps;
+                s.predecessor.speed += eps;
+            }
+            (StateKind::Command, 1) => s.predecessor.command += eps,
+            (StateKind::Speed, 0) => s.leader.speed += eps,
+            (StateKind::Command, 0) => s.leader.command += eps,
+            // the follower's gap grows when it falls back
+            (StateKind::Gap, 3) => s.follower.position -= eps,
+            (StateKind::Speed, 3) => s.follower.speed += eps,
+            _ => return false,
+        }
+        true
+    }
+
+    /// Each law's linear terms are its own derivatives: moving one state of the steady
+    /// state by ε changes the law's output by (sum of that state's gains)·ε, and states
+    /// with no term do not move it (PLOEG: its Euler step `u + dt·u̇`, so the terms are
+    /// those of u̇).
+    #[test]
+    fn linear_terms_are_the_laws_derivatives() {
+        let kinds = [
+            StateKind::Gap,
+            StateKind::Speed,
+            StateKind::Accel,
+            StateKind::Command,
+        ];
+        let (dt, eps) = (0.01, 1e-3);
+        for kind in ControllerKind::FOLLOWERS {
+            for (has_leader, has_follower) in
+                [(true, true), (true, false), (false, true), (false, false)]
+            {
+                for speed in [5.0, 27.0] {
+                    let role = Role {
+                        has_predecessor: true,
+                        has_follower,
+                        has_leader,
+                    };
+                    let desired = if kind == ControllerKind::Gsbl {
+                        speed
+                    } else {
+                        speed + 20.0
+                    };
+                    let law = BuiltinController::for_kind(
+                        kind,
+                        role,
+                        &ControllerParams::default(),
+                        desired,
+                    );
+                    let ctx = LinearContext {
+                        vehicle: 2,
+                        leader: has_leader.then_some(0),
+                        follower: has_follower.then_some(3),
+                    };
+                    let mut terms = Vec::new();
+                    let dynamics = law.terms(&ctx, &mut |k, j, gain| terms.push((k, j, gain)));
+                    let steady =
+                        SteadyState::new(&law, speed, 800.0, 20.0, role, SimDuration::ZERO);
+                    let u0 = law.clone().desired_acceleration(&steady.inputs());
+                    for vehicle in 0..4 {
+                        for state in kinds {
+                            let expected: f64 = terms
+                                .iter()
+                                .filter(|t| (t.0, t.1) == (state, vehicle))
+                                .map(|t| t.2)
+                                .sum();
+                            let mut moved =
+                                SteadyState::new(&law, speed, 800.0, 20.0, role, SimDuration::ZERO);
+                            if !perturb(&mut moved, state, vehicle, eps) {
+                                assert_eq!(expected, 0.0, "{kind:?}: a term on {state:?} of V{vehicle}, which no input carries");
+                                continue;
+                            }
+                            let u = law.clone().desired_acceleration(&moved.inputs());
+                            let derivative = match dynamics {
+                                Dynamics::Integrating => {
+                                    let own = f64::from(u8::from(
+                                        (state, vehicle) == (StateKind::Command, 2),
+                                    ));
+                                    ((u - u0) / eps - own) / dt
+                                }
+                                _ => (u - u0) / eps,
+                            };
+                            assert!(
+                                (derivative - expected).abs() < 1e-6 * (1.0 + expected.abs()),
+                                "{kind:?} {role:?} at {speed} m/s, {state:?} of V{vehicle}: law {derivative}, terms {expected}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     proptest! {
         /// Every built-in follower law, in every role, asks for nothing at its own
         /// equilibrium gap. ACC, PLOEG and PATH give exactly 0 (each gap term cancels the
