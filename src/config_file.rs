@@ -78,6 +78,7 @@ use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
 use crate::campaign::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
+use crate::campaign::MAX_CAMPAIGN_JOBS;
 use crate::cli::ExampleError;
 use crate::error::SetupError;
 use crate::experiments::worst_cases;
@@ -85,7 +86,7 @@ use crate::metrics::ConfigMetrics;
 use crate::output;
 use crate::platoon::profile::LeaderProfile;
 use crate::platoon::scenario::{
-    BrakingParams, CommMode, PlatoonSetup, Scenario, ScenarioKind, SinusoidalParams,
+    BrakingParams, CommMode, PlatoonSetup, Scenario, ScenarioKind, SinusoidalParams, MAX_VEHICLES,
 };
 use crate::platoon::study::{self, StudyResult};
 use crate::platoon::PlatoonSimulation;
@@ -100,13 +101,9 @@ pub use ring::{
     RingRunOutcome, MAX_RING_JOBS, MAX_RING_VEHICLES,
 };
 
-/// Largest platoon a file may ask for (vehicles, V0 included).
-pub const MAX_VEHICLES: usize = 64;
 /// Most configurations one experiment may run (larger sets belong in a campaign with
 /// `grid.sample`).
 pub const MAX_EXPERIMENT_CONFIGS: usize = 100_000;
-/// Most jobs one campaign may hold.
-pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
 /// Most control steps one run may take ((start_s + manoeuvre duration) / dt_s).
 pub const MAX_STEPS_PER_RUN: f64 = 1.0e8;
 /// Most configurations an experiment with `output.trace = true` may hold (one trace file

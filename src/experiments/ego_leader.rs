@@ -18,8 +18,8 @@ use serde::{Deserialize, Serialize};
 use vehicles::{Configuration, ControllerKind};
 
 use super::{ExperimentError, ParamError};
-use crate::config_file::MAX_VEHICLES;
 use crate::output::{write_files, OutputError};
+use crate::platoon::scenario::MAX_VEHICLES;
 use crate::{PlatoonSetup, PlatoonSimulation, Scenario, ScenarioKind, Trace};
 
 /// The `ego_leader` experiment's parameters (the example's flags but `--out`).

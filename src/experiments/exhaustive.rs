@@ -53,10 +53,10 @@ use vehicles::{ConfigError, Configuration, ControllerKind};
 use crate::analysis::{
     config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
-use crate::config_file::MAX_VEHICLES;
 use crate::experiments::ParamError;
 use crate::metrics::ConfigMetrics;
 use crate::output::{configs_csv, write_atomic, OutputError};
+use crate::platoon::scenario::MAX_VEHICLES;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
 use crate::platoon::study::{run_study, Scorer, StudyError};
 

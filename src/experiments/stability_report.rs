@@ -35,9 +35,9 @@ use crate::analysis::{
     frequency_grid, sinusoid_input, trace_amplitudes, AnalysisError, Domain, LinearModel,
     ModelParams, SinusoidPrediction, StringStability,
 };
-use crate::config_file::MAX_VEHICLES;
 use crate::experiments::ParamError;
 use crate::output::{write_atomic, OutputError};
+use crate::platoon::scenario::MAX_VEHICLES;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
 use crate::{PlatoonSimulation, SetupError};
 

@@ -46,12 +46,13 @@ use super::{Experiment, ExperimentError, ParamError, Report};
 use crate::campaign::sweep::{
     run_sweep, Shard, Sweep, SweepGroup, SweepOptions, SweepOutcome, DEFAULT_CHUNK_SIZE,
 };
-use crate::config_file::{MAX_CAMPAIGN_JOBS, MAX_VEHICLES};
+use crate::campaign::MAX_CAMPAIGN_JOBS;
 use crate::metrics::ConfigMetrics;
 use crate::output::{
     worst_case_cells, worst_case_line, worst_cases, write_atomic, MetricKey, OutputError,
     WORST_CASES_HEADER,
 };
+use crate::platoon::scenario::MAX_VEHICLES;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
 
 /// The campaigns (every field is a flag of the `worst_cases` example with its default,

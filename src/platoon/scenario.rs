@@ -10,6 +10,9 @@ use vehicles::{ControllerParams, PowertrainParams};
 use crate::error::SetupError;
 use crate::platoon::profile::LeaderProfile;
 
+/// Largest platoon a set-up may hold (vehicles, V0 included).
+pub const MAX_VEHICLES: usize = 64;
+
 /// km/h → m/s.
 pub const KMH: f64 = 1.0 / 3.6;
 
