@@ -159,10 +159,9 @@ mod tests {
         let mut fields: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
         fields[12] = "x";
         let bad = format!("{}\n{}\n", SCHEMA.header(), fields.join(","));
-        let err = SCHEMA.reader(FILE, &bad).unwrap();
-        let mut err = err;
+        let mut reader = SCHEMA.reader(FILE, &bad).unwrap();
         let mut row = expected[0].clone();
-        let e = err.read_into(&mut row).unwrap_err().to_string();
+        let e = reader.read_into(&mut row).unwrap_err().to_string();
         assert!(
             e.contains("vehicles.csv") && e.contains("`delta_rms`"),
             "{e}"
