@@ -9,6 +9,9 @@
 //! other without it (same files, same bytes); the progress bar is drawn only with the
 //! `cli` feature.
 
+/// Most jobs one campaign may hold.
+pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
+
 pub(crate) mod chunked;
 mod progress;
 pub mod ring;

@@ -10,11 +10,11 @@ use vehicles::{ControllerParams, PowertrainParams};
 use crate::error::SetupError;
 use crate::platoon::profile::LeaderProfile;
 
+/// Largest platoon a set-up may hold (vehicles, V0 included).
+pub const MAX_VEHICLES: usize = 64;
+
 /// km/h → m/s.
 pub const KMH: f64 = 1.0 / 3.6;
-
-/// Largest platoon a file or an experiment may ask for (vehicles, V0 included).
-pub const MAX_VEHICLES: usize = 64;
 
 /// Which manoeuvre V0 performs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
