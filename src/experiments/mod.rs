@@ -176,7 +176,7 @@ experiments! {
 }
 
 /// One experiment of the library: its parameters (plain data, a TOML file's keys) and how
-/// it runs. Modelled on [`crate::campaign::chunked::ChunkedJob`]: a constant naming it,
+/// it runs. Modelled on the chunk engine's `ChunkedJob`: a constant naming it,
 /// an associated outcome type and a few small methods; the registry does the rest.
 pub trait Experiment:
     Serialize + DeserializeOwned + Default + Clone + fmt::Debug + PartialEq + Send + Sync
