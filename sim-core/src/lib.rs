@@ -9,7 +9,9 @@
 //!   whose pop order is fully specified (see below);
 //! * [`RngStreams`] and [`SimRng`]: named random streams derived from one
 //!   master seed, independent of each other;
-//! * [`VehicleId`]: the index of a vehicle in a scenario.
+//! * [`VehicleId`]: the index of a vehicle in a scenario;
+//! * [`FieldError`]: a parameter outside its range, named by its key path
+//!   ([`FieldPath`]), the one validation error of every crate (see [`error`]).
 //!
 //! # A guided tour
 //!
@@ -105,11 +107,13 @@
 
 #![forbid(unsafe_code)]
 
+pub mod error;
 pub mod ids;
 pub mod queue;
 pub mod rng;
 pub mod time;
 
+pub use error::{FieldError, FieldPath, PathSegment};
 pub use ids::VehicleId;
 pub use queue::{EventKey, EventQueue, Phase, ScheduleError, Scheduled};
 pub use rand;
