@@ -71,7 +71,8 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use toml::de::{DeTable, DeValue, ValueDeserializer};
+use sim_core::{FieldPath, PathSegment};
+use toml::de::{DeArray, DeTable, DeValue, ValueDeserializer};
 use toml::Spanned;
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
@@ -236,7 +237,7 @@ pub enum ConfigFileError {
         message: String,
         /// The experiment's own error.
         #[source]
-        source: Box<crate::experiments::ParamError>,
+        source: Box<sim_core::FieldError>,
     },
     /// The top-level `kind` key is missing.
     #[error(
@@ -664,33 +665,43 @@ fn path_at(value: &DeValue<'_>, span: &Range<usize>, prefix: &str) -> Option<Str
     }
 }
 
-/// The key to blame for a validation error among `candidates` (most specific first) and
-/// its byte offset in the file: the first candidate written in the file exactly, else the
-/// first candidate placed at the nearest enclosing table, else the first candidate with
-/// no position (`(file)` when there are none).
-fn locate_key(root: &DeTable<'_>, candidates: &[String]) -> (String, Option<usize>) {
-    let mut best: Option<(String, Range<usize>, bool)> = None;
-    for c in candidates {
-        if let Some((span, exact)) = span_of(root, c) {
-            if best.as_ref().is_none_or(|(_, _, e)| !e && exact) {
-                best = Some((c.clone(), span, exact));
+/// The byte offset of the value at `path` (table keys and array indices, as a
+/// [`sim_core::FieldError`] names a field) and `true`, or of the deepest enclosing key
+/// written in the file and `false` when the value itself is a default; `None` if not even
+/// the first key is written.
+fn position_of(root: &DeTable<'_>, path: &FieldPath) -> Option<(usize, bool)> {
+    let segments = path.segments();
+    let mut table: Option<&DeTable<'_>> = Some(root);
+    let mut array: Option<&DeArray<'_>> = None;
+    let mut at = None;
+    for (i, segment) in segments.iter().enumerate() {
+        let last = i + 1 == segments.len();
+        let value = match (*segment, table, array) {
+            (PathSegment::Key(key), Some(t), _) => {
+                let Some((k, v)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == key) else {
+                    break;
+                };
+                at = Some(if last {
+                    (v.span().start, true)
+                } else {
+                    (k.span().start, false)
+                });
+                v
             }
-        }
+            (PathSegment::Index(j), _, Some(a)) => {
+                let Some(v) = a.get(j) else { break };
+                at = Some((v.span().start, last));
+                v
+            }
+            _ => break,
+        };
+        (table, array) = match value.get_ref() {
+            DeValue::Table(t) => (Some(t), None),
+            DeValue::Array(a) => (None, Some(a)),
+            _ => (None, None),
+        };
     }
-    match best {
-        Some((k, span, true)) => (k, Some(span.start)),
-        Some((_, span, false)) => (
-            candidates.first().cloned().unwrap_or_default(),
-            Some(span.start),
-        ),
-        None => (
-            candidates
-                .first()
-                .cloned()
-                .unwrap_or_else(|| "(file)".into()),
-            None,
-        ),
-    }
+    at
 }
 
 /// The span of the value (or the nearest present ancestor table) at a dotted path.
@@ -887,60 +898,36 @@ impl<'a> Doc<'a> {
         }
     }
 
-    /// Maps a set-up error to the file's key path and position. `scenario_table` is
-    /// where the manoeuvre parameters live (`scenario`, or `braking` in a campaign).
-    fn setup_error(&self, e: SetupError, scenario_table: &str) -> ConfigFileError {
-        let field: String = match &e {
-            SetupError::Invalid { field, .. } => field.to_string(),
-            SetupError::Param(p) => p.field.to_owned(),
-            SetupError::Channel(net_models::ChannelError::Invalid { field, .. }) => {
-                field.to_string()
-            }
-            SetupError::OffsetCount { .. } => "comm.offsets".into(),
-            _ => String::new(),
-        };
-        let last = field.rsplit('.').next().unwrap_or(&field).to_owned();
-        let candidates: Vec<String> = match &e {
-            SetupError::Invalid { .. } | SetupError::OffsetCount { .. } => {
-                match field.strip_prefix("scenario.") {
-                    Some(rest) => vec![format!("{scenario_table}.{rest}")],
-                    None => vec![field.clone()],
+    /// Maps a set-up error to the file's key path and position: the error's own path
+    /// is the file's key, except that the manoeuvre's parameters (the set-up's
+    /// `scenario`) live in `scenario_table` (`scenario`, or `braking` in a campaign).
+    fn setup_error(&self, e: SetupError, scenario_table: &'static str) -> ConfigFileError {
+        let (path, message) = match &e {
+            SetupError::Field(f) => {
+                let mut f = f.clone();
+                if let [PathSegment::Key("scenario"), rest @ ..] = f.path.segments() {
+                    f.path = std::iter::once(PathSegment::Key(scenario_table))
+                        .chain(rest.iter().copied())
+                        .collect();
                 }
+                (f.path.clone(), f.to_string())
             }
-            SetupError::Param(_) if field.starts_with("powertrain.") => vec![field.clone()],
-            SetupError::Param(_) => {
-                let mut v = vec![format!("controllers.{field}")];
-                if field.starts_with("cc.") {
-                    v.insert(0, format!("controllers.acc.{field}"));
-                }
-                v
-            }
-            SetupError::Channel(_)
-                if field.starts_with("constant.") || field.starts_with("uniform_jitter.") =>
-            {
-                vec![format!("channel.delay.{last}")]
-            }
-            SetupError::Channel(_) => vec![format!("channel.loss.{last}")],
-            _ => vec![],
-        };
-        let (key, offset) = locate_key(self.root, &candidates);
-        let message = match &e {
-            SetupError::Invalid {
-                value, expected, ..
-            }
-            | SetupError::Channel(net_models::ChannelError::Invalid {
-                value, expected, ..
-            }) => format!("invalid `{key}` = {value}: expected {expected}"),
-            SetupError::Param(p) => format!("invalid `{key}` = {}: {}", p.value, p.expected),
-            SetupError::OffsetCount { given, needed } => format!(
-                "invalid `{key}`: {given} offsets given for {needed} vehicles: expected one \
-                 per vehicle, V0 first"
+            SetupError::OffsetCount { given, needed } => (
+                FieldPath::new("comm.offsets"),
+                format!(
+                    "invalid `comm.offsets`: {given} offsets given for {needed} vehicles: \
+                     expected one per vehicle, V0 first"
+                ),
             ),
-            other => other.to_string(),
+            other => (FieldPath::default(), other.to_string()),
         };
         ConfigFileError::OutOfRange {
-            at: self.at(offset),
-            key,
+            at: self.at(position_of(self.root, &path).map(|(at, _)| at)),
+            key: if path.is_empty() {
+                "(file)".into()
+            } else {
+                path.to_string()
+            },
             message,
             source: Box::new(e),
         }
@@ -1022,7 +1009,7 @@ impl<'a> Doc<'a> {
         &self,
         setup: &PlatoonSetup,
         n: usize,
-        scenario_table: &str,
+        scenario_table: &'static str,
     ) -> Result<(), ConfigFileError> {
         setup
             .validate()

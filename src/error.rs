@@ -1,28 +1,16 @@
 //! Errors of the facade.
 
-use net_models::ChannelError;
-use vehicles::{ConfigError, ParamError};
+use sim_core::FieldError;
+use vehicles::ConfigError;
 
 /// A set-up that cannot run. The simulation never started; nothing was written.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SetupError {
-    /// A field outside its range.
-    #[error("invalid `{field}` = {value}: expected {expected}")]
-    Invalid {
-        /// Field path.
-        field: &'static str,
-        /// The rejected value as text.
-        value: String,
-        /// What is accepted.
-        expected: &'static str,
-    },
-    /// A controller parameter outside its range.
+    /// A field outside its range, named by its key in the set-up
+    /// (`controllers.acc.headway_s`, `channel.loss.loss`, …).
     #[error(transparent)]
-    Param(#[from] ParamError),
-    /// A beacon-channel parameter outside its range (`channel`).
-    #[error("`channel`: {0}")]
-    Channel(#[from] ChannelError),
+    Field(#[from] FieldError),
     /// A bad configuration string.
     #[error(transparent)]
     Config(#[from] ConfigError),

@@ -61,6 +61,7 @@ pub use scenario::{
     SinusoidalParams, KMH,
 };
 pub use sim_core;
+pub use sim_core::FieldError;
 pub use vehicles;
 
 /// The README's Rust snippets, compiled and run as doc-tests.

@@ -39,7 +39,9 @@ use net_models::{
     AgeMeter, AgeStats, Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, PerLinkRngs, Role,
 };
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use sim_core::{
+    EventQueue, FieldError, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId,
+};
 use vehicles::{
     BuiltinController, Configuration, ControlInputs, Controller, ControllerKind, EgoState,
     EquilibriumGap, FirstOrderLag, LeaderMode, RadarTarget, VehicleState,
@@ -231,16 +233,10 @@ impl PlatoonSimulation {
                 VehicleController::Builtin(c)
             })
             .collect();
-        let dt = SimDuration::from_secs_f64(setup.dt_s).map_err(|_| SetupError::Invalid {
-            field: "dt_s",
-            value: setup.dt_s.to_string(),
-            expected: "a representable duration",
-        })?;
-        let start = SimTime::from_secs_f64(setup.start_s).map_err(|_| SetupError::Invalid {
-            field: "start_s",
-            value: setup.start_s.to_string(),
-            expected: "a representable instant",
-        })?;
+        let dt = SimDuration::from_secs_f64(setup.dt_s)
+            .map_err(|_| FieldError::new("dt_s", setup.dt_s, "a representable duration"))?;
+        let start = SimTime::from_secs_f64(setup.start_s)
+            .map_err(|_| FieldError::new("start_s", setup.start_s, "a representable instant"))?;
         let lag = FirstOrderLag::new(&setup.powertrain, setup.dt_s)?;
         let offsets = match (&setup.comm.offsets, setup.comm.mode) {
             (Some(o), _) if o.len() < n => {

@@ -5,6 +5,8 @@ use std::fmt;
 
 use net_models::ChannelSpec;
 use serde::{Deserialize, Serialize};
+use sim_core::error::{ensure, non_negative, positive};
+use sim_core::{FieldError, FieldPath};
 use vehicles::{ControllerParams, PowertrainParams};
 
 use crate::error::SetupError;
@@ -125,6 +127,25 @@ impl Scenario {
             Self::Braking(_) => ScenarioKind::Braking,
         }
     }
+
+    /// Checks the manoeuvre's parameters; errors name the field (`duration_s`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        match self {
+            Self::Sinusoidal(p) => {
+                non_negative("amplitude_kmh", p.amplitude_kmh)?;
+                positive("frequency_hz", p.frequency_hz)?;
+                positive("duration_s", p.duration_s)?;
+                positive("cc_update_s", p.cc_update_s)?;
+                non_negative("follower_margin_kmh", p.follower_margin_kmh)
+            }
+            Self::Braking(p) => {
+                positive("deceleration", p.deceleration)?;
+                positive("stop_speed_kmh", p.stop_speed_kmh)?;
+                positive("max_duration_s", p.max_duration_s)?;
+                non_negative("follower_margin_mps", p.follower_margin_mps)
+            }
+        }
+    }
 }
 
 /// Communication preset (SPEC §6).
@@ -149,6 +170,23 @@ pub struct CommSettings {
     /// `plexe` mode vehicle j first beacons at (interval_steps + 1 + o_j)·dt, matching
     /// the SUMO harness's `--beacon-offsets`.
     pub offsets: Option<Vec<u32>>,
+}
+
+impl CommSettings {
+    /// Checks the beacon timing; errors name the field (`interval_steps`, `offsets[2]`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        ensure(self.interval_steps >= 1, "interval_steps", 0, ">= 1")?;
+        for (i, &o) in self.offsets.iter().flatten().enumerate() {
+            if !(1..=self.interval_steps).contains(&o) {
+                return Err(FieldError::new(
+                    FieldPath::new("offsets").index(i),
+                    o,
+                    "each offset in 1..=comm.interval_steps",
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for CommSettings {
@@ -230,72 +268,19 @@ impl PlatoonSetup {
         }
     }
 
-    /// Checks every field; errors name the field.
+    /// Checks every field; errors name the field by its key in the set-up
+    /// (`controllers.acc.headway_s`, `channel.loss.loss`, `comm.offsets[2]`).
     pub fn validate(&self) -> Result<(), SetupError> {
-        let positive = |field: &'static str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(SetupError::Invalid {
-                    field,
-                    value: v.to_string(),
-                    expected: "finite and > 0",
-                })
-            }
-        };
-        let non_negative = |field: &'static str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(SetupError::Invalid {
-                    field,
-                    value: v.to_string(),
-                    expected: "finite and >= 0",
-                })
-            }
-        };
         positive("cruise_speed_kmh", self.cruise_speed_kmh)?;
         non_negative("start_s", self.start_s)?;
         positive("dt_s", self.dt_s)?;
         positive("length_m", self.length_m)?;
         positive("radar_range_m", self.radar_range_m)?;
-        self.powertrain.validate()?;
-        self.controllers.validate()?;
-        match &self.scenario {
-            Scenario::Sinusoidal(p) => {
-                non_negative("scenario.amplitude_kmh", p.amplitude_kmh)?;
-                positive("scenario.frequency_hz", p.frequency_hz)?;
-                positive("scenario.duration_s", p.duration_s)?;
-                positive("scenario.cc_update_s", p.cc_update_s)?;
-                non_negative("scenario.follower_margin_kmh", p.follower_margin_kmh)?;
-            }
-            Scenario::Braking(p) => {
-                positive("scenario.deceleration", p.deceleration)?;
-                positive("scenario.stop_speed_kmh", p.stop_speed_kmh)?;
-                positive("scenario.max_duration_s", p.max_duration_s)?;
-                non_negative("scenario.follower_margin_mps", p.follower_margin_mps)?;
-            }
-        }
-        self.channel.validate()?;
-        if self.comm.interval_steps == 0 {
-            return Err(SetupError::Invalid {
-                field: "comm.interval_steps",
-                value: "0".into(),
-                expected: ">= 1",
-            });
-        }
-        if let Some(offsets) = &self.comm.offsets {
-            if let Some(bad) = offsets
-                .iter()
-                .find(|&&o| o < 1 || o > self.comm.interval_steps)
-            {
-                return Err(SetupError::Invalid {
-                    field: "comm.offsets",
-                    value: bad.to_string(),
-                    expected: "each offset in 1..=comm.interval_steps",
-                });
-            }
-        }
+        (self.powertrain.validate()).map_err(|e| e.under("powertrain"))?;
+        (self.controllers.validate()).map_err(|e| e.under("controllers"))?;
+        self.scenario.validate().map_err(|e| e.under("scenario"))?;
+        (self.channel.validate()).map_err(|e| e.under("channel"))?;
+        self.comm.validate().map_err(|e| e.under("comm"))?;
         Ok(())
     }
 

@@ -2,10 +2,9 @@
 //! serde-friendly [`ChannelSpec`] that scenario files use to choose one.
 
 use serde::{Deserialize, Serialize};
-use sim_core::SimRng;
+use sim_core::{FieldError, SimRng};
 
 use crate::delay::{ConstantDelayParams, DelayModel, UniformJitterParams};
-use crate::error::ChannelError;
 use crate::loss::{
     Bernoulli, BernoulliParams, DistancePdr, DistancePdrParams, GilbertElliott,
     GilbertElliottParams, LossModel,
@@ -36,7 +35,7 @@ use crate::{Beacon, ChannelModel, Delivery, Link};
 ///     }
 /// }
 /// assert!((750..850).contains(&delivered));
-/// # Ok::<(), net_models::ChannelError>(())
+/// # Ok::<(), sim_core::FieldError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ComposedChannel {
@@ -86,12 +85,12 @@ impl Default for LossSpec {
 
 impl LossSpec {
     /// Checks the parameters; errors name the field.
-    pub fn validate(&self) -> Result<(), ChannelError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         self.build().map(|_| ())
     }
 
     /// The validated loss model (with fresh per-link state).
-    pub fn build(&self) -> Result<LossModel, ChannelError> {
+    pub fn build(&self) -> Result<LossModel, FieldError> {
         Ok(match *self {
             Self::None {} => LossModel::None,
             Self::Bernoulli(p) => LossModel::Bernoulli(Bernoulli::new(p)?),
@@ -123,12 +122,12 @@ impl Default for DelaySpec {
 
 impl DelaySpec {
     /// Checks the parameters; errors name the field.
-    pub fn validate(&self) -> Result<(), ChannelError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         self.build().map(|_| ())
     }
 
     /// The validated delay model.
-    pub fn build(&self) -> Result<DelayModel, ChannelError> {
+    pub fn build(&self) -> Result<DelayModel, FieldError> {
         match *self {
             Self::Constant(p) => DelayModel::constant(p),
             Self::UniformJitter(p) => DelayModel::uniform_jitter(p),
@@ -162,10 +161,11 @@ pub struct ChannelSpec {
 }
 
 impl ChannelSpec {
-    /// Checks every parameter; errors name the field.
-    pub fn validate(&self) -> Result<(), ChannelError> {
-        self.loss.validate()?;
-        self.delay.validate()
+    /// Checks every parameter; errors name the field by its key (`loss.loss`,
+    /// `delay.max_s`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.loss.validate().map_err(|e| e.under("loss"))?;
+        self.delay.validate().map_err(|e| e.under("delay"))
     }
 
     /// `true` for no loss and zero constant delay.
@@ -175,15 +175,15 @@ impl ChannelSpec {
     }
 
     /// The validated channel, as a concrete type (fresh per-link state).
-    pub fn build_composed(&self) -> Result<ComposedChannel, ChannelError> {
+    pub fn build_composed(&self) -> Result<ComposedChannel, FieldError> {
         Ok(ComposedChannel {
-            loss: self.loss.build()?,
-            delay: self.delay.build()?,
+            loss: self.loss.build().map_err(|e| e.under("loss"))?,
+            delay: self.delay.build().map_err(|e| e.under("delay"))?,
         })
     }
 
     /// The validated channel, boxed for [`ChannelModel`] users.
-    pub fn build(&self) -> Result<Box<dyn ChannelModel + Send>, ChannelError> {
+    pub fn build(&self) -> Result<Box<dyn ChannelModel + Send>, FieldError> {
         Ok(Box::new(self.build_composed()?))
     }
 }
@@ -301,18 +301,18 @@ mod tests {
             loss: LossSpec::Bernoulli(BernoulliParams { loss: 1.2 }),
             ..ChannelSpec::default()
         };
-        assert!(matches!(
-            spec.build(),
-            Err(ChannelError::Invalid {
-                field: "bernoulli.loss",
-                ..
-            })
-        ));
+        let e = spec.build().err().expect("loss 1.2 is rejected");
+        assert_eq!(e.path.to_string(), "loss.loss");
+        assert_eq!(
+            e.to_string(),
+            "invalid `loss.loss` = 1.2: expected a probability in [0, 1]"
+        );
         let spec = ChannelSpec {
             delay: DelaySpec::Constant(ConstantDelayParams { delay_s: -0.1 }),
             ..ChannelSpec::default()
         };
-        assert!(spec.validate().is_err());
+        let e = spec.validate().unwrap_err();
+        assert_eq!(e.path.to_string(), "delay.delay_s");
         assert!(!spec.is_ideal());
     }
 }

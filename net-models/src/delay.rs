@@ -7,17 +7,12 @@
 
 use serde::{Deserialize, Serialize};
 use sim_core::rand::RngExt as _;
-use sim_core::{SimDuration, SimRng};
-
-use crate::error::ChannelError;
+use sim_core::{FieldError, SimDuration, SimRng};
 
 /// `s` seconds as a duration, or an error naming `field`.
-fn duration(field: &'static str, s: f64) -> Result<SimDuration, ChannelError> {
-    SimDuration::from_secs_f64(s).map_err(|_| ChannelError::Invalid {
-        field,
-        value: s.to_string(),
-        expected: "finite, >= 0 and representable in nanoseconds",
-    })
+fn duration(field: &'static str, s: f64) -> Result<SimDuration, FieldError> {
+    SimDuration::from_secs_f64(s)
+        .map_err(|_| FieldError::new(field, s, "finite, >= 0 and representable in nanoseconds"))
 }
 
 /// Parameters of a constant delivery delay.
@@ -29,9 +24,9 @@ pub struct ConstantDelayParams {
 }
 
 impl ConstantDelayParams {
-    /// Checks every field; errors name the field (`constant.delay_s`).
-    pub fn validate(&self) -> Result<(), ChannelError> {
-        duration("constant.delay_s", self.delay_s).map(|_| ())
+    /// Checks every field; errors name the field (`delay_s`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        duration("delay_s", self.delay_s).map(|_| ())
     }
 }
 
@@ -58,20 +53,16 @@ impl Default for UniformJitterParams {
 }
 
 impl UniformJitterParams {
-    /// Checks every field; errors name the field (`uniform_jitter.<field>`).
-    pub fn validate(&self) -> Result<(), ChannelError> {
+    /// Checks every field; errors name the field (`min_s`, `max_s`).
+    pub fn validate(&self) -> Result<(), FieldError> {
         self.durations().map(|_| ())
     }
 
-    fn durations(&self) -> Result<(SimDuration, SimDuration), ChannelError> {
-        let min = duration("uniform_jitter.min_s", self.min_s)?;
-        let max = duration("uniform_jitter.max_s", self.max_s)?;
+    fn durations(&self) -> Result<(SimDuration, SimDuration), FieldError> {
+        let min = duration("min_s", self.min_s)?;
+        let max = duration("max_s", self.max_s)?;
         if max < min {
-            return Err(ChannelError::Invalid {
-                field: "uniform_jitter.max_s",
-                value: self.max_s.to_string(),
-                expected: ">= uniform_jitter.min_s",
-            });
+            return Err(FieldError::new("max_s", self.max_s, ">= min_s"));
         }
         Ok((min, max))
     }
@@ -101,12 +92,12 @@ impl Default for DelayModel {
 
 impl DelayModel {
     /// A validated constant delay.
-    pub fn constant(params: ConstantDelayParams) -> Result<Self, ChannelError> {
-        duration("constant.delay_s", params.delay_s).map(Self::Constant)
+    pub fn constant(params: ConstantDelayParams) -> Result<Self, FieldError> {
+        duration("delay_s", params.delay_s).map(Self::Constant)
     }
 
     /// A validated uniform jitter.
-    pub fn uniform_jitter(params: UniformJitterParams) -> Result<Self, ChannelError> {
+    pub fn uniform_jitter(params: UniformJitterParams) -> Result<Self, FieldError> {
         let (min, max) = params.durations()?;
         Ok(Self::UniformJitter { min, max })
     }
@@ -159,27 +150,25 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let field = |e: ChannelError| match e {
-            ChannelError::Invalid { field, .. } => field,
-        };
+        let field = |e: FieldError| e.path.to_string();
         let e = ConstantDelayParams { delay_s: -1.0 }
             .validate()
             .unwrap_err();
-        assert_eq!(field(e), "constant.delay_s");
+        assert_eq!(field(e), "delay_s");
         let e = UniformJitterParams {
             min_s: 0.01,
             max_s: 0.005,
         }
         .validate()
         .unwrap_err();
-        assert_eq!(field(e), "uniform_jitter.max_s");
+        assert_eq!(field(e), "max_s");
         let e = UniformJitterParams {
             min_s: f64::NAN,
             max_s: 0.005,
         }
         .validate()
         .unwrap_err();
-        assert_eq!(field(e), "uniform_jitter.min_s");
+        assert_eq!(field(e), "min_s");
         // a degenerate interval is a constant delay
         let d = DelayModel::uniform_jitter(UniformJitterParams {
             min_s: 0.003,

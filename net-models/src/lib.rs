@@ -27,7 +27,8 @@
 //! - [`ChannelSpec`]: the same as plain serde data for scenario files (unknown fields
 //!   rejected), validated into a `Box<dyn ChannelModel + Send>` by [`ChannelSpec::build`];
 //!   its default is the ideal channel. Every `…Params` struct documents unit and default
-//!   of each field and has a `validate()` whose [`ChannelError`] names the field.
+//!   of each field and has a `validate()` whose [`sim_core::FieldError`] names the field by its key
+//!   (`loss.p_bad_to_good` in a [`ChannelSpec`]).
 //!
 //! ```
 //! use net_models::{Beacon, BeaconSlot, ChannelModel, Delivery, IdealChannel, Link};
@@ -60,7 +61,6 @@ mod beacon;
 mod channel;
 mod composed;
 pub mod delay;
-mod error;
 pub mod loss;
 mod router;
 
@@ -68,7 +68,6 @@ pub use beacon::{AgeMeter, AgeStats, Beacon, BeaconSlot, LinkCounters};
 pub use channel::{ChannelModel, Delivery, IdealChannel, Link};
 pub use composed::{ChannelSpec, ComposedChannel, DelaySpec, LossSpec};
 pub use delay::{ConstantDelayParams, DelayModel, UniformJitterParams};
-pub use error::ChannelError;
 pub use loss::{
     Bernoulli, BernoulliParams, DistancePdr, DistancePdrParams, GeState, GilbertElliott,
     GilbertElliottParams, LossModel,

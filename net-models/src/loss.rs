@@ -9,10 +9,10 @@
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
+use sim_core::error::{positive, probability};
 use sim_core::rand::RngExt as _;
-use sim_core::{SimRng, VehicleId};
+use sim_core::{FieldError, SimRng, VehicleId};
 
-use crate::error::{positive, probability, ChannelError};
 use crate::Link;
 
 /// Parameters of independent (Bernoulli) loss: every beacon on every link is lost with
@@ -31,9 +31,9 @@ impl Default for BernoulliParams {
 }
 
 impl BernoulliParams {
-    /// Checks every field; errors name the field (`bernoulli.loss`).
-    pub fn validate(&self) -> Result<(), ChannelError> {
-        probability("bernoulli.loss", self.loss)
+    /// Checks every field; errors name the field (`loss`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        probability("loss", self.loss)
     }
 }
 
@@ -45,7 +45,7 @@ pub struct Bernoulli {
 
 impl Bernoulli {
     /// Validates `params`.
-    pub fn new(params: BernoulliParams) -> Result<Self, ChannelError> {
+    pub fn new(params: BernoulliParams) -> Result<Self, FieldError> {
         params.validate()?;
         Ok(Self { params })
     }
@@ -103,19 +103,19 @@ impl Default for GilbertElliottParams {
 }
 
 impl GilbertElliottParams {
-    /// Checks every field; errors name the field (`gilbert_elliott.<field>`).
-    pub fn validate(&self) -> Result<(), ChannelError> {
-        probability("gilbert_elliott.p_good_to_bad", self.p_good_to_bad)?;
-        probability("gilbert_elliott.p_bad_to_good", self.p_bad_to_good)?;
+    /// Checks every field; errors name the field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        probability("p_good_to_bad", self.p_good_to_bad)?;
+        probability("p_bad_to_good", self.p_bad_to_good)?;
         if self.p_bad_to_good == 0.0 {
-            return Err(ChannelError::Invalid {
-                field: "gilbert_elliott.p_bad_to_good",
-                value: "0".into(),
-                expected: "a probability in (0, 1]",
-            });
+            return Err(FieldError::new(
+                "p_bad_to_good",
+                0,
+                "a probability in (0, 1]",
+            ));
         }
-        probability("gilbert_elliott.loss_good", self.loss_good)?;
-        probability("gilbert_elliott.loss_bad", self.loss_bad)
+        probability("loss_good", self.loss_good)?;
+        probability("loss_bad", self.loss_bad)
     }
 
     /// Stationary probability of the Bad state, `π_B = p_gb / (p_gb + p_bg)`.
@@ -165,7 +165,7 @@ pub struct GilbertElliott {
 
 impl GilbertElliott {
     /// Validates `params`; no link has a chain yet.
-    pub fn new(params: GilbertElliottParams) -> Result<Self, ChannelError> {
+    pub fn new(params: GilbertElliottParams) -> Result<Self, FieldError> {
         params.validate()?;
         Ok(Self {
             params,
@@ -243,10 +243,10 @@ impl Default for DistancePdrParams {
 }
 
 impl DistancePdrParams {
-    /// Checks every field; errors name the field (`distance_pdr.<field>`).
-    pub fn validate(&self) -> Result<(), ChannelError> {
-        positive("distance_pdr.d50_m", self.d50_m)?;
-        positive("distance_pdr.steepness_m", self.steepness_m)
+    /// Checks every field; errors name the field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        positive("d50_m", self.d50_m)?;
+        positive("steepness_m", self.steepness_m)
     }
 
     /// Packet delivery ratio at distance `d` \[m\]: `1 / (1 + exp((d − d50)/s))`,
@@ -265,7 +265,7 @@ pub struct DistancePdr {
 
 impl DistancePdr {
     /// Validates `params`.
-    pub fn new(params: DistancePdrParams) -> Result<Self, ChannelError> {
+    pub fn new(params: DistancePdrParams) -> Result<Self, FieldError> {
         params.validate()?;
         Ok(Self { params })
     }
@@ -553,41 +553,33 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let field = |e: ChannelError| match e {
-            ChannelError::Invalid { field, .. } => field,
-        };
+        let field = |e: FieldError| e.path.to_string();
         let e = BernoulliParams { loss: 1.5 }.validate().unwrap_err();
-        assert_eq!(field(e), "bernoulli.loss");
+        assert_eq!(field(e), "loss");
         assert!(BernoulliParams { loss: f64::NAN }.validate().is_err());
         let ge = |f: fn(&mut GilbertElliottParams)| {
             let mut p = GilbertElliottParams::default();
             f(&mut p);
             field(p.validate().unwrap_err())
         };
-        assert_eq!(
-            ge(|p| p.p_good_to_bad = -0.1),
-            "gilbert_elliott.p_good_to_bad"
-        );
-        assert_eq!(
-            ge(|p| p.p_bad_to_good = 0.0),
-            "gilbert_elliott.p_bad_to_good"
-        );
-        assert_eq!(ge(|p| p.loss_good = 2.0), "gilbert_elliott.loss_good");
-        assert_eq!(ge(|p| p.loss_bad = f64::NAN), "gilbert_elliott.loss_bad");
+        assert_eq!(ge(|p| p.p_good_to_bad = -0.1), "p_good_to_bad");
+        assert_eq!(ge(|p| p.p_bad_to_good = 0.0), "p_bad_to_good");
+        assert_eq!(ge(|p| p.loss_good = 2.0), "loss_good");
+        assert_eq!(ge(|p| p.loss_bad = f64::NAN), "loss_bad");
         let e = DistancePdrParams {
             steepness_m: 0.0,
             ..DistancePdrParams::default()
         }
         .validate()
         .unwrap_err();
-        assert_eq!(field(e), "distance_pdr.steepness_m");
+        assert_eq!(field(e), "steepness_m");
         let e = DistancePdrParams {
             d50_m: f64::INFINITY,
             ..DistancePdrParams::default()
         }
         .validate()
         .unwrap_err();
-        assert_eq!(field(e), "distance_pdr.d50_m");
+        assert_eq!(field(e), "d50_m");
         assert!(GilbertElliott::new(GilbertElliottParams::default()).is_ok());
         assert!(Bernoulli::new(BernoulliParams { loss: -0.1 }).is_err());
     }

@@ -101,6 +101,14 @@ impl From<&'static str> for FieldPath {
     }
 }
 
+impl FromIterator<PathSegment> for FieldPath {
+    fn from_iter<I: IntoIterator<Item = PathSegment>>(segments: I) -> Self {
+        Self {
+            segments: segments.into_iter().collect(),
+        }
+    }
+}
+
 impl fmt::Display for FieldPath {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         for (i, s) in self.segments.iter().enumerate() {
@@ -271,6 +279,10 @@ mod tests {
                 PathSegment::Key("gain")
             ]
         );
+        let renamed: FieldPath = std::iter::once(PathSegment::Key("b"))
+            .chain(e.path.segments()[1..].iter().copied())
+            .collect();
+        assert_eq!(renamed.to_string(), "b.items[1].gain");
         assert!(FieldPath::default().is_empty());
         assert_eq!(FieldPath::default().to_string(), "");
     }

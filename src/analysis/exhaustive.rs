@@ -46,6 +46,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 use vehicles::topology::{parse_alphabet, sample_configurations};
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
@@ -53,7 +54,6 @@ use super::{
     config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
 use crate::config_file::MAX_VEHICLES;
-use crate::experiments::ParamError;
 use crate::metrics::ConfigMetrics;
 use crate::report::{configs_csv, write_atomic, OutputError};
 use crate::scenario::{CommMode, PlatoonSetup, ScenarioKind};
@@ -136,7 +136,7 @@ pub enum ExhaustiveError {
     /// A parameter outside its range (including an `alphabet` letter that is no
     /// follower controller); nothing was run or written.
     #[error(transparent)]
-    Param(#[from] ParamError),
+    Param(#[from] FieldError),
     /// A configuration of the local search could not be built.
     #[error("invalid `alphabet`: {0}")]
     Alphabet(ConfigError),
@@ -183,14 +183,14 @@ pub enum ExhaustiveError {
 
 impl ExhaustiveParams {
     /// Checks every field; errors name the field.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         self.search_space().map(|_| ())
     }
 
     /// The follower letters (deduplicated, in order) and the number of configurations.
-    fn search_space(&self) -> Result<(Vec<ControllerKind>, u64), ParamError> {
+    fn search_space(&self) -> Result<(Vec<ControllerKind>, u64), FieldError> {
         let alphabet = parse_alphabet(&self.alphabet).map_err(|error| {
-            ParamError::new(
+            FieldError::new(
                 "alphabet",
                 &self.alphabet,
                 format!("follower letters ({error})"),
@@ -203,14 +203,14 @@ impl ExhaustiveParams {
             }
         }
         if letters.is_empty() {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "alphabet",
                 "\"\"",
                 "at least one follower letter",
             ));
         }
         if !(2..=MAX_VEHICLES).contains(&self.n) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "n",
                 self.n,
                 format!("2..={MAX_VEHICLES} vehicles"),
@@ -220,30 +220,30 @@ impl ExhaustiveParams {
             .ok()
             .and_then(|e| (letters.len() as u64).checked_pow(e))
             .ok_or_else(|| {
-                ParamError::new("n", self.n, "|alphabet|^(N−1) configurations within u64")
+                FieldError::new("n", self.n, "|alphabet|^(N−1) configurations within u64")
             })?;
         if self.limit == Some(0) {
-            return Err(ParamError::new("limit", 0, "at least 1 configuration"));
+            return Err(FieldError::new("limit", 0, "at least 1 configuration"));
         }
         if self.threads == Some(0) {
-            return Err(ParamError::new("threads", 0, "at least 1 worker"));
+            return Err(FieldError::new("threads", 0, "at least 1 worker"));
         }
         if self.chunk == 0 {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "chunk",
                 0,
                 "at least 1 configuration per chunk",
             ));
         }
         if !(1..=MAX_TOP).contains(&self.top) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "top",
                 self.top,
                 format!("1..={MAX_TOP} configurations per ranking"),
             ));
         }
         if !(1..=MAX_SAMPLE).contains(&self.sample) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "sample",
                 self.sample,
                 format!("1..={MAX_SAMPLE} configurations"),

@@ -28,6 +28,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
 use super::{
@@ -35,7 +36,6 @@ use super::{
     ModelParams, SinusoidPrediction, StringStability,
 };
 use crate::config_file::MAX_VEHICLES;
-use crate::experiments::ParamError;
 use crate::report::{write_atomic, OutputError};
 use crate::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
 use crate::{PlatoonSimulation, SetupError};
@@ -98,7 +98,7 @@ pub enum StringStabilityError {
     /// A parameter outside its range (including a `configs` entry that is no usable
     /// configuration); nothing was run or written.
     #[error(transparent)]
-    Param(#[from] ParamError),
+    Param(#[from] FieldError),
     /// A configuration has no linear model (e.g. no follower).
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
@@ -115,21 +115,21 @@ pub enum StringStabilityError {
 
 impl StringStabilityParams {
     /// Checks every field; errors name the field.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         self.parsed_configs().map(|_| ())
     }
 
     /// Validates and parses the configurations.
-    fn parsed_configs(&self) -> Result<Vec<Configuration>, ParamError> {
+    fn parsed_configs(&self) -> Result<Vec<Configuration>, FieldError> {
         if !(self.amplitude_kmh.is_finite() && self.amplitude_kmh > 0.0) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "amplitude_kmh",
                 self.amplitude_kmh,
                 "a finite speed > 0 km/h",
             ));
         }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "duration_s",
                 self.duration_s,
                 "a finite duration > 0 s",
@@ -138,28 +138,28 @@ impl StringStabilityParams {
         let (_, omega) = sinusoid_input(&self.setup());
         let window = MEASURED_PERIODS * 2.0 * std::f64::consts::PI / omega;
         if self.duration_s < window {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "duration_s",
                 self.duration_s,
                 format!("at least the measured window of {MEASURED_PERIODS} periods ({window} s)"),
             ));
         }
         if self.points < 2 {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "points",
                 self.points,
                 "at least 2 grid points",
             ));
         }
         if self.points > MAX_POINTS {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "points",
                 self.points,
                 format!("2..={MAX_POINTS} grid points"),
             ));
         }
         if self.configs.is_empty() {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "configs",
                 "[]",
                 "at least one configuration",
@@ -167,7 +167,7 @@ impl StringStabilityParams {
         }
         let mut parsed: Vec<Configuration> = Vec::with_capacity(self.configs.len());
         for text in &self.configs {
-            let invalid = |expected: String| ParamError::new("configs", text, expected);
+            let invalid = |expected: String| FieldError::new("configs", text, expected);
             let config: Configuration = text
                 .parse()
                 .map_err(|e: ConfigError| invalid(format!("a configuration ({e})")))?;

@@ -34,13 +34,12 @@
 //! ```
 
 use serde::Deserialize;
+use sim_core::FieldError;
 
-use super::{file_header, locate_key, ConfigFileError, Doc, FileKind};
+use super::{file_header, position_of, ConfigFileError, Doc, FileKind};
 use crate::analysis::exhaustive::ExhaustiveParams;
 use crate::analysis::stability_report::StringStabilityParams;
-use crate::experiments::{
-    beacon_loss, BeaconLossParams, EgoLeaderParams, ExperimentParams, ParamError,
-};
+use crate::experiments::{beacon_loss, BeaconLossParams, EgoLeaderParams, ExperimentParams};
 
 /// Keys of an experiment-of-the-library file that are not parameter fields.
 const NAMED_KEYS: [&str; 2] = ["kind", "name"];
@@ -148,11 +147,10 @@ struct NamedKeys {
 
 impl<'a> Doc<'a> {
     /// A parameter error at the parameter's key.
-    fn param_error(&self, e: ParamError) -> ConfigFileError {
-        let (key, offset) = locate_key(self.root, &[e.field.to_owned()]);
+    fn param_error(&self, e: FieldError) -> ConfigFileError {
         ConfigFileError::Param {
-            at: self.at(offset),
-            key,
+            at: self.at(position_of(self.root, &e.path).map(|(at, _)| at)),
+            key: e.path.to_string(),
             message: e.to_string(),
             source: Box::new(e),
         }

@@ -38,9 +38,10 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use sim_core::{FieldPath, PathSegment};
 
 use super::{
-    entry, file_header, locate_key, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN,
+    entry, file_header, position_of, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN,
 };
 use crate::report::OutputError;
 use crate::ring::campaign::{
@@ -396,80 +397,57 @@ impl<'a> Doc<'a> {
         })
     }
 
-    /// Maps a ring set-up error to the file's key path and position.
+    /// Maps a ring set-up error to the file's key path and position. A field's key is
+    /// its path in the set-up, except where a file spells the set-up differently: a single
+    /// run gives the platoon shape as top-level `n` and `r`, a campaign gives shapes,
+    /// densities and seeds in `[grid]`.
     fn ring_error(&self, e: RingError, ctx: Ctx<'_>) -> ConfigFileError {
+        use PathSegment::Key;
         let campaign = matches!(ctx, Ctx::Job(..));
-        let has = |k: &str| matches!(span_of(self.root, k), Some((_, true)));
-        let pairs = has("grid.pairs");
-        let field: String = match &e {
-            RingError::Invalid { field, .. } => field.to_string(),
-            RingError::Param(p) => p.field.to_owned(),
-            RingError::Channel(net_models::ChannelError::Invalid { field, .. }) => {
-                field.to_string()
-            }
-            RingError::PlatoonTooLong { .. } => if campaign {
-                if pairs {
-                    "grid.pairs"
-                } else {
-                    "grid.n"
-                }
-            } else {
-                "n"
-            }
-            .into(),
-            RingError::TooDense { .. } => if campaign {
-                "grid.densities"
-            } else {
-                "density_per_km"
-            }
-            .into(),
-            _ => String::new(),
+        let pairs = entry_in_grid(self, "pairs");
+        let (n_key, r_key) = match (campaign, pairs) {
+            (false, _) => ("n", "r"),
+            (true, true) => ("grid.pairs", "grid.pairs"),
+            (true, false) => ("grid.n", "grid.r"),
         };
-        let last = field.rsplit('.').next().unwrap_or(&field).to_owned();
-        let candidates: Vec<String> = match &e {
-            RingError::Invalid { .. } => match (field.as_str(), campaign) {
-                ("composition.n", false) => vec!["n".into()],
-                ("composition.r", false) => vec!["r".into()],
-                ("composition.n", true) if pairs => vec!["grid.pairs".into()],
-                ("composition.r", true) if pairs => vec!["grid.pairs".into()],
-                ("composition.n", true) => vec!["grid.n".into()],
-                ("composition.r", true) => vec!["grid.r".into()],
-                ("density_per_km", true) => vec!["grid.densities".into(), "length_m".into()],
-                ("seed", true) => vec!["grid.seeds".into()],
-                (f, _) => vec![f.to_owned()],
-            },
-            RingError::Param(_)
-                if field.starts_with("eidm.")
-                    || field.starts_with("mobil.")
-                    || field.starts_with("powertrain.") =>
-            {
-                vec![field.clone()]
-            }
-            RingError::Param(_) => {
-                let mut v = vec![format!("controllers.{field}")];
-                if field.starts_with("cc.") {
-                    v.insert(0, format!("controllers.acc.{field}"));
-                }
-                v
-            }
-            RingError::Channel(_)
-                if field.starts_with("constant.") || field.starts_with("uniform_jitter.") =>
-            {
-                vec![format!("channel.delay.{last}")]
-            }
-            RingError::Channel(_) => vec![format!("channel.loss.{last}")],
-            _ => vec![field.clone(), "length_m".into()],
+        let density_key = if campaign {
+            "grid.densities"
+        } else {
+            "density_per_km"
         };
-        let (key, offset) = locate_key(self.root, &candidates);
-        let detail = match &e {
-            RingError::Invalid {
-                value, expected, ..
+        let (path, detail) = match &e {
+            RingError::Field(f) => {
+                let renamed = match f.path.segments() {
+                    [Key("composition"), Key("n")] => Some(n_key),
+                    [Key("composition"), Key("r")] => Some(r_key),
+                    [Key("density_per_km")] => Some(density_key),
+                    [Key("seed")] if campaign => Some("grid.seeds"),
+                    _ => None,
+                };
+                let mut f = f.clone();
+                if let Some(key) = renamed {
+                    f.path = FieldPath::new(key);
+                }
+                (f.path.clone(), f.to_string())
             }
-            | RingError::Channel(net_models::ChannelError::Invalid {
-                value, expected, ..
-            }) => format!("invalid `{key}` = {value}: expected {expected}"),
-            RingError::Param(p) => format!("invalid `{key}` = {}: {}", p.value, p.expected),
-            other => other.to_string(),
+            RingError::PlatoonTooLong { .. } => (FieldPath::new(n_key), e.to_string()),
+            RingError::TooDense { .. } => (FieldPath::new(density_key), e.to_string()),
+        };
+        let offset = match position_of(self.root, &path) {
+            Some((at, true)) => Some(at),
+            // a platoon or a density that does not fit: when the count is a default, the
+            // ring's length (the other side) is what the file gives
+            at if matches!(
+                e,
+                RingError::PlatoonTooLong { .. } | RingError::TooDense { .. }
+            ) =>
+            {
+                match position_of(self.root, &FieldPath::new("length_m")) {
+                    Some((l, true)) => Some(l),
+                    _ => at.map(|(o, _)| o),
+                }
+            }
+            at => at.map(|(o, _)| o),
         };
         let message = match ctx {
             Ctx::Single => detail,
@@ -477,7 +455,7 @@ impl<'a> Doc<'a> {
         };
         ConfigFileError::Ring {
             at: self.at(offset),
-            key,
+            key: path.to_string(),
             message,
             source: Box::new(e),
         }
@@ -691,7 +669,11 @@ impl<'a> Doc<'a> {
                 &grid.seeds,
             ),
         }
-        .map_err(|e| self.ring_error(e, Ctx::Single))?;
+        .map_err(|e| match e {
+            // the job list's fields are the grid's
+            RingError::Field(f) => self.ring_error(f.under("grid").into(), Ctx::Single),
+            other => self.ring_error(other, Ctx::Single),
+        })?;
         if list.is_empty() {
             return Err(self.invalid("grid", "the grid has no runs".into()));
         }

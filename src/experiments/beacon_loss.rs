@@ -40,10 +40,11 @@ use net_models::{BernoulliParams, ChannelSpec, GilbertElliottParams, LossSpec};
 use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
-use super::{ExperimentError, ParamError};
+use super::ExperimentError;
 use crate::metrics::{config_metrics, ConfigMetrics};
 use crate::report::{csv_text, write_files, OutputError, PALETTE};
 use crate::study::{run_study, Scorer};
@@ -76,16 +77,16 @@ impl Default for BeaconLossParams {
 
 impl BeaconLossParams {
     /// Checks the ranges of the fields.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         if !(3..=MAX_BEACON_LOSS_N).contains(&self.n) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "n",
                 self.n,
                 format!("3..={MAX_BEACON_LOSS_N} vehicles (V0 and at least two followers)"),
             ));
         }
         if !(1..=MAX_BEACON_LOSS_SEEDS).contains(&self.seeds) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "seeds",
                 self.seeds,
                 format!("1..={MAX_BEACON_LOSS_SEEDS}"),

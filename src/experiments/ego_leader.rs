@@ -15,9 +15,10 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 use vehicles::{Configuration, ControllerKind};
 
-use super::{ExperimentError, ParamError};
+use super::ExperimentError;
 use crate::config_file::MAX_VEHICLES;
 use crate::report::{write_files, OutputError};
 use crate::{PlatoonSetup, PlatoonSimulation, Scenario, ScenarioKind, Trace};
@@ -44,9 +45,9 @@ impl Default for EgoLeaderParams {
 
 impl EgoLeaderParams {
     /// Checks the fields; returns the parsed configuration.
-    pub fn validate(&self) -> Result<Configuration, ParamError> {
+    pub fn validate(&self) -> Result<Configuration, FieldError> {
         let invalid =
-            |expected: String| ParamError::new("config", format!("\"{}\"", self.config), expected);
+            |expected: String| FieldError::new("config", format!("\"{}\"", self.config), expected);
         let config: Configuration = self
             .config
             .trim()

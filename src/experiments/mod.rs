@@ -15,6 +15,8 @@
 //! The runs use the current rayon pool (install one to choose the thread count, as
 //! [`crate::sweep::run_sweep`] does); outputs go through [`crate::report::write_atomic`].
 
+use sim_core::FieldError;
+
 use crate::analysis::exhaustive::ExhaustiveParams;
 use crate::analysis::stability_report::StringStabilityParams;
 use crate::error::SetupError;
@@ -27,37 +29,13 @@ pub mod ego_leader;
 pub use beacon_loss::{run_beacon_loss, BeaconLossOutcome, BeaconLossParams};
 pub use ego_leader::{run_ego_leader, EgoLeaderOutcome, EgoLeaderParams};
 
-/// A parameter outside its allowed range (nothing ran).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("invalid `{field}` = {value}: expected {expected}")]
-pub struct ParamError {
-    /// The field (also the key of a TOML file).
-    pub field: &'static str,
-    /// The value given.
-    pub value: String,
-    /// What is accepted.
-    pub expected: String,
-}
-
-impl ParamError {
-    /// The error of `field` holding `value` (displayed as given) where `expected` is
-    /// accepted.
-    pub fn new(field: &'static str, value: impl ToString, expected: impl Into<String>) -> Self {
-        Self {
-            field,
-            value: value.to_string(),
-            expected: expected.into(),
-        }
-    }
-}
-
 /// Why an experiment of this module failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ExperimentError {
-    /// A parameter is out of range.
+    /// A parameter is out of range (nothing ran).
     #[error(transparent)]
-    Param(#[from] ParamError),
+    Param(#[from] FieldError),
     /// A run could not be set up.
     #[error(transparent)]
     Setup(#[from] SetupError),
@@ -92,7 +70,7 @@ pub enum ExperimentParams {
 
 impl ExperimentParams {
     /// Checks every field (see each `…Params::validate`).
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         match self {
             Self::EgoLeader(p) => p.validate().map(drop),
             Self::BeaconLoss(p) => p.validate(),

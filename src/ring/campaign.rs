@@ -27,6 +27,7 @@ use std::path::{Path, PathBuf};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 
 use super::output::{self, RunRow, RUNS_HEADER, VOLATILITY_HEADER};
 use super::{Composition, Followers, RingError, RingSetup, RingSimulation};
@@ -96,11 +97,7 @@ pub fn jobs(
     let mut out = Vec::new();
     for label in compositions {
         if Composition::from_label(label, 2, 0.0).is_none() {
-            return Err(RingError::Invalid {
-                field: "compositions",
-                value: label.clone(),
-                expected: "eidm, acc, P, L, G or mix",
-            });
+            return Err(FieldError::new("compositions", label, "eidm, acc, P, L, G or mix").into());
         }
     }
     for &d in densities {

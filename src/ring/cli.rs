@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, CommandFactory as _, FromArgMatches as _, Parser};
+use sim_core::FieldError;
 
 use super::campaign::{self, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES};
 use super::{RingError, RingSetup, Start};
@@ -159,10 +160,12 @@ impl RingArgs {
             base.start = s;
         }
         let seeds = match &self.seeds {
-            Some(s) => parse_seeds(s).map_err(|e| RingError::Invalid {
-                field: "seeds",
-                value: e,
-                expected: "`a..b` or a comma-separated list",
+            Some(s) => parse_seeds(s).map_err(|e| {
+                RingError::from(FieldError::new(
+                    "seeds",
+                    e,
+                    "`a..b` or a comma-separated list",
+                ))
             })?,
             None => d.seeds.clone(),
         };

@@ -23,7 +23,9 @@ use crate::platoon::schedule_on;
 use crate::trace::TraceSink;
 use net_models::{Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, Role};
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use sim_core::{
+    EventQueue, FieldError, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId,
+};
 use vehicles::controllers::cruise_control;
 use vehicles::powertrain::{bound_command, integrate_ballistic};
 use vehicles::{
@@ -311,11 +313,8 @@ struct RingTrace {
 }
 
 fn duration(field: &'static str, s: f64) -> Result<SimDuration, RingError> {
-    SimDuration::from_secs_f64(s).map_err(|_| RingError::Invalid {
-        field,
-        value: s.to_string(),
-        expected: "a representable duration",
-    })
+    SimDuration::from_secs_f64(s)
+        .map_err(|_| FieldError::new(field, s, "a representable duration").into())
 }
 
 impl RingSimulation {

@@ -30,8 +30,9 @@
 //! Only the follower in the lane the vehicle enters counts in the left rule and only the
 //! old follower in the right rule, as in the paper's asymmetric model.
 
-use super::RingError;
 use serde::{Deserialize, Serialize};
+use sim_core::error::{finite, non_negative, positive};
+use sim_core::FieldError;
 
 /// MOBIL parameters (defaults SPEC §7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -86,61 +87,16 @@ impl Default for MobilParams {
     }
 }
 
-fn check(
-    field: &'static str,
-    value: f64,
-    ok: bool,
-    expected: &'static str,
-) -> Result<(), RingError> {
-    super::check(ok, field, value, expected)
-}
-
 impl MobilParams {
-    /// Checks every field.
-    pub fn validate(&self) -> Result<(), RingError> {
-        let nn = |v: f64| v.is_finite() && v >= 0.0;
-        check(
-            "mobil.politeness",
-            self.politeness,
-            nn(self.politeness),
-            "must be finite and >= 0",
-        )?;
-        check(
-            "mobil.threshold",
-            self.threshold,
-            nn(self.threshold),
-            "must be finite and >= 0",
-        )?;
-        check(
-            "mobil.keep_right_bias",
-            self.keep_right_bias,
-            self.keep_right_bias.is_finite(),
-            "must be finite",
-        )?;
-        check(
-            "mobil.safe_decel",
-            self.safe_decel,
-            nn(self.safe_decel),
-            "must be finite and >= 0",
-        )?;
-        check(
-            "mobil.min_gap_m",
-            self.min_gap_m,
-            nn(self.min_gap_m),
-            "must be finite and >= 0",
-        )?;
-        check(
-            "mobil.closing_time_s",
-            self.closing_time_s,
-            nn(self.closing_time_s),
-            "must be finite and >= 0",
-        )?;
-        check(
-            "mobil.period_s",
-            self.period_s,
-            self.period_s.is_finite() && self.period_s > 0.0,
-            "must be finite and > 0",
-        )
+    /// Checks every field; errors name the field (`politeness`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        non_negative("politeness", self.politeness)?;
+        non_negative("threshold", self.threshold)?;
+        finite("keep_right_bias", self.keep_right_bias)?;
+        non_negative("safe_decel", self.safe_decel)?;
+        non_negative("min_gap_m", self.min_gap_m)?;
+        non_negative("closing_time_s", self.closing_time_s)?;
+        positive("period_s", self.period_s)
     }
 }
 

@@ -65,9 +65,11 @@ pub mod population;
 use std::fmt;
 use std::str::FromStr;
 
-use net_models::{ChannelError, ChannelSpec};
+use net_models::ChannelSpec;
 use serde::{Deserialize, Serialize};
-use vehicles::{ControllerParams, EidmParams, ParamError, PowertrainParams};
+use sim_core::error::ensure;
+use sim_core::FieldError;
+use vehicles::{ControllerParams, EidmParams, PowertrainParams};
 
 pub use kernel::{
     LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind, VehicleRecord,
@@ -267,22 +269,10 @@ impl Default for RingSetup {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum RingError {
-    /// A field outside its range.
-    #[error("invalid `{field}` = {value}: expected {expected}")]
-    Invalid {
-        /// Field path.
-        field: &'static str,
-        /// The rejected value as text.
-        value: String,
-        /// What is accepted.
-        expected: &'static str,
-    },
-    /// A model parameter outside its range.
+    /// A field outside its range, named by its key in the set-up (`density_per_km`,
+    /// `composition.n`, `eidm.accel`, `channel.loss.loss`, …).
     #[error(transparent)]
-    Param(#[from] ParamError),
-    /// A beacon-channel parameter outside its range (`channel`).
-    #[error("`channel`: {0}")]
-    Channel(#[from] ChannelError),
+    Field(#[from] FieldError),
     /// A platoon does not fit on the road.
     #[error("a platoon of {n} vehicles needs {needed_m:.1} m but the ring is {length_m} m long")]
     PlatoonTooLong {
@@ -307,25 +297,13 @@ pub enum RingError {
     },
 }
 
-fn invalid(field: &'static str, value: impl fmt::Display, expected: &'static str) -> RingError {
-    RingError::Invalid {
-        field,
-        value: value.to_string(),
-        expected,
-    }
-}
-
 fn check(
     ok: bool,
     field: &'static str,
     value: impl fmt::Display,
     expected: &'static str,
-) -> Result<(), RingError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(invalid(field, value, expected))
-    }
+) -> Result<(), FieldError> {
+    ensure(ok, field, value, expected)
 }
 
 impl RingSetup {
@@ -336,6 +314,10 @@ impl RingSetup {
 
     /// Checks every field; the error names the first field out of range.
     pub fn validate(&self) -> Result<(), RingError> {
+        self.check_fields().map_err(RingError::from)
+    }
+
+    fn check_fields(&self) -> Result<(), FieldError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         check(
             pos(self.length_m),
@@ -435,12 +417,11 @@ impl RingSetup {
             self.automated_length_m,
             "finite and > 0",
         )?;
-        self.mobil.validate()?;
-        self.eidm.validate()?;
-        self.controllers.validate()?;
-        self.powertrain.validate()?;
-        self.channel.validate()?;
-        Ok(())
+        (self.mobil.validate()).map_err(|e| e.under("mobil"))?;
+        (self.eidm.validate()).map_err(|e| e.under("eidm"))?;
+        (self.controllers.validate()).map_err(|e| e.under("controllers"))?;
+        (self.powertrain.validate()).map_err(|e| e.under("powertrain"))?;
+        (self.channel.validate()).map_err(|e| e.under("channel"))
     }
 
     /// Free-flow reference of SPEC §7 for desired speeds `desired` [m/s]:
@@ -473,7 +454,7 @@ mod tests {
             ..RingSetup::default()
         };
         assert!(
-            matches!(bad.validate(), Err(RingError::Invalid { field, .. }) if field == "density_per_km")
+            matches!(bad.validate(), Err(RingError::Field(e)) if e.path.to_string() == "density_per_km")
         );
         let bad = RingSetup {
             density_per_km: -3.0,

@@ -17,7 +17,7 @@
 //!   platoon gaps at that speed.
 
 use sim_core::rand::RngExt as _;
-use sim_core::RngStreams;
+use sim_core::{FieldError, RngStreams};
 use vehicles::{BuiltinController, Configuration, Controller as _, ControllerKind, EquilibriumGap};
 
 use super::{Composition, Followers, RingError, RingSetup, Start, VehicleKind, KMH};
@@ -181,11 +181,8 @@ fn build_with_platoons(
                 ][mix.random_range(0..3usize)],
             });
         }
-        let config = Configuration::from_kinds(kinds).map_err(|e| RingError::Invalid {
-            field: "composition",
-            value: e.to_string(),
-            expected: "a valid platoon",
-        })?;
+        let config = Configuration::from_kinds(kinds)
+            .map_err(|e| FieldError::new("composition", e, "a valid platoon"))?;
         let first = vehicles.len();
         let members: Vec<usize> = (first..first + n).collect();
         for (i, &kind) in config.kinds().iter().enumerate() {

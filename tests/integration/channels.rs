@@ -162,7 +162,11 @@ fn invalid_channel_is_a_setup_error() {
     let err = PlatoonSimulation::new(&setup, &"-PPP".parse().unwrap())
         .err()
         .expect("rejected");
-    assert!(err.to_string().contains("bernoulli.loss"), "{err}");
+    // named by the set-up's key, as a scenario file writes it
+    assert_eq!(
+        err.to_string(),
+        "invalid `channel.loss.loss` = 1.5: expected a probability in [0, 1]"
+    );
     let setup: PlatoonSetup =
         serde_json::from_str(r#"{ "channel": { "loss": { "model": "bernoulli", "loss": -1 } } }"#)
             .unwrap();

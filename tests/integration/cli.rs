@@ -285,7 +285,7 @@ fn out_of_range_values_name_the_field_and_the_range() {
     );
     assert_eq!(
         err("kind = \"braking\"\n[controllers.acc]\nheadway_s = nan\n"),
-        "t.toml:3:13: invalid `controllers.acc.headway_s` = NaN: must be finite and > 0"
+        "t.toml:3:13: invalid `controllers.acc.headway_s` = NaN: expected finite and > 0"
     );
     assert_rejected(
         "kind = \"sinusoidal\"\n[scenario]\nduration_s = 0\n",
@@ -309,6 +309,39 @@ fn out_of_range_values_name_the_field_and_the_range() {
     match parse_str("kind = \"braking\"\nstart_s = -1\n", "t.toml") {
         Err(ConfigFileError::OutOfRange { key, .. }) => assert_eq!(key, "start_s"),
         other => panic!("{other:?}"),
+    }
+}
+
+/// A validation error names its field by the key path the set-up's own layout gives it
+/// (tables and array indices), and the message points at that value in the file.
+#[test]
+fn nested_and_indexed_fields_point_at_their_value() {
+    let cases = [
+        (
+            "kind = \"braking\"\n[controllers.acc.cc]\ngain = -1\n",
+            "t.toml:3:8: invalid `controllers.acc.cc.gain` = -1: expected finite and >= 0",
+        ),
+        (
+            "kind = \"braking\"\n[comm]\noffsets = [1, 20, 3, 4]\n",
+            "t.toml:3:15: invalid `comm.offsets[1]` = 20: expected each offset in \
+             1..=comm.interval_steps",
+        ),
+        (
+            "kind = \"braking\"\n[channel.delay]\nmodel = \"uniform_jitter\"\nmin_s = 0.02\n\
+             max_s = 0.01\n",
+            "t.toml:5:9: invalid `channel.delay.max_s` = 0.01: expected >= min_s",
+        ),
+        (
+            "kind = \"ring\"\n[eidm]\naccel = 0\n",
+            "t.toml:3:9: invalid `eidm.accel` = 0: expected finite and > 0",
+        ),
+        (
+            "kind = \"ring\"\ncomposition = \"P\"\nr = 1.5\n",
+            "t.toml:3:5: invalid `r` = 1.5: expected in [0, 1]",
+        ),
+    ];
+    for (text, message) in cases {
+        assert_eq!(err(text), message, "{text}");
     }
 }
 

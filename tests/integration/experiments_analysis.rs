@@ -169,7 +169,7 @@ fn string_stability_rejects_unusable_configs_before_writing() {
     ];
     for (params, _) in &cases {
         let err = params.validate().unwrap_err();
-        assert_eq!(err.field, "configs", "{err}");
+        assert_eq!(err.path.to_string(), "configs", "{err}");
     }
     assert_rejected(dir.path(), cases, stability_report::run);
     // the limit itself is fine

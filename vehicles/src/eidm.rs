@@ -123,11 +123,11 @@
 //!   time, no CAH, driving error, jerk limit or drive-off).
 
 use serde::{Deserialize, Serialize};
+use sim_core::error::{ensure, finite, non_negative, positive};
 use sim_core::rand::RngExt;
-use sim_core::{RngStreams, SimRng};
+use sim_core::{FieldError, RngStreams, SimRng};
 
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap, RadarTarget};
-use crate::error::{finite, non_negative, positive, ParamError};
 
 /// SUMO `NUMERICAL_EPS` [m, m/s or m/s² depending on use].
 const NUMERICAL_EPS: f64 = 0.001;
@@ -250,33 +250,32 @@ impl EidmParams {
     }
 
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        positive("eidm.accel", self.accel)?;
-        positive("eidm.decel", self.decel)?;
-        positive("eidm.emergency_decel", self.emergency_decel)?;
-        non_negative("eidm.tau_s", self.tau_s)?;
-        non_negative("eidm.min_gap", self.min_gap)?;
-        positive("eidm.delta", self.delta)?;
-        non_negative("eidm.t_reaction_s", self.t_reaction_s)?;
-        if !(0.0..=1.0).contains(&self.coolness) {
-            return Err(ParamError {
-                field: "eidm.coolness",
-                value: self.coolness,
-                expected: "must be in [0, 1]",
-            });
-        }
-        non_negative("eidm.sigma_leader", self.sigma_leader)?;
-        non_negative("eidm.sigma_gap", self.sigma_gap)?;
-        non_negative("eidm.sigma_error", self.sigma_error)?;
-        positive("eidm.t_pers_estimate_s", self.t_pers_estimate_s)?;
-        positive("eidm.t_pers_drive_s", self.t_pers_drive_s)?;
-        positive("eidm.jerk_max", self.jerk_max)?;
-        non_negative("eidm.epsilon_acc", self.epsilon_acc)?;
-        positive("eidm.t_acc_max_s", self.t_acc_max_s)?;
-        non_negative("eidm.m_flatness", self.m_flatness)?;
-        finite("eidm.m_begin", self.m_begin)?;
-        positive("eidm.length", self.length)?;
-        positive("eidm.desired_speed", self.desired_speed)
+    pub fn validate(&self) -> Result<(), FieldError> {
+        positive("accel", self.accel)?;
+        positive("decel", self.decel)?;
+        positive("emergency_decel", self.emergency_decel)?;
+        non_negative("tau_s", self.tau_s)?;
+        non_negative("min_gap", self.min_gap)?;
+        positive("delta", self.delta)?;
+        non_negative("t_reaction_s", self.t_reaction_s)?;
+        ensure(
+            (0.0..=1.0).contains(&self.coolness),
+            "coolness",
+            self.coolness,
+            "in [0, 1]",
+        )?;
+        non_negative("sigma_leader", self.sigma_leader)?;
+        non_negative("sigma_gap", self.sigma_gap)?;
+        non_negative("sigma_error", self.sigma_error)?;
+        positive("t_pers_estimate_s", self.t_pers_estimate_s)?;
+        positive("t_pers_drive_s", self.t_pers_drive_s)?;
+        positive("jerk_max", self.jerk_max)?;
+        non_negative("epsilon_acc", self.epsilon_acc)?;
+        positive("t_acc_max_s", self.t_acc_max_s)?;
+        non_negative("m_flatness", self.m_flatness)?;
+        finite("m_begin", self.m_begin)?;
+        positive("length", self.length)?;
+        positive("desired_speed", self.desired_speed)
     }
 
     /// `2√(ab)` [m/s²].
@@ -406,7 +405,7 @@ fn standard_normal(rng: &mut SimRng) -> f64 {
 /// // from rest the drive-off profile starts gently: 5.7 % of a = 2.6 m/s²
 /// let u = driver.desired_acceleration(&inputs);
 /// assert!((u - 0.149).abs() < 1e-3);
-/// # Ok::<(), vehicles::ParamError>(())
+/// # Ok::<(), vehicles::FieldError>(())
 /// ```
 #[derive(Debug, Clone)]
 pub struct Eidm {
@@ -442,7 +441,7 @@ pub struct Eidm {
 impl Eidm {
     /// A driver with desired speed `desired_speed` [m/s] (overrides
     /// `params.desired_speed`) whose random stream is `RngStreams::new(seed).stream("eidm")`.
-    pub fn new(params: EidmParams, desired_speed: f64, seed: u64) -> Result<Self, ParamError> {
+    pub fn new(params: EidmParams, desired_speed: f64, seed: u64) -> Result<Self, FieldError> {
         Self::with_rng(
             EidmParams {
                 desired_speed,
@@ -453,7 +452,7 @@ impl Eidm {
     }
 
     /// A driver with `params` (including its desired speed) drawing from `rng`.
-    pub fn with_rng(params: EidmParams, rng: SimRng) -> Result<Self, ParamError> {
+    pub fn with_rng(params: EidmParams, rng: SimRng) -> Result<Self, FieldError> {
         params.validate()?;
         Ok(Self {
             params,
@@ -488,8 +487,8 @@ impl Eidm {
     }
 
     /// Changes the desired speed at once (SUMO would ramp its internal v0 over `tPreview`).
-    pub fn set_desired_speed(&mut self, desired_speed: f64) -> Result<(), ParamError> {
-        positive("eidm.desired_speed", desired_speed)?;
+    pub fn set_desired_speed(&mut self, desired_speed: f64) -> Result<(), FieldError> {
+        positive("desired_speed", desired_speed)?;
         self.params.desired_speed = desired_speed;
         Ok(())
     }
@@ -893,9 +892,9 @@ mod tests {
         assert_eq!((p.m_flatness, p.m_begin, p.length), (2.0, 0.7, 5.0));
         p.validate().unwrap();
         let bad = EidmParams { coolness: 1.5, ..p };
-        assert_eq!(bad.validate().unwrap_err().field, "eidm.coolness");
+        assert_eq!(bad.validate().unwrap_err().path.to_string(), "coolness");
         let bad = EidmParams { decel: 0.0, ..p };
-        assert_eq!(bad.validate().unwrap_err().field, "eidm.decel");
+        assert_eq!(bad.validate().unwrap_err().path.to_string(), "decel");
         assert!(Eidm::new(p, -1.0, 1).is_err());
     }
 

@@ -41,7 +41,6 @@ pub mod connectivity;
 mod controller;
 pub mod controllers;
 pub mod eidm;
-mod error;
 pub mod powertrain;
 pub mod topology;
 
@@ -52,5 +51,5 @@ pub use controllers::{
     LeaderDriver, LeaderMode, Path, PathParams, Ploeg, PloegParams, Role,
 };
 pub use eidm::{Eidm, EidmParams};
-pub use error::ParamError;
 pub use powertrain::{FirstOrderLag, PowertrainParams, VehicleState};
+pub use sim_core::FieldError;

@@ -11,8 +11,8 @@
 //!    acceleration `(v' − v)/dt`.
 
 use serde::{Deserialize, Serialize};
-
-use crate::error::{positive, ParamError};
+use sim_core::error::positive;
+use sim_core::FieldError;
 
 /// Lowest speed SUMO lets a vehicle without a radar target plan [m/s] (1 mm/s).
 pub const MIN_FREE_SPEED_MPS: f64 = 0.001;
@@ -55,10 +55,10 @@ impl Default for PowertrainParams {
 
 impl PowertrainParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        positive("powertrain.lag_s", self.lag_s)?;
-        positive("powertrain.max_accel", self.max_accel)?;
-        positive("powertrain.max_decel", self.max_decel)
+    pub fn validate(&self) -> Result<(), FieldError> {
+        positive("lag_s", self.lag_s)?;
+        positive("max_accel", self.max_accel)?;
+        positive("max_decel", self.max_decel)
     }
 }
 
@@ -86,7 +86,7 @@ pub struct FirstOrderLag {
 
 impl FirstOrderLag {
     /// Builds the lag for step `dt` \[s\].
-    pub fn new(params: &PowertrainParams, dt: f64) -> Result<Self, ParamError> {
+    pub fn new(params: &PowertrainParams, dt: f64) -> Result<Self, FieldError> {
         params.validate()?;
         positive("dt_s", dt)?;
         Ok(Self {
@@ -195,6 +195,6 @@ mod tests {
             ..Default::default()
         };
         let e = FirstOrderLag::new(&p, 0.01).unwrap_err();
-        assert_eq!(e.field, "powertrain.lag_s");
+        assert_eq!(e.path.to_string(), "lag_s");
     }
 }

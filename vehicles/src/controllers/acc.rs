@@ -2,9 +2,10 @@
 //! and eq. 6.18; SUMO `MSCFModel_CC::_cc`, `_acc`).
 
 use serde::{Deserialize, Serialize};
+use sim_core::error::{non_negative, positive};
+use sim_core::FieldError;
 
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
-use crate::error::{non_negative, positive, ParamError};
 
 /// Cruise-control (speed keeping) parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -30,10 +31,10 @@ impl Default for CcParams {
 
 impl CcParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        non_negative("cc.gain", self.gain)?;
-        non_negative("cc.max_accel", self.max_accel)?;
-        non_negative("cc.max_decel", self.max_decel)
+    pub fn validate(&self) -> Result<(), FieldError> {
+        non_negative("gain", self.gain)?;
+        non_negative("max_accel", self.max_accel)?;
+        non_negative("max_decel", self.max_decel)
     }
 }
 
@@ -71,11 +72,11 @@ impl Default for AccParams {
 
 impl AccParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        positive("acc.headway_s", self.headway_s)?;
-        non_negative("acc.lambda", self.lambda)?;
-        non_negative("acc.standstill_m", self.standstill_m)?;
-        self.cc.validate()
+    pub fn validate(&self) -> Result<(), FieldError> {
+        positive("headway_s", self.headway_s)?;
+        non_negative("lambda", self.lambda)?;
+        non_negative("standstill_m", self.standstill_m)?;
+        self.cc.validate().map_err(|e| e.under("cc"))
     }
 
     /// ACC term `−(1/H)[(v − v_p) + λ(H v + s₀ − g)]`.

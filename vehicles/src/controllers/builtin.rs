@@ -1,6 +1,7 @@
 //! The built-in controllers behind one enum (static dispatch on the hot path).
 
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 
 use crate::config::ControllerKind;
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
@@ -8,7 +9,6 @@ use crate::controllers::{
     Acc, AccParams, Gsbl, GsblParams, LeaderDriver, LeaderMode, Path, PathParams, Ploeg,
     PloegParams,
 };
-use crate::error::ParamError;
 
 /// Where a vehicle sits in its platoon: which neighbours it has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -37,11 +37,11 @@ pub struct ControllerParams {
 
 impl ControllerParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        self.acc.validate()?;
-        self.ploeg.validate()?;
-        self.path.validate()?;
-        self.gsbl.validate()
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.acc.validate().map_err(|e| e.under("acc"))?;
+        self.ploeg.validate().map_err(|e| e.under("ploeg"))?;
+        self.path.validate().map_err(|e| e.under("path"))?;
+        self.gsbl.validate().map_err(|e| e.under("gsbl"))
     }
 }
 
@@ -127,5 +127,26 @@ impl Controller for BuiltinController {
 
     fn letter(&self) -> char {
         self.inner().letter()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nested_parameter_error_carries_its_full_key() {
+        let mut p = ControllerParams::default();
+        p.acc.cc.gain = -1.0;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.path.to_string(), "acc.cc.gain");
+        assert_eq!(
+            e.to_string(),
+            "invalid `acc.cc.gain` = -1: expected finite and >= 0"
+        );
+        let mut p = ControllerParams::default();
+        p.gsbl.r_max = p.gsbl.r_min / 2.0;
+        assert_eq!(p.validate().unwrap_err().path.to_string(), "gsbl.r_max");
+        assert!(ControllerParams::default().validate().is_ok());
     }
 }

@@ -10,10 +10,11 @@
 //! the override target (Override), or an external reference for a leaderless head.
 
 use serde::{Deserialize, Serialize};
+use sim_core::error::{ensure, finite, non_negative, positive};
+use sim_core::FieldError;
 
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::controllers::Role;
-use crate::error::{finite, non_negative, positive, ParamError};
 
 /// GSBL parameters, including the override heuristic's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -72,25 +73,19 @@ impl Default for GsblParams {
 
 impl GsblParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        non_negative("gsbl.k", self.k)?;
-        non_negative("gsbl.h", self.h)?;
-        non_negative("gsbl.r", self.r)?;
-        non_negative("gsbl.spacing_m", self.spacing_m)?;
-        finite("gsbl.override_threshold", self.override_threshold)?;
-        non_negative("gsbl.override_horizon_s", self.override_horizon_s)?;
-        positive("gsbl.r_min", self.r_min)?;
-        positive("gsbl.r_max", self.r_max)?;
-        if self.r_max < self.r_min {
-            return Err(ParamError {
-                field: "gsbl.r_max",
-                value: self.r_max,
-                expected: "must be >= gsbl.r_min",
-            });
-        }
-        non_negative("gsbl.close_gap_m", self.close_gap_m)?;
-        non_negative("gsbl.closing_speed", self.closing_speed)?;
-        non_negative("gsbl.synthetic_delta_max", self.synthetic_delta_max)
+    pub fn validate(&self) -> Result<(), FieldError> {
+        non_negative("k", self.k)?;
+        non_negative("h", self.h)?;
+        non_negative("r", self.r)?;
+        non_negative("spacing_m", self.spacing_m)?;
+        finite("override_threshold", self.override_threshold)?;
+        non_negative("override_horizon_s", self.override_horizon_s)?;
+        positive("r_min", self.r_min)?;
+        positive("r_max", self.r_max)?;
+        ensure(self.r_max >= self.r_min, "r_max", self.r_max, ">= r_min")?;
+        non_negative("close_gap_m", self.close_gap_m)?;
+        non_negative("closing_speed", self.closing_speed)?;
+        non_negative("synthetic_delta_max", self.synthetic_delta_max)
     }
 }
 

@@ -4,10 +4,11 @@
 //! `u = α1 u~_{i−1} + α2 u~_L + α3 (v − v~_{i−1}) + α4 (v − v~_L) + α5 (d − g)`.
 
 use serde::{Deserialize, Serialize};
+use sim_core::error::{ensure, finite, non_negative};
+use sim_core::FieldError;
 
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::controllers::ploeg::radar_or_far;
-use crate::error::{finite, non_negative, ParamError};
 
 /// PATH parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -40,17 +41,16 @@ impl Default for PathParams {
 
 impl PathParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        finite("path.c1", self.c1)?;
-        if !(self.xi.is_finite() && self.xi >= 1.0) {
-            return Err(ParamError {
-                field: "path.xi",
-                value: self.xi,
-                expected: "must be finite and >= 1",
-            });
-        }
-        non_negative("path.omega_n", self.omega_n)?;
-        non_negative("path.spacing_m", self.spacing_m)
+    pub fn validate(&self) -> Result<(), FieldError> {
+        finite("c1", self.c1)?;
+        ensure(
+            self.xi.is_finite() && self.xi >= 1.0,
+            "xi",
+            self.xi,
+            "finite and >= 1",
+        )?;
+        non_negative("omega_n", self.omega_n)?;
+        non_negative("spacing_m", self.spacing_m)
     }
 
     /// The gains (α1 … α5) of eq. 7.39.

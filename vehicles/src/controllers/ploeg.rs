@@ -6,9 +6,10 @@
 //! `u_k = u_{k−1} + (dt/h)[−u_{k−1} + k_p(g − s₀ − h v) + k_d(v_p − v − h a) + u~_{i−1}]`.
 
 use serde::{Deserialize, Serialize};
+use sim_core::error::{non_negative, positive};
+use sim_core::FieldError;
 
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
-use crate::error::{non_negative, positive, ParamError};
 
 /// PLOEG parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -37,11 +38,11 @@ impl Default for PloegParams {
 
 impl PloegParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        positive("ploeg.headway_s", self.headway_s)?;
-        non_negative("ploeg.kp", self.kp)?;
-        non_negative("ploeg.kd", self.kd)?;
-        non_negative("ploeg.standstill_m", self.standstill_m)
+    pub fn validate(&self) -> Result<(), FieldError> {
+        positive("headway_s", self.headway_s)?;
+        non_negative("kp", self.kp)?;
+        non_negative("kd", self.kd)?;
+        non_negative("standstill_m", self.standstill_m)
     }
 }
 
