@@ -17,7 +17,7 @@
 //!
 //! - **Deterministic**: rows come out in job order, byte for byte the same on any number
 //!   of threads (every run is seeded by the set-up alone).
-//! - **Resumable**: every file is written with [`report::write_atomic`], so a killed run
+//! - **Resumable**: every file is written with [`output::write_atomic`], so a killed run
 //!   (even `kill -9`) loses at most the chunks in flight and never leaves a corrupt file.
 //!   A rerun into the same folder reuses every chunk that parses back to exactly its own
 //!   bytes with the expected configurations (a corrupt or partial chunk is recomputed).
@@ -31,7 +31,7 @@
 //! - A progress bar (rate, ETA) is drawn on stderr only when stderr is a terminal.
 //!
 //! ```no_run
-//! use mixplat::sweep::{run_sweep, Sweep, SweepGroup, SweepOptions, DEFAULT_CHUNK_SIZE};
+//! use mixplat::campaign::sweep::{run_sweep, Sweep, SweepGroup, SweepOptions, DEFAULT_CHUNK_SIZE};
 //! use mixplat::{PlatoonSetup, ScenarioKind};
 //! use vehicles::topology::{parse_alphabet, AllConfigurations};
 //!
@@ -41,7 +41,7 @@
 //!     .map(|n| SweepGroup::new(setup.clone(), AllConfigurations::new(n, &plg).collect()));
 //! let sweep = Sweep::new(groups.to_vec(), DEFAULT_CHUNK_SIZE)?;
 //! // on a cluster: each task runs `shard: Some("K/M".parse()?)` into its own folder,
-//! // then `mixplat::sweep::merge(&folders, out)` assembles the final files
+//! // then `mixplat::campaign::sweep::merge(&folders, out)` assembles the final files
 //! let outcome = run_sweep(&sweep, "results/sweep".as_ref(), &SweepOptions::default())?;
 //! assert_eq!(outcome.rows.map(|r| r.len()), Some(27 + 2187));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -59,15 +59,17 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vehicles::Configuration;
 
-use crate::chunked::{
+use crate::campaign::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
     ShardSet, CHUNKS_DIR,
 };
-pub use crate::chunked::{MergeError, MergeKind};
+pub use crate::campaign::chunked::{MergeError, MergeKind};
 use crate::metrics::ConfigMetrics;
-use crate::report::{self, OutputError};
-use crate::scenario::{PlatoonSetup, ScenarioKind};
-use crate::study::{follower_kinds, Scorer, StudyError};
+use crate::output::csv::vehicles::VehicleRow;
+use crate::output::csv::{self as schema};
+use crate::output::{self, OutputError};
+use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
+use crate::platoon::study::{follower_kinds, Scorer, StudyError};
 
 /// Jobs per chunk unless told otherwise.
 pub const DEFAULT_CHUNK_SIZE: usize = 64;
@@ -154,12 +156,12 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
 /// Chunk c belongs to shard `c mod M + 1`.
 ///
 /// ```
-/// use mixplat::sweep::Shard;
+/// use mixplat::campaign::sweep::Shard;
 /// let s: Shard = "2/4".parse()?;
 /// assert_eq!((s.index, s.count), (2, 4));
 /// assert!(s.owns(1) && s.owns(5) && !s.owns(2));
 /// assert!("0/4".parse::<Shard>().unwrap_err().to_string().contains("1-based"));
-/// # Ok::<(), mixplat::sweep::SweepError>(())
+/// # Ok::<(), mixplat::campaign::sweep::SweepError>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Shard {
@@ -487,90 +489,92 @@ fn chunk_paths(dir: &Path, chunk: usize) -> (PathBuf, PathBuf) {
     )
 }
 
-fn field<T: FromStr>(record: &csv::StringRecord, i: usize, name: &str) -> Result<T, String> {
-    let text = record
-        .get(i)
-        .ok_or_else(|| format!("missing column `{name}`"))?;
-    text.parse()
-        .map_err(|_| format!("bad `{name}` value `{text}`"))
+/// A configuration's row to read `configs.csv` cells into (zeros, no vehicles yet).
+fn blank_row(scenario: ScenarioKind, config: &Configuration) -> ConfigMetrics {
+    ConfigMetrics {
+        scenario,
+        config: config.clone(),
+        delta_a: 0.0,
+        delta_a_vehicle: 0,
+        delta_a_peak: 0.0,
+        delta_a_peak_vehicle: 0,
+        delta_d: 0.0,
+        delta_d_vehicle: 0,
+        eta: 0.0,
+        collided: false,
+        vehicles: Vec::with_capacity(config.len() - 1),
+    }
 }
 
 /// Parses the rows of a chunk back (exact: CSV numbers are shortest round-trip) and
 /// checks them against the chunk's jobs; the file must re-serialise to its own bytes.
+/// Both files are read by column name under their schemas ([`schema::configs::SCHEMA`],
+/// [`schema::vehicles::SCHEMA`]); a header that does not match is an error naming the file and
+/// the column.
 fn parse_chunk(
     sweep: &Sweep,
     chunk: usize,
-    configs_text: &str,
-    vehicles_text: &str,
+    (configs_file, configs_text): (&str, &str),
+    (vehicles_file, vehicles_text): (&str, &str),
 ) -> Result<Vec<ConfigMetrics>, String> {
     let jobs = sweep.chunk_jobs(chunk);
     let mut rows = Vec::with_capacity(jobs.len());
-    let mut reader = csv::Reader::from_reader(configs_text.as_bytes());
-    let mut records = reader.records();
+    let text_of = |e: OutputError| e.to_string();
+    let mut reader = schema::configs::SCHEMA
+        .reader(configs_file, configs_text)
+        .map_err(text_of)?;
     for job in jobs.clone() {
         let (g, config) = sweep.job(job);
         let scenario = sweep.groups[g].setup.scenario.kind();
-        let r = records
-            .next()
-            .ok_or_else(|| format!("{} rows, expected {}", job - jobs.start, jobs.len()))?
-            .map_err(|e| e.to_string())?;
-        let expect = [
-            scenario.to_string(),
-            config.len().to_string(),
-            config.to_string(),
-        ];
-        if (0..3).any(|i| r.get(i) != Some(expect[i].as_str())) {
+        let mut row = blank_row(scenario, config);
+        if !reader.read_into(&mut row).map_err(text_of)? {
             return Err(format!(
-                "row {} is `{}`, expected job {job} ({})",
-                job - jobs.start + 1,
-                r.iter().take(3).collect::<Vec<_>>().join(","),
-                expect.join(",")
+                "{} rows, expected {}",
+                job - jobs.start,
+                jobs.len()
             ));
         }
-        rows.push(ConfigMetrics {
-            scenario,
-            config: config.clone(),
-            delta_a: field(&r, 3, "delta_a")?,
-            delta_a_vehicle: field(&r, 4, "delta_a_vehicle")?,
-            delta_a_peak: field(&r, 5, "delta_a_peak")?,
-            delta_a_peak_vehicle: field(&r, 6, "delta_a_peak_vehicle")?,
-            delta_d: field(&r, 7, "delta_d")?,
-            delta_d_vehicle: field(&r, 8, "delta_d_vehicle")?,
-            eta: field(&r, 9, "eta")?,
-            collided: field(&r, 10, "collided")?,
-            vehicles: Vec::with_capacity(config.len() - 1),
-        });
+        if row.scenario != scenario || row.config != *config {
+            return Err(format!(
+                "row {} is `{},{},{}`, expected job {job} ({scenario},{},{config})",
+                job - jobs.start + 1,
+                row.scenario,
+                row.n(),
+                row.config,
+                config.len(),
+            ));
+        }
+        rows.push(row);
     }
-    if records.next().is_some() {
+    if !reader.at_end().map_err(text_of)? {
         return Err(format!("more than {} rows", jobs.len()));
     }
-    let mut reader = csv::Reader::from_reader(vehicles_text.as_bytes());
-    let mut records = reader.records();
+    let mut reader = schema::vehicles::SCHEMA
+        .reader(vehicles_file, vehicles_text)
+        .map_err(text_of)?;
     for row in &mut rows {
         for i in 1..row.config.len() {
-            let r = records
-                .next()
-                .ok_or("vehicles file has too few rows")?
-                .map_err(|e| e.to_string())?;
-            if r.get(2) != Some(row.config.to_string().as_str())
-                || r.get(3) != Some(i.to_string().as_str())
-            {
+            let mut v = VehicleRow::blank(row.scenario, row.config.clone(), i);
+            if !reader.read_into(&mut v).map_err(text_of)? {
+                return Err("vehicles file has too few rows".into());
+            }
+            if v.scenario != row.scenario || v.config != row.config || v.metrics.vehicle != i {
                 return Err(format!(
                     "vehicles row for {} V{i} not where expected",
                     row.config
                 ));
             }
-            row.vehicles.push(report::parse_vehicles_record(&r, i)?);
+            row.vehicles.push(v.metrics);
         }
     }
-    if records.next().is_some() {
+    if !reader.at_end().map_err(text_of)? {
         return Err("vehicles file has too many rows".into());
     }
     // exact round trip: header, quoting, numbers, line endings
-    if report::configs_csv(&rows).map_err(|e| e.to_string())? != configs_text {
+    if output::configs_csv(&rows).map_err(text_of)? != configs_text {
         return Err("configs rows do not re-serialise to the file's bytes".into());
     }
-    if report::vehicles_csv(&rows).map_err(|e| e.to_string())? != vehicles_text {
+    if output::vehicles_csv(&rows).map_err(text_of)? != vehicles_text {
         return Err("vehicles rows do not re-serialise to the file's bytes".into());
     }
     Ok(rows)
@@ -594,7 +598,8 @@ fn read_chunk(sweep: &Sweep, dir: &Path, chunk: usize) -> ChunkState<Vec<ConfigM
     let (Ok(c), Ok(v)) = (String::from_utf8(c), String::from_utf8(v)) else {
         return ChunkState::Corrupt(cp, "not UTF-8".into());
     };
-    match parse_chunk(sweep, chunk, &c, &v) {
+    let name = |p: &Path| p.display().to_string();
+    match parse_chunk(sweep, chunk, (&name(&cp), &c), (&name(&vp), &v)) {
         Ok(rows) => ChunkState::Valid(rows),
         Err(reason) => ChunkState::Corrupt(cp, reason),
     }
@@ -617,11 +622,14 @@ fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> 
 
 /// Writes `configs.csv` and `vehicles.csv` of all rows into `dir`.
 fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, SweepError> {
-    let configs = report::configs_csv(rows)?;
-    let vehicles = report::vehicles_csv(rows)?;
-    Ok(report::write_files(
+    let configs = output::configs_csv(rows)?;
+    let vehicles = output::vehicles_csv(rows)?;
+    Ok(output::write_files(
         dir,
-        [("configs.csv", configs), ("vehicles.csv", vehicles)],
+        [
+            (schema::configs::FILE, configs),
+            (schema::vehicles::FILE, vehicles),
+        ],
     )?)
 }
 
@@ -755,8 +763,8 @@ impl ChunkedJob for Sweep {
         }
         let (cp, vp) = chunk_paths(dir, chunk);
         // vehicles first: a configs chunk never exists without its vehicles
-        let vehicles = report::vehicles_csv(&rows)?.into_bytes();
-        let configs = report::configs_csv(&rows)?.into_bytes();
+        let vehicles = output::vehicles_csv(&rows)?.into_bytes();
+        let configs = output::configs_csv(&rows)?.into_bytes();
         Ok(ComputedChunk {
             rows,
             files: vec![(vp, vehicles), (cp, configs)],
@@ -794,7 +802,7 @@ pub fn run_sweep(
             .all(|c| rows[c].is_some())
         {
             let marker = dir.join(format!("shard-{}-of-{}.done", shard.index, shard.count));
-            report::write_atomic(&marker, format!("{}\n", sweep.hash).as_bytes())?;
+            output::write_atomic(&marker, format!("{}\n", sweep.hash).as_bytes())?;
         }
     }
     let (rows, files) = if rows.iter().all(Option::is_some) {
