@@ -78,7 +78,6 @@ use vehicles::topology::{parse_alphabet, sample_configurations, AllConfiguration
 use vehicles::{Configuration, ControllerKind};
 
 use crate::campaign::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
-use crate::cli::ExampleError;
 use crate::error::SetupError;
 use crate::metrics::ConfigMetrics;
 use crate::output;
@@ -223,7 +222,7 @@ pub enum ConfigFileError {
         message: String,
         /// The ring set-up's own error.
         #[source]
-        source: Box<crate::ring::RingError>,
+        source: Box<crate::SetupError>,
     },
     /// A parameter of one of the library's experiments ([`crate::experiments`]) outside
     /// its range; the message names the key and the allowed range.
@@ -1482,7 +1481,10 @@ pub struct ExperimentOutcome {
 /// written, and each is written atomically. With `output.trace`, each configuration is
 /// run once more (the same deterministic run) streaming `trace_<config>.csv` into a
 /// temporary file; the traces are renamed into place after the other outputs.
-pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome, ExampleError> {
+pub fn run_experiment(
+    exp: &Experiment,
+    out: &Path,
+) -> Result<ExperimentOutcome, crate::experiments::ExperimentError> {
     let result = study::run_study(&exp.setup, &exp.configs)?;
     let table = output::format_table(&result);
     let mut traces = Vec::new();

@@ -1,9 +1,11 @@
-//! Errors of the facade.
+//! Errors of the facade shared by its modules: a set-up that cannot run and a study that
+//! cannot complete.
 
 use sim_core::FieldError;
 use vehicles::ConfigError;
 
-/// A set-up that cannot run. The simulation never started; nothing was written.
+/// A set-up (a platoon run or a ring run) that cannot run. The simulation never
+/// started; nothing was written.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SetupError {
@@ -33,4 +35,57 @@ pub enum SetupError {
     /// A controller replacement after the run has started.
     #[error("cannot replace the controller of vehicle {0}: the run has already started")]
     AlreadyStarted(usize),
+    /// Ring: a platoon does not fit on the road.
+    #[error("a platoon of {n} vehicles needs {needed_m:.1} m but the ring is {length_m} m long")]
+    PlatoonTooLong {
+        /// Platoon size.
+        n: usize,
+        /// Its length at standstill, gaps included \[m\].
+        needed_m: f64,
+        /// Ring length \[m\].
+        length_m: f64,
+    },
+    /// Ring: the vehicles of a lane do not fit with a positive gap in front of each.
+    #[error("lane {lane}: {vehicles} vehicles need {needed_m:.1} m, more than the ring's {length_m} m (density too high)")]
+    TooDense {
+        /// The lane.
+        lane: usize,
+        /// Vehicles in it.
+        vehicles: usize,
+        /// Their lengths plus the standstill gaps \[m\].
+        needed_m: f64,
+        /// Ring length \[m\].
+        length_m: f64,
+    },
+}
+
+/// Why a study could not be completed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StudyError {
+    /// A run could not be set up.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// No homogeneous baseline run for a controller that the configuration uses.
+    #[error("no homogeneous baseline for controller {0} (N={1})")]
+    MissingBaseline(char, usize),
+    /// Baseline and configuration differ in N or scenario.
+    #[error("baseline `{baseline}` does not match configuration `{config}` (N or scenario)")]
+    BaselineMismatch {
+        /// The baseline's configuration.
+        baseline: String,
+        /// The configuration.
+        config: String,
+    },
+    /// A configuration with fewer than two vehicles has no followers to measure.
+    #[error("configuration `{0}` has no followers")]
+    NoFollowers(String),
+    /// Configurations of different lengths in one study.
+    #[error(
+        "all configurations of a study must have the same N: `{0}` has {1} vehicles, expected {2}"
+    )]
+    MixedLengths(String, usize, usize),
+    /// Nothing to run.
+    #[error("no configurations given")]
+    Empty,
 }

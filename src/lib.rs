@@ -49,7 +49,7 @@ pub mod output;
 pub mod platoon;
 pub mod ring;
 
-pub use error::SetupError;
+pub use error::{SetupError, StudyError};
 pub use net_models;
 pub use platoon::scenario::{
     BrakingParams, CommMode, CommSettings, PlatoonSetup, Scenario, ScenarioKind, SinusoidLeader,

@@ -34,10 +34,11 @@ use crate::campaign::chunked::{
     ShardSet, CHUNKS_DIR,
 };
 use crate::campaign::sweep::{MergeError, MergeKind, SweepOptions};
+use crate::error::SetupError;
 use crate::output::csv::{runs, volatility};
 use crate::output::ring::{self as ring_output, RunRow};
 use crate::output::OutputError;
-use crate::ring::{Composition, Followers, RingError, RingSetup, RingSimulation};
+use crate::ring::{Composition, Followers, RingSetup, RingSimulation};
 
 /// Every composition label, in the figures' order.
 pub const COMPOSITION_LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
@@ -94,7 +95,7 @@ pub fn jobs(
     ns: &[usize],
     rs: &[f64],
     seeds: &[u64],
-) -> Result<Vec<RingJob>, RingError> {
+) -> Result<Vec<RingJob>, SetupError> {
     let mut out = Vec::new();
     for label in compositions {
         if Composition::from_label(label, 2, 0.0).is_none() {
@@ -161,7 +162,7 @@ pub enum CampaignError {
         key: String,
         /// The reason.
         #[source]
-        source: RingError,
+        source: SetupError,
     },
     /// `chunk_size` is 0.
     #[error("chunk_size must be >= 1")]
@@ -562,7 +563,7 @@ pub fn jobs_for_pairs(
     compositions: &[String],
     pairs: &[(usize, f64)],
     seeds: &[u64],
-) -> Result<Vec<RingJob>, RingError> {
+) -> Result<Vec<RingJob>, SetupError> {
     let mut out = Vec::new();
     for &d in densities {
         let base: Vec<String> = compositions

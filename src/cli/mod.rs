@@ -9,6 +9,7 @@ use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::Configuration;
 
 use crate::error::SetupError;
+use crate::experiments::ExperimentError;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
 
 /// `--comm` values.
@@ -105,28 +106,13 @@ pub struct ExampleOutcome {
     pub written: Vec<PathBuf>,
 }
 
-/// Errors of an example run.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ExampleError {
-    /// Bad set-up or configuration.
-    #[error(transparent)]
-    Setup(#[from] SetupError),
-    /// The study failed.
-    #[error(transparent)]
-    Study(#[from] crate::platoon::study::StudyError),
-    /// Writing outputs failed.
-    #[error(transparent)]
-    Output(#[from] crate::output::OutputError),
-}
-
 /// Runs one single-platoon example end to end: the study of the flags' configurations,
 /// the printed table, and `configs.csv`, `vehicles.csv`, the SVG in the output folder.
 pub fn run_single_platoon_example(
     kind: ScenarioKind,
     example: &str,
     args: &SinglePlatoonArgs,
-) -> Result<ExampleOutcome, ExampleError> {
+) -> Result<ExampleOutcome, ExperimentError> {
     let setup = args.setup(kind);
     let configs = args.configurations()?;
     let result = crate::platoon::study::run_study(&setup, &configs)?;

@@ -12,7 +12,8 @@ use crate::campaign::ring::{
     self as campaign, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES,
 };
 use crate::campaign::sweep::{Shard, SweepOptions};
-use crate::ring::{RingError, RingSetup, Start};
+use crate::error::SetupError;
+use crate::ring::{RingSetup, Start};
 
 /// Parses a seed list: `1..10` (inclusive) or `1,2,5`.
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
@@ -144,7 +145,7 @@ impl RingDefaults {
 
 impl RingArgs {
     /// The campaign these flags describe.
-    pub fn campaign(&self, d: &RingDefaults) -> Result<RingCampaign, RingError> {
+    pub fn campaign(&self, d: &RingDefaults) -> Result<RingCampaign, SetupError> {
         let mut base = d.base.clone();
         if let Some(w) = self.warmup {
             base.warmup_s = w;
@@ -163,7 +164,7 @@ impl RingArgs {
         }
         let seeds = match &self.seeds {
             Some(s) => parse_seeds(s).map_err(|e| {
-                RingError::from(FieldError::new(
+                SetupError::from(FieldError::new(
                     "seeds",
                     e,
                     "`a..b` or a comma-separated list",

@@ -48,9 +48,10 @@ use crate::campaign::ring::{
     DEFAULT_RING_CHUNK,
 };
 use crate::campaign::sweep::SweepOptions;
+use crate::error::SetupError;
 use crate::output::ring as ring_output;
 use crate::output::OutputError;
-use crate::ring::{Composition, RingError, RingSetup, RingSimulation};
+use crate::ring::{Composition, RingSetup, RingSimulation};
 
 /// Most vehicles one ring run may hold (`round(density_per_km · length_m / 1000)`).
 pub const MAX_RING_VEHICLES: usize = 100_000;
@@ -211,7 +212,7 @@ pub enum RingRunError {
     Output(#[from] OutputError),
     /// The traced run could not be set up.
     #[error("the traced ring run: {0}")]
-    Trace(#[source] RingError),
+    Trace(#[source] SetupError),
     /// `volatility.csv` could not be read back for the figure.
     #[error("cannot read `{path}` for the figure: {message}")]
     Volatility {
@@ -405,7 +406,7 @@ impl<'a> Doc<'a> {
     /// its path in the set-up, except where a file spells the set-up differently: a single
     /// run gives the platoon shape as top-level `n` and `r`, a campaign gives shapes,
     /// densities and seeds in `[grid]`.
-    fn ring_error(&self, e: RingError, ctx: Ctx<'_>) -> ConfigFileError {
+    fn ring_error(&self, e: SetupError, ctx: Ctx<'_>) -> ConfigFileError {
         use PathSegment::Key;
         let campaign = matches!(ctx, Ctx::Job(..));
         let pairs = entry_in_grid(self, "pairs");
@@ -420,7 +421,7 @@ impl<'a> Doc<'a> {
             "density_per_km"
         };
         let (path, detail) = match &e {
-            RingError::Field(f) => {
+            SetupError::Field(f) => {
                 let renamed = match f.path.segments() {
                     [Key("composition"), Key("n")] => Some(n_key),
                     [Key("composition"), Key("r")] => Some(r_key),
@@ -434,8 +435,9 @@ impl<'a> Doc<'a> {
                 }
                 (f.path.clone(), f.to_string())
             }
-            RingError::PlatoonTooLong { .. } => (FieldPath::new(n_key), e.to_string()),
-            RingError::TooDense { .. } => (FieldPath::new(density_key), e.to_string()),
+            SetupError::PlatoonTooLong { .. } => (FieldPath::new(n_key), e.to_string()),
+            SetupError::TooDense { .. } => (FieldPath::new(density_key), e.to_string()),
+            other => (FieldPath::default(), other.to_string()),
         };
         let offset = match position_of(self.root, &path) {
             Some((at, true)) => Some(at),
@@ -443,7 +445,7 @@ impl<'a> Doc<'a> {
             // ring's length (the other side) is what the file gives
             at if matches!(
                 e,
-                RingError::PlatoonTooLong { .. } | RingError::TooDense { .. }
+                SetupError::PlatoonTooLong { .. } | SetupError::TooDense { .. }
             ) =>
             {
                 match position_of(self.root, &FieldPath::new("length_m")) {
@@ -459,7 +461,11 @@ impl<'a> Doc<'a> {
         };
         ConfigFileError::Ring {
             at: self.at(offset),
-            key: path.to_string(),
+            key: if path.is_empty() {
+                "(file)".into()
+            } else {
+                path.to_string()
+            },
             message,
             source: Box::new(e),
         }
@@ -675,7 +681,7 @@ impl<'a> Doc<'a> {
         }
         .map_err(|e| match e {
             // the job list's fields are the grid's
-            RingError::Field(f) => self.ring_error(f.under("grid").into(), Ctx::Single),
+            SetupError::Field(f) => self.ring_error(f.under("grid").into(), Ctx::Single),
             other => self.ring_error(other, Ctx::Single),
         })?;
         if list.is_empty() {

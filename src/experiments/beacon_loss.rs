@@ -266,8 +266,7 @@ fn run_one(
         ..scorer.setup().clone()
     };
     let out = PlatoonSimulation::new(&setup, &pick.config)?.run();
-    let metrics = config_metrics(&out.summary, scorer.baselines())
-        .map_err(crate::platoon::study::StudyError::from)?;
+    let metrics = config_metrics(&out.summary, scorer.baselines())?;
     Ok((metrics, out))
 }
 

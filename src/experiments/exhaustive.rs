@@ -41,23 +41,24 @@
 use std::cmp::Ordering;
 use std::collections::{BTreeSet, BinaryHeap};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim_core::FieldError;
 use vehicles::topology::{parse_alphabet, sample_configurations};
-use vehicles::{ConfigError, Configuration, ControllerKind};
+use vehicles::{Configuration, ControllerKind};
 
+use super::ExperimentError;
 use crate::analysis::{
     config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
 use crate::config_file::MAX_VEHICLES;
 use crate::metrics::ConfigMetrics;
-use crate::output::{configs_csv, write_atomic, OutputError};
+use crate::output::{configs_csv, write_atomic};
 use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
-use crate::platoon::study::{run_study, Scorer, StudyError};
+use crate::platoon::study::{run_study, Scorer};
 
 /// Configurations per parallel work item.
 const BLOCK: u64 = 4096;
@@ -127,58 +128,6 @@ impl Default for ExhaustiveParams {
             refine_starts: 4,
         }
     }
-}
-
-/// Why the search could not be run or completed.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ExhaustiveError {
-    /// A parameter outside its range (including an `alphabet` letter that is no
-    /// follower controller); nothing was run or written.
-    #[error(transparent)]
-    Param(#[from] FieldError),
-    /// A configuration of the local search could not be built.
-    #[error("invalid `alphabet`: {0}")]
-    Alphabet(ConfigError),
-    /// The rayon pool of `threads` could not be built.
-    #[error("cannot build a pool of `threads` = {threads} workers: {message}")]
-    ThreadPool {
-        /// The requested worker count.
-        threads: usize,
-        /// What rayon reported.
-        message: String,
-    },
-    /// The checkpoint exists but cannot be read or parsed (the search can go on with
-    /// `fresh` or another output folder).
-    #[error("reading the checkpoint `{path}`: {message}")]
-    Checkpoint {
-        /// The checkpoint file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
-    /// The checkpoint belongs to another search.
-    #[error(
-        "{} is of another search (N = {n}, alphabet {alphabet}); use `fresh` (--fresh) or another output folder (--out)",
-        path.display()
-    )]
-    CheckpointMismatch {
-        /// The checkpoint file.
-        path: PathBuf,
-        /// Its N.
-        n: usize,
-        /// Its alphabet.
-        alphabet: String,
-    },
-    /// A set of configurations to simulate or refine came out empty.
-    #[error("nothing to simulate: the {0} is empty")]
-    Empty(&'static str),
-    /// A simulation failed.
-    #[error(transparent)]
-    Study(#[from] StudyError),
-    /// An output could not be written.
-    #[error(transparent)]
-    Output(#[from] OutputError),
 }
 
 impl ExhaustiveParams {
@@ -378,7 +327,7 @@ macro_rules! line {
 pub fn run(
     params: &ExhaustiveParams,
     out_dir: &Path,
-) -> Result<ExhaustiveOutcome, ExhaustiveError> {
+) -> Result<ExhaustiveOutcome, ExperimentError> {
     run_logged(params, out_dir, &mut |_| {})
 }
 
@@ -389,13 +338,13 @@ pub fn run_logged(
     params: &ExhaustiveParams,
     out_dir: &Path,
     log: &mut (dyn FnMut(&str) + Send),
-) -> Result<ExhaustiveOutcome, ExhaustiveError> {
+) -> Result<ExhaustiveOutcome, ExperimentError> {
     let (letters, total) = params.search_space()?;
     match params.threads {
         Some(threads) => rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .map_err(|e| ExhaustiveError::ThreadPool {
+            .map_err(|e| ExperimentError::ThreadPool {
                 threads,
                 message: e.to_string(),
             })?
@@ -411,7 +360,7 @@ fn search(
     total: u64,
     out_dir: &Path,
     log: &mut (dyn FnMut(&str) + Send),
-) -> Result<ExhaustiveOutcome, ExhaustiveError> {
+) -> Result<ExhaustiveOutcome, ExperimentError> {
     let mut text = String::new();
     let mut emit = |piece: &str| {
         log(piece);
@@ -429,7 +378,7 @@ fn search(
             Ok(text) => Some(text),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
             Err(e) => {
-                return Err(ExhaustiveError::Checkpoint {
+                return Err(ExperimentError::Checkpoint {
                     path: ckpt_path,
                     message: e.to_string(),
                 })
@@ -439,12 +388,12 @@ fn search(
     let mut ckpt = match read {
         Some(text) => {
             let c: Checkpoint =
-                serde_json::from_str(&text).map_err(|e| ExhaustiveError::Checkpoint {
+                serde_json::from_str(&text).map_err(|e| ExperimentError::Checkpoint {
                     path: ckpt_path.clone(),
                     message: e.to_string(),
                 })?;
             if !(c.n == n && c.alphabet == params.alphabet && c.total == total) {
-                return Err(ExhaustiveError::CheckpointMismatch {
+                return Err(ExperimentError::CheckpointMismatch {
                     path: ckpt_path,
                     n: c.n,
                     alphabet: c.alphabet,
@@ -539,7 +488,7 @@ fn search(
         ckpt.screen_seconds = base_seconds + clock.elapsed().as_secs_f64();
         ckpt.top_delta_a = da.sorted();
         ckpt.top_delta_d = dd.sorted();
-        let json = serde_json::to_string(&ckpt).map_err(|e| ExhaustiveError::Checkpoint {
+        let json = serde_json::to_string(&ckpt).map_err(|e| ExperimentError::Checkpoint {
             path: ckpt_path.clone(),
             message: e.to_string(),
         })?;
@@ -620,7 +569,7 @@ fn simulate(
     top_lists: [&[Entry]; 2],
     screen: &Screen,
     out_dir: &Path,
-) -> Result<String, ExhaustiveError> {
+) -> Result<String, ExperimentError> {
     let n = params.n;
     let mut summary = String::new();
     let mut top: Vec<Configuration> = Vec::new();
@@ -631,7 +580,7 @@ fn simulate(
         }
     }
     if top.is_empty() {
-        return Err(ExhaustiveError::Empty("screened-worst set"));
+        return Err(ExperimentError::Empty("screened-worst set"));
     }
     let sample = sample_configurations(n, letters, params.sample, params.seed);
     line!(
@@ -680,8 +629,8 @@ fn simulate(
         let sim_s = t.elapsed().as_secs_f64();
         for (name, result) in [("screen", &top_result), ("sample", &sample_result)] {
             let rows = &result.configs;
-            let wa = worst(rows, |m| m.delta_a).ok_or(ExhaustiveError::Empty("simulated set"))?;
-            let wd = worst(rows, |m| m.delta_d).ok_or(ExhaustiveError::Empty("simulated set"))?;
+            let wa = worst(rows, |m| m.delta_a).ok_or(ExperimentError::Empty("simulated set"))?;
+            let wd = worst(rows, |m| m.delta_d).ok_or(ExperimentError::Empty("simulated set"))?;
             line!(
                 summary,
                 "{:<11} {:<7} {:>10.4} {:<18} {:>10.3} {:<18} {:>9}",
@@ -721,7 +670,7 @@ fn simulate(
                         best = Some(m);
                     }
                 }
-                found.push(best.ok_or(ExhaustiveError::Empty("set of local-search starts"))?);
+                found.push(best.ok_or(ExperimentError::Empty("set of local-search starts"))?);
             }
             line!(
                 summary,
@@ -822,7 +771,7 @@ fn local_search(
     metric: Metric,
     letters: &[ControllerKind],
     rounds: usize,
-) -> Result<(ConfigMetrics, usize), ExhaustiveError> {
+) -> Result<(ConfigMetrics, usize), ExperimentError> {
     let mut current = start;
     let mut seen: BTreeSet<Configuration> = BTreeSet::new();
     seen.insert(current.config.clone());
@@ -834,7 +783,7 @@ fn local_search(
             for l in letters.iter().filter(|l| **l != kinds[i]) {
                 let mut k = kinds.clone();
                 k[i] = *l;
-                let c = Configuration::from_kinds(k).map_err(ExhaustiveError::Alphabet)?;
+                let c = Configuration::from_kinds(k).map_err(ExperimentError::Alphabet)?;
                 if seen.insert(c.clone()) {
                     neighbours.push(c);
                 }

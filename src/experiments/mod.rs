@@ -54,6 +54,49 @@ pub enum ExperimentError {
     /// The experiment's own check failed (see each experiment's outcome).
     #[error("{0}")]
     Check(String),
+    /// The exhaustive screen: a configuration of the local search could not be built.
+    #[error("invalid `alphabet`: {0}")]
+    Alphabet(vehicles::ConfigError),
+    /// The rayon pool of `threads` could not be built.
+    #[error("cannot build a pool of `threads` = {threads} workers: {message}")]
+    ThreadPool {
+        /// The requested worker count.
+        threads: usize,
+        /// What rayon reported.
+        message: String,
+    },
+    /// The exhaustive screen's checkpoint exists but cannot be read or parsed (the search
+    /// can go on with `fresh` or another output folder).
+    #[error("reading the checkpoint `{path}`: {message}")]
+    Checkpoint {
+        /// The checkpoint file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The exhaustive screen's checkpoint belongs to another search.
+    #[error(
+        "{} is of another search (N = {n}, alphabet {alphabet}); use `fresh` (--fresh) or another output folder (--out)",
+        path.display()
+    )]
+    CheckpointMismatch {
+        /// The checkpoint file.
+        path: std::path::PathBuf,
+        /// Its N.
+        n: usize,
+        /// Its alphabet.
+        alphabet: String,
+    },
+    /// A set of configurations to simulate or refine came out empty.
+    #[error("nothing to simulate: the {0} is empty")]
+    Empty(&'static str),
+    /// The string-stability report: a configuration has no linear model (e.g. no
+    /// follower).
+    #[error(transparent)]
+    Analysis(#[from] crate::analysis::AnalysisError),
+    /// The simulation returned no trace (an internal error).
+    #[error("configuration `{0}`: the simulation recorded no trace")]
+    NoTrace(String),
 }
 
 /// The parameters of one experiment of this module, by kind.

@@ -31,14 +31,15 @@ use serde::{Deserialize, Serialize};
 use sim_core::FieldError;
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
+use super::ExperimentError;
 use crate::analysis::{
-    frequency_grid, sinusoid_input, trace_amplitudes, AnalysisError, Domain, LinearModel,
-    ModelParams, SinusoidPrediction, StringStability,
+    frequency_grid, sinusoid_input, trace_amplitudes, Domain, LinearModel, ModelParams,
+    SinusoidPrediction, StringStability,
 };
 use crate::config_file::MAX_VEHICLES;
 use crate::output::{write_atomic, OutputError};
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
-use crate::{PlatoonSimulation, SetupError};
+use crate::PlatoonSimulation;
 
 /// The configurations of the report when none are given: the study's four example
 /// topologies and the homogeneous ACC and GSBL platoons of N = 5 and N = 8.
@@ -89,28 +90,6 @@ impl Default for StringStabilityParams {
             points: 400,
         }
     }
-}
-
-/// Why the report could not be made.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum StringStabilityError {
-    /// A parameter outside its range (including a `configs` entry that is no usable
-    /// configuration); nothing was run or written.
-    #[error(transparent)]
-    Param(#[from] FieldError),
-    /// A configuration has no linear model (e.g. no follower).
-    #[error(transparent)]
-    Analysis(#[from] AnalysisError),
-    /// A simulation could not be set up.
-    #[error(transparent)]
-    Setup(#[from] SetupError),
-    /// A figure could not be drawn or written.
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// The simulation returned no trace (an internal error).
-    #[error("configuration `{0}`: the simulation recorded no trace")]
-    NoTrace(String),
 }
 
 impl StringStabilityParams {
@@ -244,7 +223,7 @@ pub struct StringStabilityOutcome {
 pub fn run(
     params: &StringStabilityParams,
     out_dir: &Path,
-) -> Result<StringStabilityOutcome, StringStabilityError> {
+) -> Result<StringStabilityOutcome, ExperimentError> {
     run_logged(params, out_dir, &mut |_| {})
 }
 
@@ -254,7 +233,7 @@ pub fn run_logged(
     params: &StringStabilityParams,
     out_dir: &Path,
     log: &mut dyn FnMut(&str),
-) -> Result<StringStabilityOutcome, StringStabilityError> {
+) -> Result<StringStabilityOutcome, ExperimentError> {
     let configs = params.parsed_configs()?;
     let mut text = String::new();
     let mut emit = |piece: String| {
@@ -302,7 +281,7 @@ pub fn run_logged(
         let run = PlatoonSimulation::new(&setup, &config)?.run();
         let trace = run
             .trace
-            .ok_or_else(|| StringStabilityError::NoTrace(config.to_string()))?;
+            .ok_or_else(|| ExperimentError::NoTrace(config.to_string()))?;
         let end = trace.time_s.last().copied().unwrap_or(0.0);
         let simulated = trace_amplitudes(&trace, end - MEASURED_PERIODS * period);
         let cont = continuous.sinusoid(amp, omega);

@@ -15,6 +15,7 @@ use std::collections::BTreeMap;
 use sim_core::VehicleId;
 use vehicles::{Configuration, ControllerKind};
 
+use crate::error::StudyError;
 use crate::platoon::scenario::ScenarioKind;
 
 /// Where and when a run collided (any bumper-to-bumper gap below 0).
@@ -197,26 +198,6 @@ impl ConfigMetrics {
     }
 }
 
-/// Why metrics could not be computed.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum MetricsError {
-    /// No homogeneous baseline run for a controller that the configuration uses.
-    #[error("no homogeneous baseline for controller {0} (N={1})")]
-    MissingBaseline(char, usize),
-    /// Baseline and configuration differ in N or scenario.
-    #[error("baseline `{baseline}` does not match configuration `{config}` (N or scenario)")]
-    Mismatch {
-        /// The baseline's configuration.
-        baseline: String,
-        /// The configuration.
-        config: String,
-    },
-    /// A configuration with fewer than two vehicles has no followers to measure.
-    #[error("configuration `{0}` has no followers")]
-    NoFollowers(String),
-}
-
 /// The reference runs of one (scenario, N): computed once, reused for every configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Baselines {
@@ -260,16 +241,16 @@ impl Baselines {
 pub fn config_metrics(
     run: &RunSummary,
     baselines: &Baselines,
-) -> Result<ConfigMetrics, MetricsError> {
+) -> Result<ConfigMetrics, StudyError> {
     let n = run.config.len();
     if n < 2 {
-        return Err(MetricsError::NoFollowers(run.config.to_string()));
+        return Err(StudyError::NoFollowers(run.config.to_string()));
     }
     let check = |b: &RunSummary| {
         if b.config.len() == n && b.scenario == run.scenario {
             Ok(())
         } else {
-            Err(MetricsError::Mismatch {
+            Err(StudyError::BaselineMismatch {
                 baseline: b.config.to_string(),
                 config: run.config.to_string(),
             })
@@ -282,7 +263,7 @@ pub fn config_metrics(
         let star = baselines
             .homogeneous
             .get(&kind)
-            .ok_or(MetricsError::MissingBaseline(kind.letter(), n))?;
+            .ok_or(StudyError::MissingBaseline(kind.letter(), n))?;
         check(star)?;
         let own = &run.vehicles[i];
         let reference = &baselines.acc.vehicles[i];
@@ -469,7 +450,7 @@ mod tests {
         let b = Baselines::from_runs([&acc]).unwrap();
         assert_eq!(
             config_metrics(&c, &b),
-            Err(MetricsError::MissingBaseline('G', 3))
+            Err(StudyError::MissingBaseline('G', 3))
         );
     }
 }

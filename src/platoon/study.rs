@@ -6,29 +6,10 @@ use rayon::prelude::*;
 use vehicles::{Configuration, ControllerKind};
 
 use crate::error::SetupError;
-use crate::metrics::{config_metrics, Baselines, ConfigMetrics, MetricsError, RunSummary};
+pub use crate::error::StudyError;
+use crate::metrics::{config_metrics, Baselines, ConfigMetrics, RunSummary};
 use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
 use crate::platoon::PlatoonSimulation;
-
-/// Why a study could not be completed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum StudyError {
-    /// A run could not be set up.
-    #[error(transparent)]
-    Setup(#[from] SetupError),
-    /// Metrics could not be computed.
-    #[error(transparent)]
-    Metrics(#[from] MetricsError),
-    /// Configurations of different lengths in one study.
-    #[error(
-        "all configurations of a study must have the same N: `{0}` has {1} vehicles, expected {2}"
-    )]
-    MixedLengths(String, usize, usize),
-    /// Nothing to run.
-    #[error("no configurations given")]
-    Empty,
-}
 
 /// Metrics of every configuration of one (scenario, N), in the order given.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +83,7 @@ impl Scorer {
             .par_iter()
             .map(|c| Ok(PlatoonSimulation::new(setup, c)?.run().summary))
             .collect::<Result<_, SetupError>>()?;
-        let baselines = Baselines::from_runs(&runs).ok_or(MetricsError::MissingBaseline('A', n))?;
+        let baselines = Baselines::from_runs(&runs).ok_or(StudyError::MissingBaseline('A', n))?;
         Ok(Self {
             setup: setup.clone(),
             n,

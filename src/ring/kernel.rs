@@ -35,7 +35,8 @@ use vehicles::{
 
 use super::lane_change::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED};
 use super::population::{self, Population};
-use super::{RingError, RingSetup};
+use super::RingSetup;
+use crate::error::SetupError;
 
 const PHASE_SAMPLE: Phase = Phase(0);
 const PHASE_BEACON_SEND: Phase = Phase(1);
@@ -312,7 +313,7 @@ struct RingTrace {
     gaps: Vec<f64>,
 }
 
-fn duration(field: &'static str, s: f64) -> Result<SimDuration, RingError> {
+fn duration(field: &'static str, s: f64) -> Result<SimDuration, SetupError> {
     SimDuration::from_secs_f64(s)
         .map_err(|_| FieldError::new(field, s, "a representable duration").into())
 }
@@ -320,7 +321,7 @@ fn duration(field: &'static str, s: f64) -> Result<SimDuration, RingError> {
 impl RingSimulation {
     /// Validates the set-up, builds the population ([`population`]) and schedules the
     /// first events.
-    pub fn new(setup: &RingSetup) -> Result<Self, RingError> {
+    pub fn new(setup: &RingSetup) -> Result<Self, SetupError> {
         setup.validate()?;
         let Population { vehicles, platoons } = population::build(setup)?;
         let n = vehicles.len();

@@ -29,7 +29,7 @@
 //! let outcome = RingSimulation::new(&setup)?.run();
 //! assert_eq!(outcome.vehicles.len(), 20);
 //! assert!(outcome.collision.is_none());
-//! # Ok::<(), mixplat::ring::RingError>(())
+//! # Ok::<(), mixplat::SetupError>(())
 //! ```
 //!
 //! # Choices where SPEC §7 is silent
@@ -68,6 +68,8 @@ use serde::{Deserialize, Serialize};
 use sim_core::error::ensure;
 use sim_core::FieldError;
 use vehicles::{ControllerParams, EidmParams, PowertrainParams};
+
+use crate::error::SetupError;
 
 pub use kernel::{
     LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind, VehicleRecord,
@@ -263,38 +265,6 @@ impl Default for RingSetup {
     }
 }
 
-/// Why a ring set-up cannot run. The simulation never started.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum RingError {
-    /// A field outside its range, named by its key in the set-up (`density_per_km`,
-    /// `composition.n`, `eidm.accel`, `channel.loss.loss`, …).
-    #[error(transparent)]
-    Field(#[from] FieldError),
-    /// A platoon does not fit on the road.
-    #[error("a platoon of {n} vehicles needs {needed_m:.1} m but the ring is {length_m} m long")]
-    PlatoonTooLong {
-        /// Platoon size.
-        n: usize,
-        /// Its length at standstill, gaps included \[m\].
-        needed_m: f64,
-        /// Ring length \[m\].
-        length_m: f64,
-    },
-    /// The vehicles of a lane do not fit with a positive gap in front of each.
-    #[error("lane {lane}: {vehicles} vehicles need {needed_m:.1} m, more than the ring's {length_m} m (density too high)")]
-    TooDense {
-        /// The lane.
-        lane: usize,
-        /// Vehicles in it.
-        vehicles: usize,
-        /// Their lengths plus the standstill gaps \[m\].
-        needed_m: f64,
-        /// Ring length \[m\].
-        length_m: f64,
-    },
-}
-
 fn check(
     ok: bool,
     field: &'static str,
@@ -311,8 +281,8 @@ impl RingSetup {
     }
 
     /// Checks every field; the error names the first field out of range.
-    pub fn validate(&self) -> Result<(), RingError> {
-        self.check_fields().map_err(RingError::from)
+    pub fn validate(&self) -> Result<(), SetupError> {
+        self.check_fields().map_err(SetupError::from)
     }
 
     fn check_fields(&self) -> Result<(), FieldError> {
@@ -452,7 +422,7 @@ mod tests {
             ..RingSetup::default()
         };
         assert!(
-            matches!(bad.validate(), Err(RingError::Field(e)) if e.path.to_string() == "density_per_km")
+            matches!(bad.validate(), Err(SetupError::Field(e)) if e.path.to_string() == "density_per_km")
         );
         let bad = RingSetup {
             density_per_km: -3.0,

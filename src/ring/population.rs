@@ -20,7 +20,8 @@ use sim_core::rand::RngExt as _;
 use sim_core::{FieldError, RngStreams};
 use vehicles::{BuiltinController, Configuration, Controller as _, ControllerKind, EquilibriumGap};
 
-use super::{Composition, Followers, RingError, RingSetup, Start, VehicleKind, KMH};
+use super::{Composition, Followers, RingSetup, Start, VehicleKind, KMH};
+use crate::error::SetupError;
 
 /// One vehicle's initial state and identity.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,7 +72,7 @@ fn class_speed(setup: &RingSetup, class: usize, rng: &mut sim_core::SimRng) -> f
 }
 
 /// Builds the population of `setup` (validated by the caller).
-pub fn build(setup: &RingSetup) -> Result<Population, RingError> {
+pub fn build(setup: &RingSetup) -> Result<Population, SetupError> {
     let n_total = setup.vehicle_count();
     let streams = RngStreams::new(setup.seed);
     let lanes = setup.lanes;
@@ -89,7 +90,7 @@ pub fn build(setup: &RingSetup) -> Result<Population, RingError> {
             let per_lane = n_total.div_ceil(lanes);
             let lane_spacing = spacing * lanes.min(n_total) as f64;
             if lane_spacing <= len {
-                return Err(RingError::TooDense {
+                return Err(SetupError::TooDense {
                     lane: 0,
                     vehicles: per_lane,
                     needed_m: per_lane as f64 * len,
@@ -150,7 +151,7 @@ fn build_with_platoons(
     n: usize,
     r: f64,
     followers: Followers,
-) -> Result<Population, RingError> {
+) -> Result<Population, SetupError> {
     let lanes = setup.lanes;
     let l = setup.length_m;
     let acc_len = setup.automated_length_m;
@@ -237,7 +238,7 @@ fn build_with_platoons(
         }
         let needed = block_length(&vehicles, &gap_models, members, 0.0);
         if needed > l {
-            return Err(RingError::PlatoonTooLong {
+            return Err(SetupError::PlatoonTooLong {
                 n: members.len(),
                 needed_m: needed,
                 length_m: l,
@@ -277,7 +278,7 @@ fn build_with_platoons(
         let free0 = (l - occupied(0.0)) / count;
         let vehicles_in_lane = units.iter().map(|u| u.members.len()).sum();
         if free0 <= 0.0 {
-            return Err(RingError::TooDense {
+            return Err(SetupError::TooDense {
                 lane,
                 vehicles: vehicles_in_lane,
                 needed_m: occupied(0.0),
@@ -418,7 +419,7 @@ mod tests {
         };
         assert!(matches!(
             build(&setup),
-            Err(RingError::PlatoonTooLong { .. })
+            Err(SetupError::PlatoonTooLong { .. })
         ));
     }
 }

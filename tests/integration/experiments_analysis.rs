@@ -320,7 +320,7 @@ fn exhaustive_refuses_a_checkpoint_of_another_search() {
     let err = exhaustive::run(&other, dir.path()).unwrap_err();
     assert!(matches!(
         err,
-        exhaustive::ExhaustiveError::CheckpointMismatch { n: 5, .. }
+        mixplat::experiments::ExperimentError::CheckpointMismatch { n: 5, .. }
     ));
     // `fresh` starts over
     let fresh = exhaustive::run(
@@ -491,7 +491,10 @@ fn exhaustive_reports_an_unreadable_checkpoint_and_writes_nothing() {
     fs::create_dir_all(dir.path().join("checkpoint.json")).unwrap();
     let err = exhaustive::run(&screen_only, dir.path()).unwrap_err();
     assert!(
-        matches!(err, exhaustive::ExhaustiveError::Checkpoint { .. }),
+        matches!(
+            err,
+            mixplat::experiments::ExperimentError::Checkpoint { .. }
+        ),
         "{err}"
     );
     let names: Vec<String> = fs::read_dir(dir.path())
@@ -506,7 +509,10 @@ fn exhaustive_reports_an_unreadable_checkpoint_and_writes_nothing() {
     fs::write(bad.path().join("checkpoint.json"), "{not json").unwrap();
     let err = exhaustive::run(&screen_only, bad.path()).unwrap_err();
     assert!(
-        matches!(err, exhaustive::ExhaustiveError::Checkpoint { .. }),
+        matches!(
+            err,
+            mixplat::experiments::ExperimentError::Checkpoint { .. }
+        ),
         "{err}"
     );
     let names: Vec<String> = fs::read_dir(bad.path())

@@ -6,10 +6,9 @@ use std::fs;
 use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
 use mixplat::output::ring::{runs_lines, RunRow};
-use mixplat::ring::{
-    acc_capacity_vph, Composition, Followers, RingError, RingSetup, RingSimulation, Start,
-};
+use mixplat::ring::{acc_capacity_vph, Composition, Followers, RingSetup, RingSimulation, Start};
 use mixplat::sim_core::VehicleId;
+use mixplat::SetupError;
 
 use crate::common::{quiet, with_threads, TempDir};
 
@@ -209,7 +208,10 @@ fn bad_setups_name_the_problem() {
     })
     .err();
     // 18 vehicles, 16 of them a platoon of 16·4 + 15·2 = 94 m > 60 m
-    assert!(matches!(e, Some(RingError::PlatoonTooLong { .. })), "{e:?}");
+    assert!(
+        matches!(e, Some(SetupError::PlatoonTooLong { .. })),
+        "{e:?}"
+    );
 }
 
 fn tiny_campaign() -> RingCampaign {
