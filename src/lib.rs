@@ -49,7 +49,7 @@ pub mod output;
 pub mod platoon;
 pub mod ring;
 
-pub use error::SetupError;
+pub use error::{SetupError, StudyError};
 pub use net_models;
 pub use platoon::scenario::{
     BrakingParams, CommMode, CommSettings, PlatoonSetup, Scenario, ScenarioKind, SinusoidLeader,
@@ -57,6 +57,7 @@ pub use platoon::scenario::{
 };
 pub use platoon::{Event, PlatoonSimulation, RunOutcome, Trace};
 pub use sim_core;
+pub use sim_core::FieldError;
 pub use vehicles;
 
 /// The README's Rust snippets, compiled and run as doc-tests.

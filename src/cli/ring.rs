@@ -6,12 +6,14 @@
 use std::path::PathBuf;
 
 use clap::{Args, CommandFactory as _, FromArgMatches as _, Parser};
+use sim_core::FieldError;
 
 use crate::campaign::ring::{
     self as campaign, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES,
 };
 use crate::campaign::sweep::{Shard, SweepOptions};
-use crate::ring::{RingError, RingSetup, Start};
+use crate::error::SetupError;
+use crate::ring::{RingSetup, Start};
 
 /// Parses a seed list: `1..10` (inclusive) or `1,2,5`.
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
@@ -143,7 +145,7 @@ impl RingDefaults {
 
 impl RingArgs {
     /// The campaign these flags describe.
-    pub fn campaign(&self, d: &RingDefaults) -> Result<RingCampaign, RingError> {
+    pub fn campaign(&self, d: &RingDefaults) -> Result<RingCampaign, SetupError> {
         let mut base = d.base.clone();
         if let Some(w) = self.warmup {
             base.warmup_s = w;
@@ -161,10 +163,12 @@ impl RingArgs {
             base.start = s;
         }
         let seeds = match &self.seeds {
-            Some(s) => parse_seeds(s).map_err(|e| RingError::Invalid {
-                field: "seeds",
-                value: e,
-                expected: "`a..b` or a comma-separated list",
+            Some(s) => parse_seeds(s).map_err(|e| {
+                SetupError::from(FieldError::new(
+                    "seeds",
+                    e,
+                    "`a..b` or a comma-separated list",
+                ))
             })?,
             None => d.seeds.clone(),
         };

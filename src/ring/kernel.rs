@@ -23,7 +23,9 @@ use crate::output::trace::TraceSink;
 use crate::platoon::schedule_on;
 use net_models::{Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, Role};
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use sim_core::{
+    EventQueue, FieldError, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId,
+};
 use vehicles::controllers::cruise_control;
 use vehicles::powertrain::{bound_command, integrate_ballistic};
 use vehicles::{
@@ -33,7 +35,8 @@ use vehicles::{
 
 use super::lane_change::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED};
 use super::population::{self, Population};
-use super::{RingError, RingSetup};
+use super::RingSetup;
+use crate::error::SetupError;
 
 const PHASE_SAMPLE: Phase = Phase(0);
 const PHASE_BEACON_SEND: Phase = Phase(1);
@@ -293,18 +296,15 @@ struct RingTrace {
     gaps: Vec<f64>,
 }
 
-fn duration(field: &'static str, s: f64) -> Result<SimDuration, RingError> {
-    SimDuration::from_secs_f64(s).map_err(|_| RingError::Invalid {
-        field,
-        value: s.to_string(),
-        expected: "a representable duration",
-    })
+fn duration(field: &'static str, s: f64) -> Result<SimDuration, SetupError> {
+    SimDuration::from_secs_f64(s)
+        .map_err(|_| FieldError::new(field, s, "a representable duration").into())
 }
 
 impl RingSimulation {
     /// Validates the set-up, builds the population ([`population`]) and schedules the
     /// first events.
-    pub fn new(setup: &RingSetup) -> Result<Self, RingError> {
+    pub fn new(setup: &RingSetup) -> Result<Self, SetupError> {
         setup.validate()?;
         let Population { vehicles, platoons } = population::build(setup)?;
         let n = vehicles.len();
