@@ -1,9 +1,11 @@
 //! A set of single-platoon runs of one (scenario, N) with their baselines.
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
+use std::sync::Arc;
 
 use rayon::prelude::*;
-use vehicles::{Configuration, ControllerKind};
+use vehicles::{Configuration, Controller, ControllerKind};
 
 use crate::error::SetupError;
 use crate::metrics::{config_metrics, Baselines, ConfigMetrics, MetricsError, RunSummary};
@@ -57,6 +59,65 @@ impl StudyResult {
     }
 }
 
+/// User laws of a study: for a run's configuration and a follower index i ≥ 1, the law
+/// that replaces V_i's built-in one (`None`: keep it), through
+/// [`PlatoonSimulation::replace_controller`]. Asked for every run of the study, the
+/// baselines included, so a letter a user law takes is that law everywhere (its
+/// homogeneous baseline `-XXX…` too) and the metrics compare like with like.
+///
+/// ```
+/// use mixplat::platoon::study::UserLaws;
+/// use vehicles::{Acc, AccParams, ControllerKind};
+/// // every PATH follower becomes an ACC car with a 0.8 s headway
+/// let laws = UserLaws::new(|config, i| {
+///     (config.kind(i) == ControllerKind::Path).then(|| {
+///         let params = AccParams { headway_s: 0.8, ..AccParams::default() };
+///         Box::new(Acc { params, desired_speed: 40.0 }) as _
+///     })
+/// });
+/// # drop(laws);
+/// ```
+#[derive(Clone)]
+pub struct UserLaws(Arc<UserLawFn>);
+
+/// The function behind [`UserLaws`].
+type UserLawFn = dyn Fn(&Configuration, usize) -> Option<Box<dyn Controller + Send>> + Send + Sync;
+
+impl UserLaws {
+    /// The laws `laws(config, i)` gives.
+    pub fn new(
+        laws: impl Fn(&Configuration, usize) -> Option<Box<dyn Controller + Send>>
+            + Send
+            + Sync
+            + 'static,
+    ) -> Self {
+        Self(Arc::new(laws))
+    }
+}
+
+impl fmt::Debug for UserLaws {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("UserLaws(..)")
+    }
+}
+
+/// One run of `config`, its followers on the user laws where they give one.
+fn simulate(
+    setup: &PlatoonSetup,
+    config: &Configuration,
+    laws: Option<&UserLaws>,
+) -> Result<RunSummary, SetupError> {
+    let mut sim = PlatoonSimulation::new(setup, config)?;
+    if let Some(laws) = laws {
+        for i in 1..config.len() {
+            if let Some(law) = (laws.0)(config, i) {
+                sim.replace_controller(i, law)?;
+            }
+        }
+    }
+    Ok(sim.run().summary)
+}
+
 /// The baseline runs of one (set-up, N), computed once, ready to score any number of
 /// configurations of that N against (shared by [`run_study`] and [`crate::campaign::sweep`]).
 #[derive(Debug, Clone)]
@@ -65,6 +126,7 @@ pub struct Scorer {
     n: usize,
     baselines: Baselines,
     runs: Vec<RunSummary>,
+    laws: Option<UserLaws>,
 }
 
 /// One scored configuration.
@@ -97,10 +159,21 @@ impl Scorer {
         n: usize,
         kinds: &[ControllerKind],
     ) -> Result<Self, StudyError> {
+        Self::with_laws(setup, n, kinds, None)
+    }
+
+    /// As [`Scorer::new`], every run (baselines and scored configurations) with the
+    /// user laws `laws`.
+    pub fn with_laws(
+        setup: &PlatoonSetup,
+        n: usize,
+        kinds: &[ControllerKind],
+        laws: Option<UserLaws>,
+    ) -> Result<Self, StudyError> {
         let required = Baselines::required(n, kinds);
         let runs: Vec<RunSummary> = required
             .par_iter()
-            .map(|c| Ok(PlatoonSimulation::new(setup, c)?.run().summary))
+            .map(|c| simulate(setup, c, laws.as_ref()))
             .collect::<Result<_, SetupError>>()?;
         let baselines = Baselines::from_runs(&runs).ok_or(MetricsError::MissingBaseline('A', n))?;
         Ok(Self {
@@ -108,6 +181,7 @@ impl Scorer {
             n,
             baselines,
             runs,
+            laws,
         })
     }
 
@@ -117,11 +191,20 @@ impl Scorer {
         setup: &PlatoonSetup,
         configs: &[Configuration],
     ) -> Result<Self, StudyError> {
+        Self::for_configs_with_laws(setup, configs, None)
+    }
+
+    /// As [`Scorer::for_configs`], every run with the user laws `laws`.
+    pub fn for_configs_with_laws(
+        setup: &PlatoonSetup,
+        configs: &[Configuration],
+        laws: Option<UserLaws>,
+    ) -> Result<Self, StudyError> {
         let n = configs.first().ok_or(StudyError::Empty)?.len();
         if let Some(c) = configs.iter().find(|c| c.len() != n) {
             return Err(StudyError::MixedLengths(c.to_string(), c.len(), n));
         }
-        Self::new(setup, n, &follower_kinds(configs))
+        Self::with_laws(setup, n, &follower_kinds(configs), laws)
     }
 
     /// N.
@@ -162,7 +245,7 @@ impl Scorer {
         let (metrics, simulated_steps) = match self.runs.iter().find(|r| &r.config == config) {
             Some(run) => (config_metrics(run, &self.baselines)?, None),
             None => {
-                let run = PlatoonSimulation::new(&self.setup, config)?.run().summary;
+                let run = simulate(&self.setup, config, self.laws.as_ref())?;
                 (config_metrics(&run, &self.baselines)?, Some(run.steps))
             }
         };
@@ -179,7 +262,26 @@ pub fn run_study(
     setup: &PlatoonSetup,
     configs: &[Configuration],
 ) -> Result<StudyResult, StudyError> {
-    let scorer = Scorer::for_configs(setup, configs)?;
+    run_study_inner(setup, configs, None)
+}
+
+/// As [`run_study`], with user laws: every run (baselines included) puts the followers
+/// `laws` names on the user's law (see [`UserLaws`]). A new law needs no crate change:
+/// give it a built-in letter's place in the configurations.
+pub fn run_study_with_laws(
+    setup: &PlatoonSetup,
+    configs: &[Configuration],
+    laws: &UserLaws,
+) -> Result<StudyResult, StudyError> {
+    run_study_inner(setup, configs, Some(laws.clone()))
+}
+
+fn run_study_inner(
+    setup: &PlatoonSetup,
+    configs: &[Configuration],
+    laws: Option<UserLaws>,
+) -> Result<StudyResult, StudyError> {
+    let scorer = Scorer::for_configs_with_laws(setup, configs, laws)?;
     let mut seen = BTreeSet::new();
     let distinct: Vec<&Configuration> = configs.iter().filter(|c| seen.insert(*c)).collect();
     let scored: Vec<ConfigMetrics> = distinct

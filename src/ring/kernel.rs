@@ -8,7 +8,7 @@
 //! | 0 | `Sample` | every 0.5 s in the measurement window: each vehicle's speed → volatility |
 //! | 1 | `BeaconSend(j)` | platoon member j broadcasts its state to the members that listen |
 //! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver |
-//! | 3 | `LaneChange(i)` | MOBIL evaluation of non-platoon vehicle i (every 0.5 s, own phase) |
+//! | 3 | `LaneChange(i)` | lane-change decision of non-platoon vehicle i (MOBIL: every 0.5 s, own phase) |
 //! | 4 | `ControlTick` | radar pass (collision check), every law on the start-of-step state, bounds, lag, integration, detectors → t + dt |
 //!
 //! # State
@@ -24,14 +24,15 @@ use crate::platoon::schedule_on;
 use net_models::{Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, Role};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
-use vehicles::controllers::cruise_control;
 use vehicles::powertrain::{bound_command, integrate_ballistic};
 use vehicles::{
-    Acc, AccParams, BuiltinController, ControlInputs, Controller, ControllerKind, EgoState, Eidm,
-    FirstOrderLag, RadarTarget, VehicleState,
+    Acc, BuiltinController, ControlInputs, Controller, ControllerKind, EgoState, Eidm,
+    FirstOrderLag, RadarTarget, Role as ControllerRole, VehicleState,
 };
 
-use super::lane_change::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED};
+use super::lane_change::{
+    CarFollowing, Decision, Direction, LaneChangeModel, Neighbour, Schedule, Situation, TargetLane,
+};
 use super::population::{self, Population};
 use super::{RingError, RingSetup};
 
@@ -95,7 +96,7 @@ pub enum Event {
         /// The beacon.
         beacon: Beacon,
     },
-    /// A non-platoon vehicle evaluates MOBIL.
+    /// A non-platoon vehicle decides on a lane change.
     LaneChange(VehicleId),
     /// All vehicles advance one step.
     ControlTick,
@@ -123,7 +124,7 @@ pub struct RingCollision {
 /// Lane changes of a run, with the worst situations they left.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LaneChangeStats {
-    /// MOBIL evaluations.
+    /// Lane-change decisions taken (MOBIL evaluations).
     pub evaluations: u64,
     /// Changes to the left.
     pub left: u64,
@@ -214,11 +215,29 @@ impl RingOutcome {
 }
 
 /// A vehicle's law with its state.
-#[derive(Debug, Clone)]
 enum Driver {
     Human(Box<Eidm>),
-    Acc(Acc),
-    Member(BuiltinController),
+    /// An ACC vehicle or a platoon member on a built-in law (enum dispatch).
+    Builtin(BuiltinController),
+    /// An ACC vehicle or a platoon member on a user's law.
+    Custom(Box<dyn Controller + Send>),
+}
+
+/// An automated vehicle (single ACC vehicle or platoon member) offered to the `laws` of
+/// [`RingSimulation::with_controllers`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutomatedVehicle {
+    /// Its id.
+    pub id: VehicleId,
+    /// The built-in law the population gives it (ACC for single vehicles and platoon
+    /// heads).
+    pub kind: VehicleKind,
+    /// (platoon, index in it) for platoon members.
+    pub platoon: Option<(u32, u32)>,
+    /// Its neighbours in the platoon (a single ACC vehicle has none).
+    pub role: ControllerRole,
+    /// Its desired speed (CC set point) [m/s].
+    pub desired_speed: f64,
 }
 
 /// Running mean and M2 (Welford).
@@ -235,15 +254,6 @@ impl Welford {
         let d = x - self.mean;
         self.mean += d / self.count as f64;
         self.m2 += d * (x - self.mean);
-    }
-}
-
-/// ACC law value for own speed and an optional radar target (SPEC §3).
-fn acc_law(params: &AccParams, desired: f64, v: f64, target: Option<RadarTarget>) -> f64 {
-    let cc = cruise_control(&params.cc, v, desired);
-    match target {
-        Some(t) => cc.min(params.spacing_law(v, t.speed, t.gap)),
-        None => cc,
     }
 }
 
@@ -271,8 +281,14 @@ pub struct RingSimulation {
     /// tracked), for no passing on the right.
     left_gap: Vec<f64>,
     left_speed: Vec<f64>,
-    /// No passing on the right is active: MOBIL on, several lanes, humans present.
+    /// The lane-change model advises humans (no passing on the right): several lanes,
+    /// humans present.
     no_passing_right: bool,
+    /// The lane-change model (`None` only while it decides, see
+    /// [`RingSimulation::evaluate_lane_change`]).
+    lane_change: Option<Box<dyn LaneChangeModel + Send>>,
+    /// Its evaluation period in steps ([`Schedule::Periodic`]).
+    lane_change_steps: u64,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
     // beacons (platoon members only, by slot)
@@ -322,6 +338,21 @@ impl RingSimulation {
     /// Validates the set-up, builds the population ([`population`]) and schedules the
     /// first events.
     pub fn new(setup: &RingSetup) -> Result<Self, RingError> {
+        Self::with_controllers(setup, |_| None)
+    }
+
+    /// As [`RingSimulation::new`], with user laws: `laws` is asked once for every
+    /// automated vehicle (single ACC vehicles and platoon members, by id) and its answer,
+    /// if any, replaces the built-in law of the population. The vehicle keeps its
+    /// [`VehicleKind`] (the `volatility.csv` letter, the egoLeader election), starts where
+    /// the population placed it (at the built-in law's gaps), beacons the law's
+    /// [`Controller::letter`] and receives the beacons of its [`Controller::data_needs`]
+    /// (platoon members only: single vehicles have radar only). Lane-change decisions
+    /// weigh every automated vehicle by the ACC law.
+    pub fn with_controllers(
+        setup: &RingSetup,
+        mut laws: impl FnMut(&AutomatedVehicle) -> Option<Box<dyn Controller + Send>>,
+    ) -> Result<Self, RingError> {
         setup.validate()?;
         let Population { vehicles, platoons } = population::build(setup)?;
         let n = vehicles.len();
@@ -346,10 +377,12 @@ impl RingSimulation {
                     },
                     streams.substream("eidm", i as u64),
                 )?)),
-                _ => Driver::Acc(Acc {
-                    params: setup.controllers.acc,
-                    desired_speed: v.desired_speed,
-                }),
+                _ => Driver::Builtin(BuiltinController::for_kind(
+                    ControllerKind::Acc,
+                    ControllerRole::default(),
+                    &setup.controllers,
+                    v.desired_speed,
+                )),
             });
         }
         let mut slot_of = vec![u32::MAX; n];
@@ -361,7 +394,7 @@ impl RingSimulation {
             let egos = config.ego_leaders(setup.election);
             for (idx, &m) in members.iter().enumerate() {
                 platoon[m] = Some((k as u32, idx as u32));
-                drivers[m] = Driver::Member(BuiltinController::for_kind(
+                drivers[m] = Driver::Builtin(BuiltinController::for_kind(
                     config.kind(idx),
                     roles[idx],
                     &setup.controllers,
@@ -377,13 +410,33 @@ impl RingSimulation {
                 ]);
             }
         }
+        for (i, v) in vehicles.iter().enumerate() {
+            if v.kind == VehicleKind::Human {
+                continue;
+            }
+            let (role, platoon_of) = match v.platoon {
+                Some((k, idx)) => (platoons[k].0.roles(setup.election)[idx], platoon[i]),
+                None => (ControllerRole::default(), None),
+            };
+            let vehicle = AutomatedVehicle {
+                id: VehicleId::from_index(i),
+                kind: v.kind,
+                platoon: platoon_of,
+                role,
+                desired_speed: v.desired_speed,
+            };
+            if let Some(law) = laws(&vehicle) {
+                drivers[i] = Driver::Custom(law);
+            }
+        }
         let slots = slot_vehicle.len();
         let mut router = BeaconRouter::new(slots);
         for &[m, pred, leader, follower] in &member_egos {
             let Some(m) = m else { continue };
             let needs = match &drivers[m] {
-                Driver::Member(c) => c.data_needs(),
-                _ => continue,
+                Driver::Builtin(c) => c.data_needs(),
+                Driver::Custom(c) => c.data_needs(),
+                Driver::Human(_) => continue,
             };
             for (wanted, source, role) in [
                 (needs.predecessor_beacon, pred, Role::Predecessor),
@@ -409,6 +462,12 @@ impl RingSimulation {
             (end.as_nanos() - warmup.as_nanos()).div_ceil(iv) as usize
         };
         let has_human = kind.contains(&VehicleKind::Human);
+        let mut lane_change = setup.lane_change.model();
+        lane_change.start(n);
+        let lane_change_period = match lane_change.schedule() {
+            Schedule::Periodic { period_s } if setup.lanes > 1 => Some(steps_of(period_s)),
+            _ => None,
+        };
         let mut sim = Self {
             length: l,
             odo: vehicles.iter().map(|v| v.odometer).collect(),
@@ -427,10 +486,9 @@ impl RingSimulation {
             lead_speed: vec![0.0; n],
             left_gap: vec![f64::INFINITY; n],
             left_speed: vec![0.0; n],
-            no_passing_right: setup.mobil.enabled
-                && setup.mobil.no_passing_right
-                && setup.lanes > 1
-                && has_human,
+            no_passing_right: lane_change.advises() && setup.lanes > 1 && has_human,
+            lane_change: Some(lane_change),
+            lane_change_steps: lane_change_period.unwrap_or(1),
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
             slot_of,
@@ -471,8 +529,7 @@ impl RingSimulation {
                 Event::BeaconSend(VehicleId::from_index(j)),
             );
         }
-        if setup.mobil.enabled && setup.lanes > 1 {
-            let lc_steps = steps_of(setup.mobil.period_s);
+        if let Some(lc_steps) = lane_change_period {
             for i in 0..n {
                 if sim.platoon[i].is_none() {
                     let o: u64 = streams
@@ -663,8 +720,8 @@ impl RingSimulation {
             }
             Event::BeaconDelivery { receiver, beacon } => self.deliver(receiver.index(), beacon),
             Event::LaneChange(v) => {
-                self.evaluate_lane_change(v.index());
-                let k = ((self.setup.mobil.period_s / self.setup.dt_s).round() as u64).max(1);
+                self.evaluate_lane_change(v.index(), now);
+                let k = self.lane_change_steps;
                 self.schedule(now + self.dt * k, PHASE_LANE_CHANGE, Event::LaneChange(v));
             }
             Event::ControlTick => {
@@ -801,40 +858,39 @@ impl RingSimulation {
                         leader: None,
                         follower: None,
                     };
-                    let advice = (self.left_gap[i] <= range
-                        && v >= NO_PASSING_RIGHT_MIN_SPEED
-                        && self.left_speed[i] < v)
-                        .then_some(RadarTarget {
-                            gap: self.left_gap[i],
-                            speed: self.left_speed[i],
-                        });
+                    let advice = match &self.lane_change {
+                        Some(model) if self.no_passing_right => model.advice(
+                            v,
+                            (self.left_gap[i] <= range).then_some(RadarTarget {
+                                gap: self.left_gap[i],
+                                speed: self.left_speed[i],
+                            }),
+                        ),
+                        _ => None,
+                    };
                     let a = e.desired_acceleration_advised(&inputs, advice);
                     let a = if a.is_finite() { a } else { 0.0 };
                     let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
                     (x, v1, realised, a)
                 }
-                Driver::Acc(c) => {
-                    let raw = acc_law(&c.params, c.desired_speed, v, radar);
-                    let u = bound_command(raw, v, dt_s, max_accel, radar.is_some());
-                    let s = self.lag.advance(&state_of(&ego), u, dt_s);
-                    (s.position, s.speed, s.acceleration, s.command)
-                }
-                Driver::Member(c) => {
-                    let slots = self.router.inbox(self.slot_of[i] as usize);
-                    let inputs = ControlInputs {
-                        time_s,
-                        dt_s,
-                        ego,
-                        radar,
-                        predecessor: slots[0].latest(),
-                        leader: slots[1].latest(),
-                        follower: slots[2].latest(),
-                    };
-                    let raw = c.desired_acceleration(&inputs);
-                    let u = bound_command(raw, v, dt_s, max_accel, radar.is_some());
-                    let s = self.lag.advance(&state_of(&ego), u, dt_s);
-                    (s.position, s.speed, s.acceleration, s.command)
-                }
+                Driver::Builtin(c) => automated_step(
+                    c,
+                    &self.router,
+                    self.slot_of[i],
+                    &self.lag,
+                    (time_s, dt_s, max_accel),
+                    ego,
+                    radar,
+                ),
+                Driver::Custom(c) => automated_step(
+                    &mut **c,
+                    &self.router,
+                    self.slot_of[i],
+                    &self.lag,
+                    (time_s, dt_s, max_accel),
+                    ego,
+                    radar,
+                ),
             };
             let old = self.pos[i];
             let mut p = old + (odo - self.odo[i]);
@@ -895,8 +951,9 @@ impl RingSimulation {
             acceleration: self.accel[j],
             command: self.command[j],
             controller: match &self.drivers[j] {
-                Driver::Member(c) => c.letter(),
-                _ => self.kind[j].letter(),
+                Driver::Builtin(c) => c.letter(),
+                Driver::Custom(c) => c.letter(),
+                Driver::Human(_) => self.kind[j].letter(),
             },
             length: self.len[j],
             platoon,
@@ -955,51 +1012,72 @@ impl RingSimulation {
         })
     }
 
-    /// The acceleration vehicle `j` would want at speed `v` behind `target` (MOBIL).
+    /// The acceleration vehicle `j` would want at speed `v` behind `target` (lane-change
+    /// evaluation, see [`CarFollowing`]).
     fn mobil_accel(&self, j: usize, v: f64, target: Option<RadarTarget>) -> f64 {
         match &self.drivers[j] {
             Driver::Human(e) => e.lane_change_acceleration(v, target),
-            Driver::Acc(a) => acc_law(&a.params, a.desired_speed, v, target),
-            Driver::Member(_) => acc_law(&self.setup.controllers.acc, self.desired[j], v, target),
+            Driver::Builtin(_) | Driver::Custom(_) => {
+                let inputs = ControlInputs {
+                    time_s: self.now.as_secs_f64(),
+                    dt_s: self.setup.dt_s,
+                    ego: EgoState {
+                        speed: v,
+                        ..EgoState::default()
+                    },
+                    radar: target,
+                    predecessor: None,
+                    leader: None,
+                    follower: None,
+                };
+                Acc::command(&self.setup.controllers.acc, self.desired[j], &inputs)
+            }
         }
     }
 
-    fn evaluate_lane_change(&mut self, i: usize) {
+    /// The vehicle `rear` sees as `front` in a lane-change situation.
+    fn neighbour(&self, rear: usize, front: usize, of: usize) -> Neighbour {
+        Neighbour {
+            id: VehicleId::from_index(of),
+            kind: self.kind[of],
+            gap: self.ring_gap(rear, front),
+            speed: self.speed[of],
+            platoon: self.platoon[of],
+        }
+    }
+
+    /// Asks the lane-change model about vehicle `i` and applies its decision.
+    fn evaluate_lane_change(&mut self, i: usize, now: SimTime) {
         if self.finished || self.platoon[i].is_some() {
             return;
         }
+        let Some(mut model) = self.lane_change.take() else {
+            return;
+        };
         self.lane_changes.evaluations += 1;
-        let params = self.setup.mobil;
         let q = self.lane[i];
-        let v = self.speed[i];
         let ord = &self.lanes[q];
         let m = ord.len();
         let rank = self.rank(q, i);
-        let (cur_leader, old_follower) = if m > 1 {
-            (
-                Some(ord[(rank + 1) % m] as usize),
-                Some(ord[(rank + m - 1) % m] as usize),
-            )
+        let (leader, follower) = if m > 1 {
+            let (f, b) = (
+                ord[(rank + 1) % m] as usize,
+                ord[(rank + m - 1) % m] as usize,
+            );
+            (Some(self.neighbour(i, f, f)), Some(self.neighbour(b, i, b)))
         } else {
             (None, None)
         };
-        let cur_target = self.target(i, cur_leader);
-        let own_now = self.mobil_accel(i, v, cur_target);
-        let (old_now, old_after) = match old_follower {
-            Some(o) => {
-                let vo = self.speed[o];
-                (
-                    self.mobil_accel(o, vo, self.target(o, Some(i))),
-                    self.mobil_accel(o, vo, self.target(o, cur_leader)),
-                )
-            }
-            None => (0.0, 0.0),
-        };
-        let mut best: Option<(f64, usize, usize)> = None;
-        for (direction, target_lane) in [
-            (Direction::Left, (q + 1 < self.setup.lanes).then_some(q + 1)),
-            (Direction::Right, q.checked_sub(1)),
-        ] {
+        // (target lane, insertion index) per side
+        let mut at = [None; 2];
+        let mut sides = [None; 2];
+        for (s, target_lane) in [
+            (q + 1 < self.setup.lanes).then_some(q + 1),
+            q.checked_sub(1),
+        ]
+        .into_iter()
+        .enumerate()
+        {
             let Some(t) = target_lane else { continue };
             let tord = &self.lanes[t];
             let tm = tord.len();
@@ -1007,61 +1085,43 @@ impl RingSimulation {
             let (new_leader, new_follower) = if tm == 0 {
                 (None, None)
             } else {
-                (
-                    Some(tord[k % tm] as usize),
-                    Some(tord[(k + tm - 1) % tm] as usize),
-                )
+                let (f, b) = (tord[k % tm] as usize, tord[(k + tm - 1) % tm] as usize);
+                (Some(self.neighbour(i, f, f)), Some(self.neighbour(b, i, b)))
             };
-            if let Some(f) = new_follower {
-                if matches!(self.platoon[f], Some((_, idx)) if idx > 0) {
-                    continue; // never cut into a platoon
-                }
+            if new_follower.is_some_and(|f| matches!(f.platoon, Some((_, idx)) if idx > 0)) {
+                continue; // never cut into a platoon
             }
-            let gap_ahead = new_leader.map_or(f64::INFINITY, |f| self.ring_gap(i, f));
-            let gap_behind = new_follower.map_or(f64::INFINITY, |f| {
-                (self.pos[i] - self.pos[f]).rem_euclid(self.length) - self.len[i]
+            at[s] = Some((t, k));
+            sides[s] = Some(TargetLane {
+                lane: t,
+                leader: new_leader,
+                follower: new_follower,
             });
-            let new_target = self.target(i, new_leader);
-            let own_after = self.mobil_accel(i, v, new_target);
-            let (nf_now, nf_after) = match new_follower {
-                Some(f) => {
-                    let vf = self.speed[f];
-                    let with_i = (gap_behind <= self.setup.radar_range_m).then_some(RadarTarget {
-                        gap: gap_behind,
-                        speed: v,
-                    });
-                    (
-                        self.mobil_accel(f, vf, self.target(f, new_leader)),
-                        self.mobil_accel(f, vf, with_i),
-                    )
-                }
-                None => (0.0, 0.0),
-            };
-            let left_leader_slower = match direction {
-                Direction::Left => new_target.is_some_and(|tg| tg.speed < v),
-                Direction::Right => cur_target.is_some_and(|tg| tg.speed < v),
-            };
-            let c = Candidate {
-                direction,
-                own_now,
-                own_after,
-                left_leader_slower,
-                new_follower_now: nf_now,
-                new_follower_after: nf_after,
-                old_follower_now: old_now,
-                old_follower_after: old_after,
-                gap_ahead,
-                gap_behind,
-                closing_ahead: new_leader.map_or(0.0, |f| v - self.speed[f]),
-                closing_behind: new_follower.map_or(0.0, |f| self.speed[f] - v),
-            };
-            if let Some(margin) = c.decide(&params) {
-                if best.is_none_or(|(b, _, _)| margin > b) {
-                    best = Some((margin, t, k));
-                }
-            }
         }
-        if let Some((_, t, k)) = best {
+        let situation = Situation {
+            time_s: now.as_secs_f64(),
+            vehicle: VehicleId::from_index(i),
+            kind: self.kind[i],
+            lane: q,
+            speed: self.speed[i],
+            acceleration: self.accel[i],
+            desired_speed: self.desired[i],
+            length: self.len[i],
+            radar_range_m: self.setup.radar_range_m,
+            leader,
+            follower,
+            left: sides[0],
+            right: sides[1],
+            follow: &*self,
+        };
+        let decision = model.decide(&situation);
+        self.lane_change = Some(model);
+        let side = match decision {
+            Decision::Stay => None,
+            Decision::Change(Direction::Left) => at[0],
+            Decision::Change(Direction::Right) => at[1],
+        };
+        if let Some((t, k)) = side {
             self.change_lane(i, q, rank, t, k);
         }
     }
@@ -1164,6 +1224,45 @@ impl RingSimulation {
             end_time_s: self.now.as_secs_f64(),
         }
     }
+}
+
+impl CarFollowing for RingSimulation {
+    fn behind(&self, vehicle: VehicleId, leader: Option<VehicleId>) -> f64 {
+        let j = vehicle.index();
+        self.mobil_accel(
+            j,
+            self.speed[j],
+            self.target(j, leader.map(VehicleId::index)),
+        )
+    }
+}
+
+/// One step of an automated vehicle: its law on the start-of-step inputs (beacons from
+/// its inbox if it is a platoon member, `slot` ≠ `u32::MAX`), the bounds on u, the
+/// first-order lag and the ballistic update. (position, speed, acceleration, command).
+fn automated_step<C: Controller + ?Sized>(
+    law: &mut C,
+    router: &BeaconRouter,
+    slot: u32,
+    lag: &FirstOrderLag,
+    (time_s, dt_s, max_accel): (f64, f64, f64),
+    ego: EgoState,
+    radar: Option<RadarTarget>,
+) -> (f64, f64, f64, f64) {
+    let slots = (slot != u32::MAX).then(|| router.inbox(slot as usize));
+    let inputs = ControlInputs {
+        time_s,
+        dt_s,
+        ego,
+        radar,
+        predecessor: slots.and_then(|s| s[0].latest()),
+        leader: slots.and_then(|s| s[1].latest()),
+        follower: slots.and_then(|s| s[2].latest()),
+    };
+    let raw = law.desired_acceleration(&inputs);
+    let u = bound_command(raw, ego.speed, dt_s, max_accel, radar.is_some());
+    let s = lag.advance(&state_of(&ego), u, dt_s);
+    (s.position, s.speed, s.acceleration, s.command)
 }
 
 fn state_of(ego: &EgoState) -> VehicleState {

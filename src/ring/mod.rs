@@ -9,8 +9,9 @@
 //!   [`RingSimulation::run`] drives it on a [`sim_core::EventQueue`] ([`kernel`]) to a
 //!   [`RingOutcome`]: the `runs.csv` row, one volatility per vehicle, the detector series,
 //!   lane-change statistics and the collision, if any.
-//! - [`lane_change`] holds the lane-change decision: [`lane_change::mobil`] (Kesting,
-//!   Treiber, Helbing 2007, asymmetric).
+//! - [`lane_change`] holds the lane-change decision behind
+//!   [`lane_change::LaneChangeModel`]: [`lane_change::mobil`] (Kesting, Treiber, Helbing
+//!   2007, asymmetric), chosen by [`RingSetup::lane_change`].
 //! - [`crate::campaign::ring`] runs lists of ring jobs in parallel, chunked, resumable and
 //!   shardable; [`crate::output::ring`] writes `runs.csv` / `volatility.csv` and the
 //!   figures; [`crate::cli::ring`] holds the examples' shared flags.
@@ -68,9 +69,11 @@ use serde::{Deserialize, Serialize};
 use vehicles::{ControllerParams, EidmParams, ParamError, PowertrainParams};
 
 pub use kernel::{
-    LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind, VehicleRecord,
+    AutomatedVehicle, LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind,
+    VehicleRecord,
 };
 pub use lane_change::mobil::MobilParams;
+pub use lane_change::LaneChangeSpec;
 
 /// km/h → m/s.
 const KMH: f64 = 1.0 / 3.6;
@@ -216,8 +219,10 @@ pub struct RingSetup {
     pub sample_period_s: f64,
     /// Loop-detector aggregation interval \[s\]. Default 15.
     pub detector_interval_s: f64,
-    /// Lane-change model. Default [`MobilParams::default`].
-    pub mobil: MobilParams,
+    /// Lane-change model: MOBIL or none. Spelled as the `mobil` table in files
+    /// (`enabled = false`: none). Default MOBIL with [`MobilParams::default`].
+    #[serde(rename = "mobil")]
+    pub lane_change: LaneChangeSpec,
     /// Human-driver parameters (length 5 m). Default SUMO's EIDM.
     pub eidm: EidmParams,
     /// Automated controllers' parameters (ACC, PLOEG, PATH, GSBL). Default SPEC §3.
@@ -250,7 +255,7 @@ impl Default for RingSetup {
             beacon_interval_s: 0.1,
             sample_period_s: 0.5,
             detector_interval_s: 15.0,
-            mobil: MobilParams::default(),
+            lane_change: LaneChangeSpec::default(),
             eidm: EidmParams::default(),
             controllers: ControllerParams::default(),
             powertrain: PowertrainParams::default(),
@@ -433,7 +438,7 @@ impl RingSetup {
             self.automated_length_m,
             "finite and > 0",
         )?;
-        self.mobil.validate()?;
+        self.lane_change.validate()?;
         self.eidm.validate()?;
         self.controllers.validate()?;
         self.powertrain.validate()?;

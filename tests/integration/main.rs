@@ -11,3 +11,4 @@ mod golden;
 mod physics;
 mod ring;
 mod sweep;
+mod user_law;

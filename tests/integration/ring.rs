@@ -7,7 +7,8 @@ use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
 use mixplat::output::ring::{runs_lines, RunRow};
 use mixplat::ring::{
-    acc_capacity_vph, Composition, Followers, RingError, RingSetup, RingSimulation, Start,
+    acc_capacity_vph, Composition, Followers, MobilParams, RingError, RingSetup, RingSimulation,
+    Start,
 };
 use mixplat::sim_core::VehicleId;
 
@@ -92,7 +93,7 @@ fn lane_changes_never_leave_a_gap_below_the_safe_bound() {
             .unwrap()
             .run();
         let lc = o.lane_changes;
-        let p = RingSetup::default().mobil;
+        let p = MobilParams::default();
         assert!(
             lc.left + lc.right > 0,
             "{composition}: no lane change at all"

@@ -32,6 +32,10 @@
 
 use crate::ring::RingError;
 use serde::{Deserialize, Serialize};
+use vehicles::RadarTarget;
+
+pub use super::Direction;
+use super::{Decision, LaneChangeModel, Schedule, Situation};
 
 /// MOBIL parameters (defaults SPEC §7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -56,13 +60,11 @@ pub struct MobilParams {
     /// Evaluation period per vehicle \[s\] (each vehicle with its own seeded phase). Default
     /// 0.5.
     pub period_s: f64,
-    /// Lane changes on (false: every vehicle keeps its lane). Default true.
-    pub enabled: bool,
     /// No passing on the right in the car-following of every step (SUMO LC2013 with its
     /// default `lcOvertakeRight = 0`): a human driver faster than
     /// [`NO_PASSING_RIGHT_MIN_SPEED`] also keeps behind the leader on the lane to its left
     /// when that leader is slower (see [`vehicles::Eidm::desired_acceleration_advised`]).
-    /// Default true. Only with `enabled` and more than one lane.
+    /// Default true. Only with more than one lane.
     pub no_passing_right: bool,
 }
 
@@ -80,7 +82,6 @@ impl Default for MobilParams {
             min_gap_m: 2.0,
             closing_time_s: 1.0,
             period_s: 0.5,
-            enabled: true,
             no_passing_right: true,
         }
     }
@@ -142,15 +143,6 @@ impl MobilParams {
             "must be finite and > 0",
         )
     }
-}
-
-/// Direction of a lane change.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
-    /// Towards lane + 1 (overtaking).
-    Left,
-    /// Towards lane − 1 (keep right).
-    Right,
 }
 
 /// The accelerations and gaps of one candidate change [m/s², m].
@@ -223,6 +215,94 @@ impl Candidate {
     pub fn decide(&self, p: &MobilParams) -> Option<f64> {
         let m = self.margin(p);
         (self.is_safe(p) && m > 0.0 && m.is_finite()).then_some(m)
+    }
+}
+
+/// MOBIL as a [`LaneChangeModel`]: every vehicle not in a platoon evaluates both sides
+/// every [`MobilParams::period_s`] and takes the safe change with the larger margin (left
+/// on a tie); human drivers above [`NO_PASSING_RIGHT_MIN_SPEED`] keep behind a slower left
+/// leader ([`MobilParams::no_passing_right`]). Stateless between evaluations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mobil {
+    /// Parameters.
+    pub params: MobilParams,
+}
+
+impl Mobil {
+    /// MOBIL with `params`.
+    pub fn new(params: MobilParams) -> Self {
+        Self { params }
+    }
+
+    /// The candidate change towards `direction`, if that side is offered.
+    pub fn candidate(&self, s: &Situation<'_>, direction: Direction) -> Option<Candidate> {
+        let t = s.side(direction)?;
+        let (me, v, follow) = (s.vehicle, s.speed, s.follow);
+        let seen_slower = |n: &super::Neighbour| n.gap <= s.radar_range_m && n.speed < v;
+        let cur_leader = s.leader.map(|n| n.id);
+        let new_leader = t.leader.map(|n| n.id);
+        let (old_follower_now, old_follower_after) = match s.follower {
+            Some(o) => (
+                follow.behind(o.id, Some(me)),
+                follow.behind(o.id, cur_leader),
+            ),
+            None => (0.0, 0.0),
+        };
+        let (new_follower_now, new_follower_after) = match t.follower {
+            Some(f) => (
+                follow.behind(f.id, new_leader),
+                follow.behind(f.id, Some(me)),
+            ),
+            None => (0.0, 0.0),
+        };
+        Some(Candidate {
+            direction,
+            own_now: follow.behind(me, cur_leader),
+            own_after: follow.behind(me, new_leader),
+            left_leader_slower: match direction {
+                Direction::Left => t.leader.as_ref().is_some_and(seen_slower),
+                Direction::Right => s.leader.as_ref().is_some_and(seen_slower),
+            },
+            new_follower_now,
+            new_follower_after,
+            old_follower_now,
+            old_follower_after,
+            gap_ahead: t.leader.map_or(f64::INFINITY, |n| n.gap),
+            gap_behind: t.follower.map_or(f64::INFINITY, |n| n.gap),
+            closing_ahead: t.leader.map_or(0.0, |n| v - n.speed),
+            closing_behind: t.follower.map_or(0.0, |n| n.speed - v),
+        })
+    }
+}
+
+impl LaneChangeModel for Mobil {
+    fn schedule(&self) -> Schedule {
+        Schedule::Periodic {
+            period_s: self.params.period_s,
+        }
+    }
+
+    fn decide(&mut self, s: &Situation<'_>) -> Decision {
+        let mut best: Option<(f64, Direction)> = None;
+        for direction in [Direction::Left, Direction::Right] {
+            let Some(c) = self.candidate(s, direction) else {
+                continue;
+            };
+            if let Some(margin) = c.decide(&self.params) {
+                if best.is_none_or(|(b, _)| margin > b) {
+                    best = Some((margin, direction));
+                }
+            }
+        }
+        best.map_or(Decision::Stay, |(_, d)| Decision::Change(d))
+    }
+
+    fn advises(&self) -> bool {
+        self.params.no_passing_right
+    }
+
+    fn advice(&self, speed: f64, left_leader: Option<RadarTarget>) -> Option<RadarTarget> {
+        left_leader.filter(|t| speed >= NO_PASSING_RIGHT_MIN_SPEED && t.speed < speed)
     }
 }
 

@@ -1,5 +1,359 @@
 //! Lane changes on the ring: the decision models a vehicle uses to pick its lane.
 //!
-//! [`mobil`] is MOBIL (Kesting, Treiber, Helbing 2007) in its asymmetric form.
+//! The kernel ([`crate::ring::kernel`]) keeps the scheduling (when a vehicle decides) and
+//! the application of a change (lane orders, statistics); everything else sits behind
+//! [`LaneChangeModel`]:
+//!
+//! - the kernel asks the model *when* to call it ([`LaneChangeModel::schedule`]), builds a
+//!   [`Situation`] for the deciding vehicle (its leader and follower, the leader and
+//!   follower it would have in each lane it may enter, and a [`CarFollowing`] oracle for
+//!   the accelerations any vehicle would want behind any other) and applies the
+//!   [`Decision`];
+//! - the model owns its per-vehicle state (sized by [`LaneChangeModel::start`], indexed by
+//!   [`Situation::vehicle`]), so a model with accumulators or timers needs no kernel
+//!   change;
+//! - a model may also advise human drivers in their car-following of every step
+//!   ([`LaneChangeModel::advice`]: a virtual leader to keep behind, as no passing on the
+//!   right does).
+//!
+//! Rules of the ring that hold for every model (see `docs/model.md`, *Ring road*): platoon
+//! members never decide (they keep their lane), and a lane whose vehicle behind the
+//! deciding one would be a platoon member other than its head is not offered (platoons
+//! are closed formations).
+//!
+//! [`mobil`] is MOBIL (Kesting, Treiber, Helbing 2007) in its asymmetric form, the
+//! default; [`LaneChangeSpec`] picks the model of a run.
 
 pub mod mobil;
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use sim_core::VehicleId;
+use vehicles::RadarTarget;
+
+use crate::ring::{RingError, VehicleKind};
+use mobil::{Mobil, MobilParams};
+
+/// Direction of a lane change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Towards lane + 1 (overtaking).
+    Left,
+    /// Towards lane − 1 (keep right).
+    Right,
+}
+
+/// One vehicle next to the deciding one, at the current positions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neighbour {
+    /// Its id.
+    pub id: VehicleId,
+    /// Its law.
+    pub kind: VehicleKind,
+    /// Bumper gap \[m\]: from the deciding vehicle to it when it is a leader, from it to
+    /// the deciding vehicle when it is a follower (measured along the ring, whatever the
+    /// radar range).
+    pub gap: f64,
+    /// Its speed [m/s].
+    pub speed: f64,
+    /// (platoon, index in it) if it is a platoon member.
+    pub platoon: Option<(u32, u32)>,
+}
+
+/// A lane the deciding vehicle may enter, with the vehicles it would be between.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetLane {
+    /// The lane (0 rightmost).
+    pub lane: usize,
+    /// The vehicle that would be ahead (`None`: the lane is empty).
+    pub leader: Option<Neighbour>,
+    /// The vehicle that would be behind (`None`: the lane is empty; with a single vehicle
+    /// in the lane it is also the leader).
+    pub follower: Option<Neighbour>,
+}
+
+/// The car-following accelerations a lane-change model weighs: what a vehicle of the run
+/// would want at its current speed behind a given leader.
+pub trait CarFollowing {
+    /// The acceleration `vehicle` would want at its current speed behind `leader` at the
+    /// current positions (`None`, the vehicle itself, or a leader beyond radar range: free
+    /// road) [m/s²]. Human drivers answer with EIDM's lane-change acceleration (no
+    /// reaction time, no driving error, state unchanged), automated vehicles with the ACC
+    /// law at their desired speed.
+    fn behind(&self, vehicle: VehicleId, leader: Option<VehicleId>) -> f64;
+}
+
+/// What one vehicle sees when it decides (a vehicle not in a platoon).
+#[derive(Clone, Copy)]
+pub struct Situation<'a> {
+    /// Instant \[s\].
+    pub time_s: f64,
+    /// The deciding vehicle.
+    pub vehicle: VehicleId,
+    /// Its law.
+    pub kind: VehicleKind,
+    /// Its lane.
+    pub lane: usize,
+    /// Its speed [m/s].
+    pub speed: f64,
+    /// Its realised acceleration of the last step [m/s²].
+    pub acceleration: f64,
+    /// Its desired speed [m/s].
+    pub desired_speed: f64,
+    /// Its length \[m\].
+    pub length: f64,
+    /// Radar range of the run \[m\]: a leader farther away is not seen by car-following.
+    pub radar_range_m: f64,
+    /// The vehicle ahead in its lane (`None`: alone in the lane).
+    pub leader: Option<Neighbour>,
+    /// The vehicle behind in its lane (`None`: alone; with two vehicles in the lane it is
+    /// also the leader).
+    pub follower: Option<Neighbour>,
+    /// The lane to the left, if there is one and it may be entered.
+    pub left: Option<TargetLane>,
+    /// The lane to the right, if there is one and it may be entered.
+    pub right: Option<TargetLane>,
+    /// Accelerations of any vehicle behind any leader.
+    pub follow: &'a dyn CarFollowing,
+}
+
+impl Situation<'_> {
+    /// The target lane in `direction`, if it may be entered.
+    pub fn side(&self, direction: Direction) -> Option<&TargetLane> {
+        match direction {
+            Direction::Left => self.left.as_ref(),
+            Direction::Right => self.right.as_ref(),
+        }
+    }
+}
+
+/// What a model decided for one vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decision {
+    /// Keep the lane.
+    Stay,
+    /// Change lanes now (only to a side offered in the [`Situation`]; the kernel ignores
+    /// any other).
+    Change(Direction),
+}
+
+/// When the kernel asks a model to decide.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Schedule {
+    /// Every vehicle not in a platoon, every `period_s` \[s\] (rounded to whole steps), each
+    /// with its own seeded phase in the first period; a change applies at once.
+    Periodic {
+        /// The evaluation period \[s\].
+        period_s: f64,
+    },
+    /// Never: every vehicle keeps its lane.
+    Never,
+}
+
+/// A lane-change decision model. One value per run, owning the state of every vehicle it
+/// needs.
+pub trait LaneChangeModel {
+    /// When the kernel calls [`LaneChangeModel::decide`].
+    fn schedule(&self) -> Schedule;
+
+    /// Called once before the run with the number of vehicles, to size per-vehicle state
+    /// (indexed by [`VehicleId::index`]). Default: nothing.
+    fn start(&mut self, _vehicles: usize) {}
+
+    /// The decision of `situation.vehicle`.
+    fn decide(&mut self, situation: &Situation<'_>) -> Decision;
+
+    /// Whether the model advises human drivers in their car-following
+    /// ([`LaneChangeModel::advice`]); the kernel then tracks every human driver's leader
+    /// on the lane to its left. Default false.
+    fn advises(&self) -> bool {
+        false
+    }
+
+    /// Car-following advice of one step for a human driver at `speed` [m/s] whose leader
+    /// on the lane to its left is `left_leader` (`None`: none within radar range): a
+    /// virtual leader to keep behind as well as its own (see
+    /// [`vehicles::Eidm::desired_acceleration_advised`]). Default none.
+    fn advice(&self, _speed: f64, _left_leader: Option<RadarTarget>) -> Option<RadarTarget> {
+        None
+    }
+}
+
+/// The lane-change model of a ring run (the set-up's `mobil` table: MOBIL with its
+/// parameters, or `enabled = false` for none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LaneChangeSpec {
+    /// MOBIL, asymmetric (see [`mobil`]).
+    Mobil(MobilParams),
+    /// No lane changes: every vehicle keeps its lane.
+    Off,
+}
+
+impl Default for LaneChangeSpec {
+    fn default() -> Self {
+        Self::Mobil(MobilParams::default())
+    }
+}
+
+impl LaneChangeSpec {
+    /// Checks every parameter of the model.
+    pub fn validate(&self) -> Result<(), RingError> {
+        match self {
+            Self::Mobil(p) => p.validate(),
+            Self::Off => Ok(()),
+        }
+    }
+
+    /// MOBIL's parameters, if this is MOBIL.
+    pub fn mobil(&self) -> Option<&MobilParams> {
+        match self {
+            Self::Mobil(p) => Some(p),
+            Self::Off => None,
+        }
+    }
+
+    /// The model of one run.
+    pub fn model(&self) -> Box<dyn LaneChangeModel + Send> {
+        match *self {
+            Self::Mobil(params) => Box::new(Mobil::new(params)),
+            Self::Off => Box::new(Off),
+        }
+    }
+}
+
+/// [`LaneChangeSpec::Off`]: never decides.
+struct Off;
+
+impl LaneChangeModel for Off {
+    fn schedule(&self) -> Schedule {
+        Schedule::Never
+    }
+    fn decide(&mut self, _situation: &Situation<'_>) -> Decision {
+        Decision::Stay
+    }
+}
+
+/// The `mobil` table as files and the ring campaign's manifest spell it: MOBIL's
+/// parameters with `enabled` (false: [`LaneChangeSpec::Off`]), in this field order.
+#[derive(Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct MobilTable {
+    politeness: f64,
+    threshold: f64,
+    keep_right_bias: f64,
+    safe_decel: f64,
+    min_gap_m: f64,
+    closing_time_s: f64,
+    period_s: f64,
+    /// Lane changes on (false: every vehicle keeps its lane). Default true.
+    enabled: bool,
+    no_passing_right: bool,
+}
+
+impl Default for MobilTable {
+    fn default() -> Self {
+        Self::new(&MobilParams::default(), true)
+    }
+}
+
+impl MobilTable {
+    fn new(p: &MobilParams, enabled: bool) -> Self {
+        Self {
+            politeness: p.politeness,
+            threshold: p.threshold,
+            keep_right_bias: p.keep_right_bias,
+            safe_decel: p.safe_decel,
+            min_gap_m: p.min_gap_m,
+            closing_time_s: p.closing_time_s,
+            period_s: p.period_s,
+            enabled,
+            no_passing_right: p.no_passing_right,
+        }
+    }
+}
+
+impl Serialize for LaneChangeSpec {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Mobil(p) => MobilTable::new(p, true),
+            Self::Off => MobilTable::new(&MobilParams::default(), false),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for LaneChangeSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let t = MobilTable::deserialize(d)?;
+        Ok(if t.enabled {
+            Self::Mobil(MobilParams {
+                politeness: t.politeness,
+                threshold: t.threshold,
+                keep_right_bias: t.keep_right_bias,
+                safe_decel: t.safe_decel,
+                min_gap_m: t.min_gap_m,
+                closing_time_s: t.closing_time_s,
+                period_s: t.period_s,
+                no_passing_right: t.no_passing_right,
+            })
+        } else {
+            Self::Off
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ring::{RingSetup, RingSimulation};
+
+    #[test]
+    fn the_mobil_table_keeps_its_file_and_manifest_form() {
+        // the form every existing file and ring campaign manifest (its hash) spells
+        let json = serde_json::to_string(&RingSetup::default()).unwrap();
+        assert!(json.contains(
+            r#""mobil":{"politeness":0.5,"threshold":0.1,"keep_right_bias":0.3,"safe_decel":4.0,"min_gap_m":2.0,"closing_time_s":1.0,"period_s":0.5,"enabled":true,"no_passing_right":true}"#
+        ), "{json}");
+        let off: LaneChangeSpec = serde_json::from_str(r#"{"enabled":false}"#).unwrap();
+        assert_eq!(off, LaneChangeSpec::Off);
+        let back: LaneChangeSpec =
+            serde_json::from_str(&serde_json::to_string(&off).unwrap()).unwrap();
+        assert_eq!(back, LaneChangeSpec::Off);
+        let p: LaneChangeSpec = serde_json::from_str(r#"{"politeness":0.25}"#).unwrap();
+        assert_eq!(
+            p.mobil().map(|p| p.politeness),
+            Some(0.25),
+            "missing keys take MOBIL's defaults"
+        );
+        assert!(serde_json::from_str::<LaneChangeSpec>(r#"{"politness":0.25}"#).is_err());
+    }
+
+    #[test]
+    fn without_a_lane_change_model_every_vehicle_keeps_its_lane() {
+        let setup = RingSetup {
+            length_m: 1000.0,
+            density_per_km: 30.0,
+            warmup_s: 5.0,
+            measure_s: 25.0,
+            dt_s: 0.1,
+            lane_change: LaneChangeSpec::Off,
+            ..RingSetup::default()
+        };
+        let mut sim = RingSimulation::new(&setup).unwrap();
+        let lanes: Vec<usize> = (0..sim.vehicle_count())
+            .map(|i| sim.lane(VehicleId::from_index(i)))
+            .collect();
+        sim.run_until(f64::INFINITY);
+        let o = sim.finish();
+        assert_eq!(o.lane_changes.evaluations, 0);
+        assert_eq!(o.lane_changes.left + o.lane_changes.right, 0);
+        assert!(o.vehicles.iter().all(|v| v.lane == lanes[v.id.index()]));
+        // with MOBIL the same ring changes lanes (the test above can fail)
+        let o = RingSimulation::new(&RingSetup {
+            lane_change: LaneChangeSpec::default(),
+            ..setup
+        })
+        .unwrap()
+        .run();
+        assert!(o.lane_changes.left + o.lane_changes.right > 0);
+    }
+}
