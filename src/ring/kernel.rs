@@ -217,10 +217,10 @@ impl RingOutcome {
 /// A vehicle's law with its state.
 enum Driver {
     Human(Box<Eidm>),
-    /// An ACC vehicle or a platoon member on a built-in law (enum dispatch).
-    Builtin(BuiltinController),
-    /// An ACC vehicle or a platoon member on a user's law.
-    Custom(Box<dyn Controller + Send>),
+    /// An ACC vehicle or a platoon member: a built-in law ([`BuiltinController`]) or a
+    /// user's (the dynamic call costs nothing measurable against enum dispatch in the
+    /// `ring` bench).
+    Automated(Box<dyn Controller + Send>),
 }
 
 /// An automated vehicle (single ACC vehicle or platoon member) offered to the `laws` of
@@ -377,12 +377,12 @@ impl RingSimulation {
                     },
                     streams.substream("eidm", i as u64),
                 )?)),
-                _ => Driver::Builtin(BuiltinController::for_kind(
+                _ => Driver::Automated(Box::new(BuiltinController::for_kind(
                     ControllerKind::Acc,
                     ControllerRole::default(),
                     &setup.controllers,
                     v.desired_speed,
-                )),
+                ))),
             });
         }
         let mut slot_of = vec![u32::MAX; n];
@@ -394,12 +394,12 @@ impl RingSimulation {
             let egos = config.ego_leaders(setup.election);
             for (idx, &m) in members.iter().enumerate() {
                 platoon[m] = Some((k as u32, idx as u32));
-                drivers[m] = Driver::Builtin(BuiltinController::for_kind(
+                drivers[m] = Driver::Automated(Box::new(BuiltinController::for_kind(
                     config.kind(idx),
                     roles[idx],
                     &setup.controllers,
                     vehicles[m].desired_speed,
-                ));
+                )));
                 slot_of[m] = slot_vehicle.len() as u32;
                 slot_vehicle.push(m as u32);
                 member_egos.push([
@@ -426,7 +426,7 @@ impl RingSimulation {
                 desired_speed: v.desired_speed,
             };
             if let Some(law) = laws(&vehicle) {
-                drivers[i] = Driver::Custom(law);
+                drivers[i] = Driver::Automated(law);
             }
         }
         let slots = slot_vehicle.len();
@@ -434,8 +434,7 @@ impl RingSimulation {
         for &[m, pred, leader, follower] in &member_egos {
             let Some(m) = m else { continue };
             let needs = match &drivers[m] {
-                Driver::Builtin(c) => c.data_needs(),
-                Driver::Custom(c) => c.data_needs(),
+                Driver::Automated(c) => c.data_needs(),
                 Driver::Human(_) => continue,
             };
             for (wanted, source, role) in [
@@ -873,16 +872,7 @@ impl RingSimulation {
                     let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
                     (x, v1, realised, a)
                 }
-                Driver::Builtin(c) => automated_step(
-                    c,
-                    &self.router,
-                    self.slot_of[i],
-                    &self.lag,
-                    (time_s, dt_s, max_accel),
-                    ego,
-                    radar,
-                ),
-                Driver::Custom(c) => automated_step(
+                Driver::Automated(c) => automated_step(
                     &mut **c,
                     &self.router,
                     self.slot_of[i],
@@ -951,8 +941,7 @@ impl RingSimulation {
             acceleration: self.accel[j],
             command: self.command[j],
             controller: match &self.drivers[j] {
-                Driver::Builtin(c) => c.letter(),
-                Driver::Custom(c) => c.letter(),
+                Driver::Automated(c) => c.letter(),
                 Driver::Human(_) => self.kind[j].letter(),
             },
             length: self.len[j],
@@ -1017,7 +1006,7 @@ impl RingSimulation {
     fn mobil_accel(&self, j: usize, v: f64, target: Option<RadarTarget>) -> f64 {
         match &self.drivers[j] {
             Driver::Human(e) => e.lane_change_acceleration(v, target),
-            Driver::Builtin(_) | Driver::Custom(_) => {
+            Driver::Automated(_) => {
                 let inputs = ControlInputs {
                     time_s: self.now.as_secs_f64(),
                     dt_s: self.setup.dt_s,
