@@ -160,7 +160,7 @@ fn a_user_law_runs_on_the_ring_and_holds_its_equilibrium_gap() {
         let (v, g) = (sim.speed(i), sim.gap_ahead(i));
         // nobody closer than the law's own gap once the traffic has settled
         assert!(g >= law.gap_at(v) - 0.05, "{i:?}: gap {g} at {v} m/s");
-        if matches!(sim.kind(i), mixplat::ring::VehicleKind::Path) {
+        if sim.kind(i) == mixplat::ring::VehicleKind::Automated(ControllerKind::Path) {
             followers += 1;
             // a platoon follower (started at PATH's 5 m) drives at the speed of the car
             // ahead at the law's equilibrium gap s0 + h v
