@@ -852,7 +852,7 @@ impl crate::experiments::Experiment for ExhaustiveParams {
         out: &Path,
         log: &mut (dyn FnMut(&str) + Send),
     ) -> Result<ExhaustiveOutcome, crate::experiments::ExperimentError> {
-        Ok(run_logged(self, out, log)?)
+        run_logged(self, out, log)
     }
 }
 

@@ -439,7 +439,7 @@ impl crate::experiments::Experiment for StringStabilityParams {
         out: &Path,
         log: &mut (dyn FnMut(&str) + Send),
     ) -> Result<StringStabilityOutcome, crate::experiments::ExperimentError> {
-        Ok(run_logged(self, out, log)?)
+        run_logged(self, out, log)
     }
 }
 

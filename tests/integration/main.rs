@@ -12,3 +12,4 @@ mod golden;
 mod physics;
 mod ring;
 mod sweep;
+mod user_law;
