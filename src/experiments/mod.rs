@@ -55,10 +55,12 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserializer, Serialize};
 
+use sim_core::FieldError;
+
 use crate::campaign::sweep::SweepError;
 use crate::error::SetupError;
-use crate::experiments::exhaustive::{ExhaustiveError, ExhaustiveParams};
-use crate::experiments::stability_report::{StringStabilityError, StringStabilityParams};
+use crate::experiments::exhaustive::ExhaustiveParams;
+use crate::experiments::stability_report::StringStabilityParams;
 use crate::experiments::worst_cases::WorstCasesParams;
 use crate::output::OutputError;
 use crate::platoon::study::StudyError;
@@ -112,7 +114,7 @@ macro_rules! experiments {
             }
 
             /// Checks every field ([`Experiment::validate`]).
-            pub fn validate(&self) -> Result<(), ParamError> {
+            pub fn validate(&self) -> Result<(), FieldError> {
                 match self {
                     $(Self::$variant(p) => Experiment::validate(p),)+
                 }
@@ -187,7 +189,7 @@ pub trait Experiment:
     type Outcome: Report + 'static;
 
     /// Checks every field; the error names the field (also the file's key).
-    fn validate(&self) -> Result<(), ParamError>;
+    fn validate(&self) -> Result<(), FieldError>;
 
     /// One paragraph for `mixplat validate` about the experiment called `name`.
     fn describe(&self, name: &str) -> String;
@@ -235,37 +237,13 @@ fn print_piece(piece: &str) {
     let _ = std::io::stdout().write_all(piece.as_bytes());
 }
 
-/// A parameter outside its allowed range (nothing ran).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("invalid `{field}` = {value}: expected {expected}")]
-pub struct ParamError {
-    /// The field (also the key of a TOML file).
-    pub field: &'static str,
-    /// The value given.
-    pub value: String,
-    /// What is accepted.
-    pub expected: String,
-}
-
-impl ParamError {
-    /// The error of `field` holding `value` (displayed as given) where `expected` is
-    /// accepted.
-    pub fn new(field: &'static str, value: impl ToString, expected: impl Into<String>) -> Self {
-        Self {
-            field,
-            value: value.to_string(),
-            expected: expected.into(),
-        }
-    }
-}
-
 /// Why an experiment of this module failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ExperimentError {
-    /// A parameter is out of range.
+    /// A parameter is out of range (nothing ran).
     #[error(transparent)]
-    Param(#[from] ParamError),
+    Param(#[from] FieldError),
     /// A run could not be set up.
     #[error(transparent)]
     Setup(#[from] SetupError),
@@ -282,13 +260,50 @@ pub enum ExperimentError {
     /// The experiment's own check failed (see each experiment's outcome).
     #[error("{0}")]
     Check(String),
-    /// A string-stability report failed.
-    #[error(transparent)]
-    StringStability(#[from] StringStabilityError),
-    /// An exhaustive screen failed.
-    #[error(transparent)]
-    Exhaustive(#[from] ExhaustiveError),
     /// A campaign on the sweep engine failed.
     #[error(transparent)]
     Sweep(#[from] SweepError),
+    /// The exhaustive screen: a configuration of the local search could not be built.
+    #[error("invalid `alphabet`: {0}")]
+    Alphabet(vehicles::ConfigError),
+    /// The rayon pool of `threads` could not be built.
+    #[error("cannot build a pool of `threads` = {threads} workers: {message}")]
+    ThreadPool {
+        /// The requested worker count.
+        threads: usize,
+        /// What rayon reported.
+        message: String,
+    },
+    /// The exhaustive screen's checkpoint exists but cannot be read or parsed (the search
+    /// can go on with `fresh` or another output folder).
+    #[error("reading the checkpoint `{path}`: {message}")]
+    Checkpoint {
+        /// The checkpoint file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The exhaustive screen's checkpoint belongs to another search.
+    #[error(
+        "{} is of another search (N = {n}, alphabet {alphabet}); use `fresh` (--fresh) or another output folder (--out)",
+        path.display()
+    )]
+    CheckpointMismatch {
+        /// The checkpoint file.
+        path: std::path::PathBuf,
+        /// Its N.
+        n: usize,
+        /// Its alphabet.
+        alphabet: String,
+    },
+    /// A set of configurations to simulate or refine came out empty.
+    #[error("nothing to simulate: the {0} is empty")]
+    Empty(&'static str),
+    /// The string-stability report: a configuration has no linear model (e.g. no
+    /// follower).
+    #[error(transparent)]
+    Analysis(#[from] crate::analysis::AnalysisError),
+    /// The simulation returned no trace (an internal error).
+    #[error("configuration `{0}`: the simulation recorded no trace")]
+    NoTrace(String),
 }

@@ -29,7 +29,7 @@
 //! assert_eq!(groups[0].configs.len(), 9);
 //! assert_eq!(selections.len(), 2);
 //! assert_eq!(selections[1].configs.len(), 4);
-//! # Ok::<(), mixplat::experiments::ParamError>(())
+//! # Ok::<(), mixplat::FieldError>(())
 //! ```
 
 use std::collections::BTreeSet;
@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
-use super::{Experiment, ExperimentError, ParamError, Report};
+use super::{Experiment, ExperimentError, Report};
 use crate::campaign::sweep::{
     run_sweep, Shard, Sweep, SweepGroup, SweepOptions, SweepOutcome, DEFAULT_CHUNK_SIZE,
 };
@@ -54,6 +54,7 @@ use crate::output::{
 };
 use crate::platoon::scenario::MAX_VEHICLES;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
+use sim_core::FieldError;
 
 /// The campaigns (every field is a flag of the `worst_cases` example with its default,
 /// and a key of a `kind = "worst_cases"` file).
@@ -106,26 +107,26 @@ fn first_occurrences<T: PartialEq + Clone>(v: &[T]) -> Vec<T> {
 
 impl WorstCasesParams {
     /// Checks every field; errors name the field. Returns the parsed alphabets.
-    fn letters(&self) -> Result<Vec<Vec<ControllerKind>>, ParamError> {
+    fn letters(&self) -> Result<Vec<Vec<ControllerKind>>, FieldError> {
         if self.scenarios.is_empty() {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "scenarios",
                 "[]",
                 "\"sinusoidal\" and/or \"braking\"",
             ));
         }
         if self.n.is_empty() {
-            return Err(ParamError::new("n", "[]", "platoon sizes such as [4, 8]"));
+            return Err(FieldError::new("n", "[]", "platoon sizes such as [4, 8]"));
         }
         if let Some(n) = self.n.iter().find(|n| !(2..=MAX_VEHICLES).contains(*n)) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "n",
                 n,
                 format!("2..={MAX_VEHICLES} vehicles (V0 and at least one follower)"),
             ));
         }
         if self.alphabets.is_empty() {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "alphabets",
                 "[]",
                 "alphabets such as [\"PLG\", \"PL\"]",
@@ -134,9 +135,9 @@ impl WorstCasesParams {
         let mut letters = Vec::with_capacity(self.alphabets.len());
         for a in &self.alphabets {
             let parsed =
-                parse_alphabet(a).map_err(|e| ParamError::new("alphabets", a, e.to_string()))?;
+                parse_alphabet(a).map_err(|e| FieldError::new("alphabets", a, e.to_string()))?;
             if parsed.is_empty() {
-                return Err(ParamError::new(
+                return Err(FieldError::new(
                     "alphabets",
                     format!("\"{a}\""),
                     "follower letters such as \"PLG\" (A, L, P, G)",
@@ -145,7 +146,7 @@ impl WorstCasesParams {
             letters.push(parsed);
         }
         if !(1..=MAX_CAMPAIGN_JOBS).contains(&self.sample) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "sample",
                 self.sample,
                 format!("1..={MAX_CAMPAIGN_JOBS}"),
@@ -155,7 +156,7 @@ impl WorstCasesParams {
             for &n in &self.n {
                 let count = AllConfigurations::new(n, l).remaining();
                 if count <= u128::from(self.exhaustive_max) && count > MAX_CAMPAIGN_JOBS as u128 {
-                    return Err(ParamError::new(
+                    return Err(FieldError::new(
                         "exhaustive_max",
                         self.exhaustive_max,
                         format!(
@@ -168,7 +169,7 @@ impl WorstCasesParams {
             }
         }
         if self.chunk_size == 0 {
-            return Err(ParamError::new("chunk_size", 0, "at least 1"));
+            return Err(FieldError::new("chunk_size", 0, "at least 1"));
         }
         Ok(letters)
     }
@@ -218,7 +219,7 @@ pub fn plan_group<'a>(
 
 /// The sweep groups (one per (scenario, N), in that nesting order, with the default
 /// set-up of the scenario and `seed`) and the selections to report, in group order.
-pub fn plan(params: &WorstCasesParams) -> Result<(Vec<SweepGroup>, Vec<Selection>), ParamError> {
+pub fn plan(params: &WorstCasesParams) -> Result<(Vec<SweepGroup>, Vec<Selection>), FieldError> {
     let letters = params.letters()?;
     let mut groups = Vec::new();
     let mut selections = Vec::new();
@@ -488,7 +489,7 @@ impl Experiment for WorstCasesParams {
     const KIND: &'static str = "worst_cases";
     type Outcome = WorstCasesOutcome;
 
-    fn validate(&self) -> Result<(), ParamError> {
+    fn validate(&self) -> Result<(), FieldError> {
         self.letters().map(drop)
     }
 
@@ -703,7 +704,7 @@ mod tests {
 
     #[test]
     fn invalid_fields_are_named() {
-        let field = |p: WorstCasesParams| p.validate().unwrap_err().field;
+        let field = |p: WorstCasesParams| p.validate().unwrap_err().path.to_string();
         let d = WorstCasesParams::default;
         assert_eq!(
             field(WorstCasesParams {

@@ -9,8 +9,9 @@
 //!   [`RingSimulation::run`] drives it on a [`sim_core::EventQueue`] ([`kernel`]) to a
 //!   [`RingOutcome`]: the `runs.csv` row, one volatility per vehicle, the detector series,
 //!   lane-change statistics and the collision, if any.
-//! - [`lane_change`] holds the lane-change decision: [`lane_change::mobil`] (Kesting,
-//!   Treiber, Helbing 2007, asymmetric).
+//! - [`lane_change`] holds the lane-change decision behind
+//!   [`lane_change::LaneChangeModel`]: [`lane_change::mobil`] (Kesting, Treiber, Helbing
+//!   2007, asymmetric), chosen by [`RingSetup::lane_change`].
 //! - [`crate::campaign::ring`] runs lists of ring jobs in parallel, chunked, resumable and
 //!   shardable; [`crate::output::ring`] writes `runs.csv` / `volatility.csv` and the
 //!   figures; [`crate::cli::ring`] holds the examples' shared flags.
@@ -29,7 +30,7 @@
 //! let outcome = RingSimulation::new(&setup)?.run();
 //! assert_eq!(outcome.vehicles.len(), 20);
 //! assert!(outcome.collision.is_none());
-//! # Ok::<(), mixplat::ring::RingError>(())
+//! # Ok::<(), mixplat::SetupError>(())
 //! ```
 //!
 //! # Choices where SPEC §7 is silent
@@ -63,14 +64,20 @@ pub mod population;
 use std::fmt;
 use std::str::FromStr;
 
-use net_models::{ChannelError, ChannelSpec};
+use net_models::ChannelSpec;
 use serde::{Deserialize, Serialize};
-use vehicles::{ControllerKind, ControllerParams, EidmParams, ParamError, PowertrainParams};
+use sim_core::error::ensure;
+use sim_core::FieldError;
+use vehicles::{ControllerKind, ControllerParams, EidmParams, PowertrainParams};
+
+use crate::error::SetupError;
 
 pub use kernel::{
-    LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind, VehicleRecord,
+    AutomatedVehicle, LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind,
+    VehicleRecord,
 };
 pub use lane_change::mobil::MobilParams;
+pub use lane_change::LaneChangeSpec;
 
 /// km/h → m/s.
 const KMH: f64 = 1.0 / 3.6;
@@ -241,8 +248,10 @@ pub struct RingSetup {
     pub sample_period_s: f64,
     /// Loop-detector aggregation interval \[s\]. Default 15.
     pub detector_interval_s: f64,
-    /// Lane-change model. Default [`MobilParams::default`].
-    pub mobil: MobilParams,
+    /// Lane-change model: MOBIL or none. Spelled as the `mobil` table in files
+    /// (`enabled = false`: none). Default MOBIL with [`MobilParams::default`].
+    #[serde(rename = "mobil")]
+    pub lane_change: LaneChangeSpec,
     /// Human-driver parameters (length 5 m). Default SUMO's EIDM.
     pub eidm: EidmParams,
     /// Automated controllers' parameters (ACC, PLOEG, PATH, GSBL). Default SPEC §3.
@@ -275,7 +284,7 @@ impl Default for RingSetup {
             beacon_interval_s: 0.1,
             sample_period_s: 0.5,
             detector_interval_s: 15.0,
-            mobil: MobilParams::default(),
+            lane_change: LaneChangeSpec::default(),
             eidm: EidmParams::default(),
             controllers: ControllerParams::default(),
             powertrain: PowertrainParams::default(),
@@ -286,69 +295,13 @@ impl Default for RingSetup {
     }
 }
 
-/// Why a ring set-up cannot run. The simulation never started.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum RingError {
-    /// A field outside its range.
-    #[error("invalid `{field}` = {value}: expected {expected}")]
-    Invalid {
-        /// Field path.
-        field: &'static str,
-        /// The rejected value as text.
-        value: String,
-        /// What is accepted.
-        expected: &'static str,
-    },
-    /// A model parameter outside its range.
-    #[error(transparent)]
-    Param(#[from] ParamError),
-    /// A beacon-channel parameter outside its range (`channel`).
-    #[error("`channel`: {0}")]
-    Channel(#[from] ChannelError),
-    /// A platoon does not fit on the road.
-    #[error("a platoon of {n} vehicles needs {needed_m:.1} m but the ring is {length_m} m long")]
-    PlatoonTooLong {
-        /// Platoon size.
-        n: usize,
-        /// Its length at standstill, gaps included \[m\].
-        needed_m: f64,
-        /// Ring length \[m\].
-        length_m: f64,
-    },
-    /// The vehicles of a lane do not fit with a positive gap in front of each.
-    #[error("lane {lane}: {vehicles} vehicles need {needed_m:.1} m, more than the ring's {length_m} m (density too high)")]
-    TooDense {
-        /// The lane.
-        lane: usize,
-        /// Vehicles in it.
-        vehicles: usize,
-        /// Their lengths plus the standstill gaps \[m\].
-        needed_m: f64,
-        /// Ring length \[m\].
-        length_m: f64,
-    },
-}
-
-fn invalid(field: &'static str, value: impl fmt::Display, expected: &'static str) -> RingError {
-    RingError::Invalid {
-        field,
-        value: value.to_string(),
-        expected,
-    }
-}
-
 fn check(
     ok: bool,
     field: &'static str,
     value: impl fmt::Display,
     expected: &'static str,
-) -> Result<(), RingError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(invalid(field, value, expected))
-    }
+) -> Result<(), FieldError> {
+    ensure(ok, field, value, expected)
 }
 
 impl RingSetup {
@@ -358,7 +311,11 @@ impl RingSetup {
     }
 
     /// Checks every field; the error names the first field out of range.
-    pub fn validate(&self) -> Result<(), RingError> {
+    pub fn validate(&self) -> Result<(), SetupError> {
+        self.check_fields().map_err(SetupError::from)
+    }
+
+    fn check_fields(&self) -> Result<(), FieldError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         check(
             pos(self.length_m),
@@ -458,12 +415,11 @@ impl RingSetup {
             self.automated_length_m,
             "finite and > 0",
         )?;
-        self.mobil.validate()?;
-        self.eidm.validate()?;
-        self.controllers.validate()?;
-        self.powertrain.validate()?;
-        self.channel.validate()?;
-        Ok(())
+        self.lane_change.validate()?;
+        (self.eidm.validate()).map_err(|e| e.under("eidm"))?;
+        (self.controllers.validate()).map_err(|e| e.under("controllers"))?;
+        (self.powertrain.validate()).map_err(|e| e.under("powertrain"))?;
+        (self.channel.validate()).map_err(|e| e.under("channel"))
     }
 
     /// Free-flow reference of SPEC §7 for desired speeds `desired` [m/s]:
@@ -496,7 +452,7 @@ mod tests {
             ..RingSetup::default()
         };
         assert!(
-            matches!(bad.validate(), Err(RingError::Invalid { field, .. }) if field == "density_per_km")
+            matches!(bad.validate(), Err(SetupError::Field(e)) if e.path.to_string() == "density_per_km")
         );
         let bad = RingSetup {
             density_per_km: -3.0,

@@ -7,9 +7,10 @@ use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
 use mixplat::output::ring::{runs_lines, RunRow};
 use mixplat::ring::{
-    acc_capacity_vph, Composition, Followers, RingError, RingSetup, RingSimulation, Start,
+    acc_capacity_vph, Composition, Followers, MobilParams, RingSetup, RingSimulation, Start,
 };
 use mixplat::sim_core::VehicleId;
+use mixplat::SetupError;
 
 use crate::common::{quiet, with_threads, TempDir};
 
@@ -92,7 +93,7 @@ fn lane_changes_never_leave_a_gap_below_the_safe_bound() {
             .unwrap()
             .run();
         let lc = o.lane_changes;
-        let p = RingSetup::default().mobil;
+        let p = MobilParams::default();
         assert!(
             lc.left + lc.right > 0,
             "{composition}: no lane change at all"
@@ -209,7 +210,10 @@ fn bad_setups_name_the_problem() {
     })
     .err();
     // 18 vehicles, 16 of them a platoon of 16·4 + 15·2 = 94 m > 60 m
-    assert!(matches!(e, Some(RingError::PlatoonTooLong { .. })), "{e:?}");
+    assert!(
+        matches!(e, Some(SetupError::PlatoonTooLong { .. })),
+        "{e:?}"
+    );
 }
 
 fn tiny_campaign() -> RingCampaign {

@@ -43,7 +43,6 @@ pub mod connectivity;
 mod controller;
 pub mod controllers;
 pub mod eidm;
-mod error;
 pub mod linear;
 pub mod powertrain;
 pub mod topology;
@@ -55,6 +54,6 @@ pub use controllers::{
     LeaderDriver, LeaderMode, Path, PathParams, Ploeg, PloegParams, Role,
 };
 pub use eidm::{Eidm, EidmParams};
-pub use error::ParamError;
 pub use linear::{Dynamics, LinearContext, Linearise, StateKind};
 pub use powertrain::{FirstOrderLag, PowertrainParams, VehicleState};
+pub use sim_core::FieldError;
