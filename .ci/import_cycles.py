@@ -2,8 +2,8 @@
 """Fails when the root crate's modules import each other in a cycle.
 
 Nodes are the files of `src/` (the binary aside); an edge a -> b is a `crate::…`,
-`super::…` or `self::…` path in a's code (comments, re-exports `pub use …;` and the
-inline `tests` module left out) that resolves to a module in file b. Prints every
+`super::…` or `self::…` path in a's code (comments, re-exports `pub use …;`, the
+inline `tests` module and test-only files left out) that resolves to a module in file b. Prints every
 strongly connected component of more than one file and exits 1 if there is any.
 """
 import pathlib
@@ -27,6 +27,10 @@ modules = {
     for p in SRC.rglob("*.rs")
     if p.relative_to(SRC).parts[0] != "bin"
 }
+# files that exist only in test builds (`#[cfg(test)] mod name;`) are not part of the graph
+for parent, path in list(modules.items()):
+    for m in re.finditer(r"#\[cfg\((?:all\()?test\b[^\]]*\]\s*(?:pub(?:\([^)]*\))?\s+)?mod\s+(\w+)\s*;", path.read_text()):
+        modules.pop(parent + (m.group(1),), None)
 
 
 def code_of(path):

@@ -18,7 +18,7 @@ use std::ops::{AddAssign, Range};
 use std::path::{Path, PathBuf};
 
 use crate::campaign::progress::{progress_bar, ProgressBar};
-use crate::campaign::sweep::{Shard, SweepOptions};
+use crate::campaign::{Shard, SweepOptions};
 use crate::output::{write_atomic, OutputError};
 use crate::par::prelude::*;
 

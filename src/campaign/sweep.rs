@@ -48,11 +48,9 @@
 //! ```
 
 use std::collections::BTreeSet;
-use std::fmt;
 use std::fs;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 use vehicles::Configuration;
@@ -63,6 +61,7 @@ use crate::campaign::chunked::{
 };
 pub use crate::campaign::chunked::{MergeError, MergeKind};
 use crate::campaign::progress::ProgressBar;
+pub use crate::campaign::{Shard, SweepOptions};
 use crate::metrics::ConfigMetrics;
 use crate::output::csv::vehicles::VehicleRow;
 use crate::output::csv::{self as schema};
@@ -107,14 +106,6 @@ pub enum SweepError {
     /// `chunk_size` must be at least 1.
     #[error("chunk size must be at least 1")]
     ZeroChunkSize,
-    /// A `--shard` value that is not `K/M` with 1 ≤ K ≤ M.
-    #[error("invalid shard `{given}`: {reason}")]
-    InvalidShard {
-        /// What was given.
-        given: String,
-        /// What is wrong with it.
-        reason: String,
-    },
     /// The output folder holds a sweep of another job list.
     #[error(
         "`{dir}` holds results of a different job list (hash {found}, this sweep is {expected}); \
@@ -146,94 +137,6 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
     move |source| SweepError::Io {
         path: path.to_path_buf(),
         source,
-    }
-}
-
-/// One part of a sharded sweep: shard `index` (1-based) of `count`.
-///
-/// Parsed from `"K/M"` with **1 ≤ K ≤ M** (as `sbatch --array=1-M` numbers its tasks: pass
-/// `$SLURM_ARRAY_TASK_ID/M`; with a 0-based array use `$((SLURM_ARRAY_TASK_ID + 1))/M`).
-/// Chunk c belongs to shard `c mod M + 1`.
-///
-/// ```
-/// use mixplat::campaign::sweep::Shard;
-/// let s: Shard = "2/4".parse()?;
-/// assert_eq!((s.index, s.count), (2, 4));
-/// assert!(s.owns(1) && s.owns(5) && !s.owns(2));
-/// assert!("0/4".parse::<Shard>().unwrap_err().to_string().contains("1-based"));
-/// # Ok::<(), mixplat::campaign::sweep::SweepError>(())
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Shard {
-    /// K, 1-based.
-    pub index: usize,
-    /// M ≥ 1.
-    pub count: usize,
-}
-
-impl Shard {
-    /// Shard K of M; errors unless 1 ≤ K ≤ M.
-    pub fn new(index: usize, count: usize) -> Result<Self, SweepError> {
-        let given = format!("{index}/{count}");
-        if count == 0 {
-            return Err(SweepError::InvalidShard {
-                given,
-                reason: "the shard count M must be at least 1".into(),
-            });
-        }
-        if index == 0 || index > count {
-            return Err(SweepError::InvalidShard {
-                given,
-                reason: format!(
-                    "K is 1-based and must be in 1..={count} (for a 0-based SLURM array pass \
-                     $((SLURM_ARRAY_TASK_ID + 1))/{count})"
-                ),
-            });
-        }
-        Ok(Self { index, count })
-    }
-
-    /// Whether chunk `chunk` belongs to this shard (`chunk mod M = K − 1`).
-    pub fn owns(&self, chunk: usize) -> bool {
-        chunk % self.count == self.index - 1
-    }
-
-    /// The shard owning `chunk` in an M-way split.
-    fn of_chunk(chunk: usize, count: usize) -> usize {
-        chunk % count + 1
-    }
-}
-
-impl fmt::Display for Shard {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}/{}", self.index, self.count)
-    }
-}
-
-impl FromStr for Shard {
-    type Err = SweepError;
-
-    fn from_str(s: &str) -> Result<Self, SweepError> {
-        let bad = |reason: &str| SweepError::InvalidShard {
-            given: s.to_owned(),
-            reason: reason.to_owned(),
-        };
-        let (k, m) = s
-            .trim()
-            .split_once('/')
-            .ok_or_else(|| bad("expected K/M, e.g. 1/4"))?;
-        let k: usize = k
-            .trim()
-            .parse()
-            .map_err(|_| bad("K is not a non-negative integer"))?;
-        let m: usize = m
-            .trim()
-            .parse()
-            .map_err(|_| bad("M is not a non-negative integer"))?;
-        Shard::new(k, m).map_err(|e| match e {
-            SweepError::InvalidShard { reason, .. } => bad(&reason),
-            other => other,
-        })
     }
 }
 
@@ -428,28 +331,6 @@ fn hash_jobs(jobs: &JobList) -> String {
     // serde_json output of plain data is deterministic (fields in declaration order)
     let text = serde_json::to_string(jobs).unwrap_or_default();
     format!("{:016x}", fnv1a64(text.as_bytes()))
-}
-
-/// How to run a sweep.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SweepOptions {
-    /// Compute only this shard's chunks (default: all).
-    pub shard: Option<Shard>,
-    /// Compute at most this many new chunks in this call, then stop (time-boxing; tests
-    /// use it to simulate an interrupted run). Default: no limit.
-    pub max_new_chunks: Option<usize>,
-    /// Draw a progress bar on stderr when it is a terminal. Default true.
-    pub progress: bool,
-}
-
-impl Default for SweepOptions {
-    fn default() -> Self {
-        Self {
-            shard: None,
-            max_new_chunks: None,
-            progress: true,
-        }
-    }
 }
 
 /// What a sweep (or a merge) did.

@@ -43,7 +43,7 @@ use sim_core::FieldError;
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
-use super::ExperimentError;
+use super::experiment::ExperimentError;
 use crate::metrics::{config_metrics, ConfigMetrics};
 use crate::output::{csv_text, write_files, OutputError, PALETTE};
 use crate::par::prelude::*;
@@ -717,7 +717,7 @@ fn readable_summary(cells: &Cells, picks: &[Pick], channels: &[Channel], seeds: 
     out
 }
 
-impl super::Experiment for BeaconLossParams {
+impl super::experiment::Experiment for BeaconLossParams {
     const KIND: &'static str = "beacon_loss";
     type Outcome = BeaconLossOutcome;
 
@@ -759,7 +759,7 @@ impl super::Experiment for BeaconLossParams {
     }
 }
 
-impl super::Report for BeaconLossOutcome {
+impl super::experiment::Report for BeaconLossOutcome {
     fn report(&self) -> String {
         BeaconLossOutcome::report(self)
     }

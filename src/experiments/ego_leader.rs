@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use sim_core::FieldError;
 use vehicles::{Configuration, ControllerKind};
 
-use super::ExperimentError;
+use super::experiment::ExperimentError;
 use crate::output::{write_files, OutputError};
 use crate::platoon::scenario::MAX_VEHICLES;
 use crate::{PlatoonSetup, PlatoonSimulation, Scenario, ScenarioKind, Trace};
@@ -280,7 +280,7 @@ pub fn run_ego_leader(
     })
 }
 
-impl super::Experiment for EgoLeaderParams {
+impl super::experiment::Experiment for EgoLeaderParams {
     const KIND: &'static str = "ego_leader";
     type Outcome = EgoLeaderOutcome;
 
@@ -310,7 +310,7 @@ impl super::Experiment for EgoLeaderParams {
     }
 }
 
-impl super::Report for EgoLeaderOutcome {
+impl super::experiment::Report for EgoLeaderOutcome {
     fn report(&self) -> String {
         self.report.clone()
     }

@@ -50,7 +50,7 @@ use sim_core::FieldError;
 use vehicles::topology::{parse_alphabet, sample_configurations};
 use vehicles::{Configuration, ControllerKind};
 
-use super::ExperimentError;
+use super::experiment::ExperimentError;
 use crate::analysis::{
     config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
@@ -808,7 +808,7 @@ fn local_search(
     Ok((current, runs))
 }
 
-impl crate::experiments::Experiment for ExhaustiveParams {
+impl super::experiment::Experiment for ExhaustiveParams {
     const KIND: &'static str = "exhaustive";
     type Outcome = ExhaustiveOutcome;
 
@@ -848,13 +848,13 @@ impl crate::experiments::Experiment for ExhaustiveParams {
         &self,
         out: &Path,
         log: &mut (dyn FnMut(&str) + Send),
-    ) -> Result<ExhaustiveOutcome, crate::experiments::ExperimentError> {
+    ) -> Result<ExhaustiveOutcome, ExperimentError> {
         run_logged(self, out, log)
     }
 }
 
 /// Empty: the whole report went to the run's log.
-impl crate::experiments::Report for ExhaustiveOutcome {
+impl super::experiment::Report for ExhaustiveOutcome {
     fn report(&self) -> String {
         String::new()
     }

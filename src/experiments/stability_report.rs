@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use sim_core::FieldError;
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
-use super::ExperimentError;
+use super::experiment::ExperimentError;
 use crate::analysis::{
     frequency_grid, sinusoid_input, trace_amplitudes, Domain, LinearModel, ModelParams,
     SinusoidPrediction, StringStability,
@@ -409,7 +409,7 @@ fn render(config: &Configuration, ss: &StringStability) -> Result<String, String
     Ok(svg)
 }
 
-impl crate::experiments::Experiment for StringStabilityParams {
+impl super::experiment::Experiment for StringStabilityParams {
     const KIND: &'static str = "string_stability";
     type Outcome = StringStabilityOutcome;
 
@@ -438,13 +438,13 @@ impl crate::experiments::Experiment for StringStabilityParams {
         &self,
         out: &Path,
         log: &mut (dyn FnMut(&str) + Send),
-    ) -> Result<StringStabilityOutcome, crate::experiments::ExperimentError> {
+    ) -> Result<StringStabilityOutcome, ExperimentError> {
         run_logged(self, out, log)
     }
 }
 
 /// Empty: the whole report went to the run's log.
-impl crate::experiments::Report for StringStabilityOutcome {
+impl super::experiment::Report for StringStabilityOutcome {
     fn report(&self) -> String {
         String::new()
     }

@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
-use super::{Experiment, ExperimentError, Report};
+use super::experiment::{Experiment, ExperimentError, Report};
 use crate::campaign::sweep::{
     run_sweep, Shard, Sweep, SweepGroup, SweepOptions, SweepOutcome, DEFAULT_CHUNK_SIZE,
 };
