@@ -44,6 +44,7 @@ pub mod cli;
 pub mod config_file;
 mod error;
 pub mod experiments;
+pub mod kernel;
 pub mod metrics;
 pub mod output;
 pub mod platoon;

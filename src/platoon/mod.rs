@@ -1,15 +1,15 @@
 //! One single-platoon run on the discrete-event kernel (SPEC §2, §5, §6).
 //!
 //! # Event flow
-//! The run is driven by a [`sim_core::EventQueue`] holding one closed [`Event`] enum. At
-//! each instant, events run in phase order:
+//! The run is driven by a [`sim_core::EventQueue`] holding the kernel layer's closed
+//! [`Event`] enum ([`crate::kernel`]). At each instant, events run in phase order:
 //!
 //! | phase | event | what it does |
 //! |---|---|---|
 //! | 0 | `Sample` | records the state at t into the metric window (and trace); checks the end |
 //! | 1 | `BeaconSend(j)` | V_j broadcasts its state at t to the vehicles that listen to it |
 //! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver (zero delay: delivered at once) |
-//! | 3 | `LeaderProfile` | V0's instruction changes (braking start, CC set-point update) |
+//! | 3 | `Own(mode)` | V0's instruction changes (braking start, CC set-point update) |
 //! | 4 | `ControlTick` | every controller on the start-of-step state, then bounds, lag, integration → t + dt |
 //!
 //! So a beacon sent at t is used by the control tick at t (SPEC §6), and every vehicle is
@@ -17,11 +17,11 @@
 //!
 //! # Channel randomness
 //! Every directed link sender j → receiver i draws from its own random stream,
-//! `RngStreams::substream("channel", (j << 32) | i)` of the run's seed. So the k-th
-//! beacon on a link meets the same random numbers whatever the other vehicles run:
-//! changing one vehicle's controller (and so who listens to whom) does not change which
-//! beacons the other links lose (common random numbers across configurations). The
-//! ideal channel draws nothing.
+//! `RngStreams::substream("channel", (j << 32) | i)` of the run's seed ([`Beacons`]). So
+//! the k-th beacon on a link meets the same random numbers whatever the other vehicles
+//! run: changing one vehicle's controller (and so who listens to whom) does not change
+//! which beacons the other links lose (common random numbers across configurations).
+//! The ideal channel draws nothing.
 //!
 //! # GSBL's communication disturbance δ_i (SPEC §3)
 //! At every control tick, for every vehicle running the built-in GSBL law, the kernel
@@ -39,47 +39,24 @@ pub mod profile;
 pub mod scenario;
 pub mod study;
 
-use net_models::{
-    AgeMeter, AgeStats, Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, PerLinkRngs, Role,
-};
+use net_models::{AgeMeter, AgeStats, Beacon, ChannelModel, LinkCounters};
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use sim_core::{EventQueue, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
 use vehicles::{
     BuiltinController, Configuration, ControlInputs, Controller, ControllerKind, EgoState,
     EquilibriumGap, FirstOrderLag, LeaderMode, RadarTarget, VehicleState,
 };
 
 use crate::error::SetupError;
+use crate::kernel::{self, Beacons, Kernel};
 use crate::metrics::{Collision, CommSummary, DeltaMeter, DeltaStats, MetricWindow, RunSummary};
 use crate::output::trace::TraceSink;
 use crate::platoon::profile::LeaderProfile;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
 
-const PHASE_SAMPLE: Phase = Phase(0);
-const PHASE_BEACON_SEND: Phase = Phase(1);
-const PHASE_BEACON_DELIVERY: Phase = Phase(2);
-const PHASE_LEADER_PROFILE: Phase = Phase(3);
-const PHASE_CONTROL_TICK: Phase = Phase(4);
-
-/// The closed set of things that happen in a single-platoon run.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Event {
-    /// Record the state and check whether the run is over.
-    Sample,
-    /// A vehicle broadcasts a beacon.
-    BeaconSend(VehicleId),
-    /// A delayed beacon arrives.
-    BeaconDelivery {
-        /// Receiving vehicle.
-        receiver: VehicleId,
-        /// The beacon.
-        beacon: Beacon,
-    },
-    /// V0 gets a new instruction.
-    LeaderProfile(LeaderMode),
-    /// All vehicles advance one step.
-    ControlTick,
-}
+/// The closed set of things that happen in a single-platoon run: the kernel layer's
+/// events, whose own event ([`kernel::Event::Own`]) gives V0 a new instruction.
+pub type Event = kernel::Event<LeaderMode>;
 
 /// A follower's controller: a built-in law or a user's.
 enum VehicleController {
@@ -157,11 +134,9 @@ pub struct PlatoonSimulation {
     /// `letters[j]`: the controller letter V_j's beacons carry.
     letters: Vec<char>,
     lag: FirstOrderLag,
-    channel: Box<dyn ChannelModel + Send>,
-    /// Random stream of each directed link j → i.
-    link_rngs: PerLinkRngs,
-    /// `sources[i]` = senders of the (predecessor, leader, follower) slots of vehicle i.
-    sources: Vec<[Option<usize>; 3]>,
+    /// Who listens to whom (every vehicle is a member), each vehicle's inbox, the
+    /// channel and its per-link streams, the counters.
+    beacons: Beacons,
     /// Senders whose true current state some built-in GSBL vehicle needs for δ_i.
     truth_senders: Vec<usize>,
     /// `truth[j]`: beacon of V_j's current state (age 0), refreshed at each control tick
@@ -179,12 +154,8 @@ pub struct PlatoonSimulation {
     leader_profile: Option<LeaderProfile>,
     states: Vec<VehicleState>,
     lengths: Vec<f64>,
-    /// Who listens to whom (endpoint = vehicle index) and each vehicle's inbox.
-    router: BeaconRouter,
     ego_leaders: Vec<Option<usize>>,
-    counters: Vec<LinkCounters>,
     ages: Vec<AgeMeter>,
-    sequence: Vec<u64>,
     offsets: Vec<u32>,
     queue: EventQueue<Event>,
     dt: SimDuration,
@@ -266,9 +237,7 @@ impl PlatoonSimulation {
             }
         };
         let streams = RngStreams::new(setup.seed);
-        let link_rngs = PerLinkRngs::new(n, |j, i| {
-            streams.substream("channel", ((j as u64) << 32) | i as u64)
-        });
+        let beacons = Beacons::new(n, 0..n, setup.channel.build()?, &streams);
         let delta_bound = setup.controllers.gsbl.synthetic_delta_max;
         let synthetic_delta = (0..n)
             .map(|i| {
@@ -279,20 +248,15 @@ impl PlatoonSimulation {
         let mut sim = Self {
             lengths: vec![setup.length_m; n],
             states: vec![VehicleState::default(); n],
-            router: BeaconRouter::new(n),
             ego_leaders: config.ego_leaders(setup.election),
-            counters: vec![LinkCounters::default(); n],
             ages: vec![AgeMeter::default(); n],
-            sequence: vec![0; n],
             offsets,
             queue: EventQueue::with_capacity(4 * n + 8),
             letters: controllers.iter().map(|c| c.get().letter()).collect(),
             controllers,
             config: config.clone(),
             lag,
-            channel: setup.channel.build()?,
-            link_rngs,
-            sources: vec![[None; 3]; n],
+            beacons,
             truth_senders: Vec::new(),
             truth: vec![Beacon::default(); n],
             synthetic_delta,
@@ -336,7 +300,7 @@ impl PlatoonSimulation {
     /// ideal unless configured). It draws from the run's per-link `"channel"` random
     /// streams (module documentation).
     pub fn set_channel(&mut self, channel: Box<dyn ChannelModel + Send>) {
-        self.channel = channel;
+        self.beacons.set_channel(channel);
     }
 
     /// Switches the computation of GSBL's δ_i on (default) or off. It costs one extra
@@ -358,7 +322,7 @@ impl PlatoonSimulation {
 
     /// Drives V0 by a custom speed profile from the manoeuvre start `start_s` on (the
     /// scenario's own leader instructions are not scheduled; its end rule still ends the
-    /// run): one [`Event::LeaderProfile`] per profile point, each a
+    /// run): one [`kernel::Event::Own`] per profile point, each a
     /// [`LeaderMode::ProfileSegment`] (feed-forward of the profile's acceleration plus
     /// a CC correction towards the interpolated speed; see [`crate::platoon::profile`]). It must be
     /// set before the first [`PlatoonSimulation::run_until`]; later it has no effect.
@@ -378,26 +342,15 @@ impl PlatoonSimulation {
 
     fn rebuild_listeners(&mut self) {
         let n = self.controllers.len();
-        self.router.clear_subscriptions();
-        for s in &mut self.sources {
-            *s = [None; 3];
-        }
+        self.beacons.clear_subscriptions();
         for i in 0..n {
             let needs = self.controllers[i].get().data_needs();
-            let sources = [
-                (needs.predecessor_beacon && i > 0).then(|| i - 1),
-                self.ego_leaders[i].filter(|_| needs.leader_beacon),
-                (needs.follower_beacon && i + 1 < n).then_some(i + 1),
+            let neighbours = [
+                i.checked_sub(1),
+                self.ego_leaders[i],
+                (i + 1 < n).then_some(i + 1),
             ];
-            for (role, source) in [Role::Predecessor, Role::Leader, Role::Follower]
-                .into_iter()
-                .zip(sources)
-            {
-                if let Some(j) = source {
-                    self.router.subscribe(j, i, role);
-                    self.sources[i][role.slot()] = Some(j);
-                }
-            }
+            self.beacons.subscribe_needs(i, needs, neighbours);
         }
         let mut senders: Vec<usize> = (0..n)
             .filter(|&i| {
@@ -406,7 +359,7 @@ impl PlatoonSimulation {
                     VehicleController::Builtin(BuiltinController::Gsbl(_))
                 )
             })
-            .flat_map(|i| self.sources[i].into_iter().flatten())
+            .flat_map(|i| self.beacons.sources(i).into_iter().flatten())
             .collect();
         senders.sort_unstable();
         senders.dedup();
@@ -450,8 +403,8 @@ impl PlatoonSimulation {
         self.states[i - 1].position - self.lengths[i - 1] - self.states[i].position
     }
 
-    fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
-        schedule_on(&mut self.queue, time, phase, event);
+    fn schedule(&mut self, time: SimTime, event: Event) {
+        kernel::schedule(&mut self.queue, time, event);
     }
 
     /// Runs to the end of the scenario (or the first collision).
@@ -484,15 +437,7 @@ impl PlatoonSimulation {
         if self.progress.is_none() {
             self.progress = Some(self.start());
         }
-        // a NaN or negative horizon counts as 0 (`max` drops NaN); one beyond the
-        // representable range as the end of time
-        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX);
-        while self.progress.as_ref().is_some_and(|p| !p.finished) {
-            let Some(item) = self.queue.pop_at_or_before(horizon) else {
-                break;
-            };
-            self.dispatch(item.time, item.event);
-        }
+        kernel::run_until(self, t_s);
     }
 
     /// Time of the last event run \[s\] (0 before the run starts).
@@ -528,7 +473,7 @@ impl PlatoonSimulation {
         let delta: Vec<DeltaStats> = self.delta.iter().map(DeltaMeter::stats).collect();
         let comm = (0..n)
             .map(|i| CommSummary {
-                beacons_lost: self.counters[i].lost,
+                beacons_lost: self.beacons.counters()[i].lost,
                 max_age_s: data_age[i].max_s,
                 delta_rms: delta[i].rms,
                 delta_max: delta[i].max_abs,
@@ -536,7 +481,7 @@ impl PlatoonSimulation {
             .collect();
         RunOutcome {
             summary: RunSummary { comm, ..summary },
-            beacons: self.counters,
+            beacons: self.beacons.counters().to_vec(),
             data_age,
             delta,
             beacon_offsets: self.offsets,
@@ -565,23 +510,15 @@ impl PlatoonSimulation {
             }
         };
         for (j, &t) in first_beacon.iter().enumerate() {
-            self.schedule(
-                t,
-                PHASE_BEACON_SEND,
-                Event::BeaconSend(VehicleId::from_index(j)),
-            );
+            self.schedule(t, Event::BeaconSend(VehicleId::from_index(j)));
         }
-        self.schedule(SimTime::ZERO, PHASE_SAMPLE, Event::Sample);
-        self.schedule(SimTime::ZERO, PHASE_CONTROL_TICK, Event::ControlTick);
+        self.schedule(SimTime::ZERO, Event::Sample);
+        self.schedule(SimTime::ZERO, Event::ControlTick);
         let custom = self.leader_profile.take();
         if let Some(profile) = &custom {
             for (t, mode) in profile.segments(t0.as_secs_f64()) {
                 if let Ok(d) = SimDuration::from_secs_f64(t) {
-                    self.schedule(
-                        SimTime::ZERO + d,
-                        PHASE_LEADER_PROFILE,
-                        Event::LeaderProfile(mode),
-                    );
+                    self.schedule(SimTime::ZERO + d, Event::Own(mode));
                 }
             }
         }
@@ -599,7 +536,7 @@ impl PlatoonSimulation {
                         let mode = LeaderMode::Cruise {
                             desired_speed: v0 + amp * (omega * elapsed).sin(),
                         };
-                        self.schedule(t, PHASE_LEADER_PROFILE, Event::LeaderProfile(mode));
+                        self.schedule(t, Event::Own(mode));
                         t += update;
                     }
                 }
@@ -609,8 +546,7 @@ impl PlatoonSimulation {
                 if custom.is_none() {
                     self.schedule(
                         t0,
-                        PHASE_LEADER_PROFILE,
-                        Event::LeaderProfile(LeaderMode::FixedAcceleration(-p.deceleration)),
+                        Event::Own(LeaderMode::FixedAcceleration(-p.deceleration)),
                     );
                 }
                 EndRule::Stopped {
@@ -678,21 +614,17 @@ impl PlatoonSimulation {
                 if over {
                     p.finished = true;
                 } else {
-                    self.schedule(now + dt, PHASE_SAMPLE, Event::Sample);
+                    self.schedule(now + dt, Event::Sample);
                 }
             }
             Event::BeaconSend(sender) => {
                 self.send_beacon(sender.index(), now);
-                self.schedule(
-                    now + p.beacon_interval,
-                    PHASE_BEACON_SEND,
-                    Event::BeaconSend(sender),
-                );
+                self.schedule(now + p.beacon_interval, Event::BeaconSend(sender));
             }
             Event::BeaconDelivery { receiver, beacon } => {
-                self.deliver(receiver.index(), beacon);
+                self.beacons.deliver(receiver.index(), beacon);
             }
-            Event::LeaderProfile(mode) => {
+            Event::Own(mode) => {
                 if let VehicleController::Builtin(c) = &mut self.controllers[0] {
                     if let Some(leader) = c.as_leader_mut() {
                         leader.mode = mode;
@@ -711,7 +643,7 @@ impl PlatoonSimulation {
                     p.end_time = next;
                     p.finished = true;
                 } else {
-                    self.schedule(next, PHASE_CONTROL_TICK, Event::ControlTick);
+                    self.schedule(next, Event::ControlTick);
                 }
             }
         }
@@ -733,46 +665,20 @@ impl PlatoonSimulation {
             length: self.lengths[j],
             platoon: 0,
             platoon_index: j as u32,
-            sequence: self.sequence[j],
+            sequence: self.beacons.sequence(j),
         }
     }
 
     fn send_beacon(&mut self, j: usize, now: SimTime) {
         let beacon = self.beacon_of(j, now);
-        self.sequence[j] += 1;
-        self.counters[j].sent += 1;
         let states = &self.states;
-        let counters = &mut self.counters;
-        let queue = &mut self.queue;
-        self.router.broadcast(
+        self.beacons.send(
             j,
-            &beacon,
-            &mut *self.channel,
-            &mut self.link_rngs,
-            |i| {
-                let distance = (states[j].position - states[i].position).abs();
-                (VehicleId::from_index(i), distance)
-            },
-            |i, fate| match fate {
-                Fate::Delivered => counters[i].received += 1,
-                Fate::Dropped => counters[i].lost += 1,
-                Fate::InFlight(delay) => schedule_on(
-                    queue,
-                    now + delay,
-                    PHASE_BEACON_DELIVERY,
-                    Event::BeaconDelivery {
-                        receiver: VehicleId::from_index(i),
-                        beacon,
-                    },
-                ),
-            },
+            beacon,
+            now,
+            |i| (states[j].position - states[i].position).abs(),
+            &mut self.queue,
         );
-    }
-
-    fn deliver(&mut self, receiver: usize, beacon: Beacon) {
-        if self.router.deliver(beacon.sender.index(), receiver, beacon) {
-            self.counters[receiver].received += 1;
-        }
     }
 
     /// One control step of every vehicle; `deltas[i]` gets GSBL's δ_i (0 for others),
@@ -813,7 +719,7 @@ impl PlatoonSimulation {
             } else {
                 None
             };
-            let slots = self.router.inbox(i);
+            let slots = self.beacons.inbox(i);
             // data age of each distinct sender used (the predecessor can also be the
             // egoLeader, e.g. V0 for V1; the follower is neither)
             let ages = &mut self.ages[i];
@@ -847,7 +753,7 @@ impl PlatoonSimulation {
                         u += rng.random_range(-*bound..=*bound);
                     }
                     if let Some(mut shadow) = shadow {
-                        let [p, l, f] = self.sources[i];
+                        let [p, l, f] = self.beacons.sources(i);
                         let truth = &self.truth;
                         let true_inputs = ControlInputs {
                             predecessor: p.map(|j| &truth[j]),
@@ -923,11 +829,18 @@ struct Progress {
     finished: bool,
 }
 
-/// Schedules a kernel event. The kernels (this one and the ring's) only schedule at or
-/// after the current instant, by construction; a violation is a bug, caught in debug
-/// builds and otherwise dropped rather than panicking.
-pub(crate) fn schedule_on<E>(queue: &mut EventQueue<E>, time: SimTime, phase: Phase, event: E) {
-    if let Err(e) = queue.schedule(time, phase, event) {
-        debug_assert!(false, "kernel scheduled into the past: {e}");
+impl Kernel for PlatoonSimulation {
+    type Own = LeaderMode;
+
+    fn queue(&mut self) -> &mut EventQueue<Event> {
+        &mut self.queue
+    }
+
+    fn is_finished(&self) -> bool {
+        self.progress.as_ref().is_none_or(|p| p.finished)
+    }
+
+    fn dispatch(&mut self, now: SimTime, event: Event) {
+        PlatoonSimulation::dispatch(self, now, event);
     }
 }

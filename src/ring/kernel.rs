@@ -1,14 +1,15 @@
 //! One ring run on the discrete-event kernel (SPEC §2, §6, §7).
 //!
 //! # Event flow
-//! A [`sim_core::EventQueue`] of the closed [`Event`] enum; at equal time, by phase:
+//! A [`sim_core::EventQueue`] of the kernel layer's closed [`Event`] enum
+//! ([`crate::kernel`]); at equal time, by phase:
 //!
 //! | phase | event | what it does |
 //! |---|---|---|
 //! | 0 | `Sample` | every 0.5 s in the measurement window: each vehicle's speed → volatility |
 //! | 1 | `BeaconSend(j)` | platoon member j broadcasts its state to the members that listen |
 //! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver |
-//! | 3 | `LaneChange(i)` | MOBIL evaluation of non-platoon vehicle i (every 0.5 s, own phase) |
+//! | 3 | `Own(i)` | MOBIL evaluation of non-platoon vehicle i (every 0.5 s, own phase) |
 //! | 4 | `ControlTick` | radar pass (collision check), every law on the start-of-step state, bounds, lag, integration, detectors → t + dt |
 //!
 //! # State
@@ -19,11 +20,11 @@
 //! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
 //! one sweep per lane per step.
 
+use crate::kernel::{self, Beacons, Kernel};
 use crate::output::trace::TraceSink;
-use crate::platoon::schedule_on;
-use net_models::{Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, Role};
+use net_models::{Beacon, LinkCounters};
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use sim_core::{EventQueue, RngStreams, SimDuration, SimTime, VehicleId};
 use vehicles::controllers::cruise_control;
 use vehicles::powertrain::{bound_command, integrate_ballistic};
 use vehicles::{
@@ -34,12 +35,6 @@ use vehicles::{
 use super::lane_change::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED};
 use super::population::{self, Population};
 use super::{RingError, RingSetup};
-
-const PHASE_SAMPLE: Phase = Phase(0);
-const PHASE_BEACON_SEND: Phase = Phase(1);
-const PHASE_BEACON_DELIVERY: Phase = Phase(2);
-const PHASE_LANE_CHANGE: Phase = Phase(3);
-const PHASE_CONTROL_TICK: Phase = Phase(4);
 
 /// Number of loop detectors (N, E, S, W), equally spaced from ring position 0.
 pub const DETECTORS: usize = 4;
@@ -81,25 +76,9 @@ impl VehicleKind {
     }
 }
 
-/// The closed set of things that happen in a ring run.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Event {
-    /// Sample every vehicle's speed (measurement window only).
-    Sample,
-    /// A platoon member broadcasts a beacon.
-    BeaconSend(VehicleId),
-    /// A delayed beacon arrives.
-    BeaconDelivery {
-        /// Receiving vehicle.
-        receiver: VehicleId,
-        /// The beacon.
-        beacon: Beacon,
-    },
-    /// A non-platoon vehicle evaluates MOBIL.
-    LaneChange(VehicleId),
-    /// All vehicles advance one step.
-    ControlTick,
-}
+/// The closed set of things that happen in a ring run: the kernel layer's events, whose
+/// own event ([`kernel::Event::Own`]) is a non-platoon vehicle evaluating a lane change.
+pub type Event = kernel::Event<VehicleId>;
 
 /// A collision: the run stopped at `time_s`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -275,15 +254,9 @@ pub struct RingSimulation {
     no_passing_right: bool,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
-    // beacons (platoon members only, by slot)
-    slot_of: Vec<u32>,
-    slot_vehicle: Vec<u32>,
-    /// Who listens to whom and each member's inbox (endpoint = slot).
-    router: BeaconRouter,
-    sequence: Vec<u64>,
-    beacons: LinkCounters,
-    channel: Box<dyn ChannelModel + Send>,
-    channel_rng: SimRng,
+    /// Beacons among the platoon members: who listens to whom, inboxes, channel,
+    /// counters.
+    beacons: Beacons,
     lag: FirstOrderLag,
     queue: EventQueue<Event>,
     dt: SimDuration,
@@ -352,8 +325,7 @@ impl RingSimulation {
                 }),
             });
         }
-        let mut slot_of = vec![u32::MAX; n];
-        let mut slot_vehicle = Vec::new();
+        let mut beaconing = Vec::new();
         // (member, predecessor, egoLeader, follower)
         let mut member_egos: Vec<[Option<usize>; 4]> = Vec::new();
         for (k, (config, members)) in platoons.iter().enumerate() {
@@ -367,8 +339,7 @@ impl RingSimulation {
                     &setup.controllers,
                     vehicles[m].desired_speed,
                 ));
-                slot_of[m] = slot_vehicle.len() as u32;
-                slot_vehicle.push(m as u32);
+                beaconing.push(m);
                 member_egos.push([
                     Some(m),
                     (idx > 0).then(|| members[idx - 1]),
@@ -377,23 +348,20 @@ impl RingSimulation {
                 ]);
             }
         }
-        let slots = slot_vehicle.len();
-        let mut router = BeaconRouter::new(slots);
+        let mut beacons = Beacons::new(
+            n,
+            beaconing.iter().copied(),
+            setup.channel.build()?,
+            &streams,
+        );
+        beacons.share_one_stream();
         for &[m, pred, leader, follower] in &member_egos {
             let Some(m) = m else { continue };
             let needs = match &drivers[m] {
                 Driver::Member(c) => c.data_needs(),
                 _ => continue,
             };
-            for (wanted, source, role) in [
-                (needs.predecessor_beacon, pred, Role::Predecessor),
-                (needs.leader_beacon, leader, Role::Leader),
-                (needs.follower_beacon, follower, Role::Follower),
-            ] {
-                if let (true, Some(j)) = (wanted, source) {
-                    router.subscribe(slot_of[j] as usize, slot_of[m] as usize, role);
-                }
-            }
+            beacons.subscribe_needs(m, needs, [pred, leader, follower]);
         }
 
         let pos: Vec<f64> = vehicles.iter().map(|v| v.odometer.rem_euclid(l)).collect();
@@ -433,13 +401,7 @@ impl RingSimulation {
                 && has_human,
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
-            slot_of,
-            slot_vehicle,
-            router,
-            sequence: vec![0; slots],
-            beacons: LinkCounters::default(),
-            channel: setup.channel.build()?,
-            channel_rng: streams.stream("channel"),
+            beacons,
             lag: FirstOrderLag::new(&setup.powertrain, setup.dt_s)?,
             queue: EventQueue::with_capacity(2 * n + 8),
             dt,
@@ -460,14 +422,12 @@ impl RingSimulation {
 
         // first events
         let beacon_steps = steps_of(setup.beacon_interval_s);
-        for s in 0..slots {
-            let j = sim.slot_vehicle[s] as usize;
+        for &j in &beaconing {
             let o: u64 = streams
                 .substream("beacon-phase", j as u64)
                 .random_range(1..=beacon_steps);
             sim.schedule(
                 SimTime::ZERO + dt * (beacon_steps + 1 + o),
-                PHASE_BEACON_SEND,
                 Event::BeaconSend(VehicleId::from_index(j)),
             );
         }
@@ -478,22 +438,18 @@ impl RingSimulation {
                     let o: u64 = streams
                         .substream("lane-change-phase", i as u64)
                         .random_range(1..=lc_steps);
-                    sim.schedule(
-                        SimTime::ZERO + dt * o,
-                        PHASE_LANE_CHANGE,
-                        Event::LaneChange(VehicleId::from_index(i)),
-                    );
+                    sim.schedule(SimTime::ZERO + dt * o, Event::Own(VehicleId::from_index(i)));
                 }
             }
         }
         let sample = dt * steps_of(setup.sample_period_s);
-        sim.schedule(warmup + sample, PHASE_SAMPLE, Event::Sample);
-        sim.schedule(SimTime::ZERO, PHASE_CONTROL_TICK, Event::ControlTick);
+        sim.schedule(warmup + sample, Event::Sample);
+        sim.schedule(SimTime::ZERO, Event::ControlTick);
         Ok(sim)
     }
 
-    fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
-        schedule_on(&mut self.queue, time, phase, event);
+    fn schedule(&mut self, time: SimTime, event: Event) {
+        kernel::schedule(&mut self.queue, time, event);
     }
 
     /// Streams the state of every vehicle at every control step (`t = 0, dt, …`, up
@@ -621,16 +577,7 @@ impl RingSimulation {
 
     /// Runs every event up to and including `t_s` \[s\] (or to the end / a collision).
     pub fn run_until(&mut self, t_s: f64) {
-        // a NaN or negative horizon counts as 0 (`max` drops NaN); one beyond the
-        // representable range as the end of time
-        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX);
-        while !self.finished {
-            let Some(item) = self.queue.pop_at_or_before(horizon) else {
-                break;
-            };
-            self.now = item.time;
-            self.dispatch(item.time, item.event);
-        }
+        kernel::run_until(self, t_s);
     }
 
     /// Runs to the end of the measurement window (or the first collision).
@@ -640,6 +587,7 @@ impl RingSimulation {
     }
 
     fn dispatch(&mut self, now: SimTime, event: Event) {
+        self.now = now;
         match event {
             Event::Sample => {
                 for (w, &v) in self.speed_stats.iter_mut().zip(&self.speed) {
@@ -649,23 +597,21 @@ impl RingSimulation {
                     + self.dt
                         * ((self.setup.sample_period_s / self.setup.dt_s).round() as u64).max(1);
                 if next <= self.end {
-                    self.schedule(next, PHASE_SAMPLE, Event::Sample);
+                    self.schedule(next, Event::Sample);
                 }
             }
             Event::BeaconSend(sender) => {
                 self.send_beacon(sender.index(), now);
                 let k = ((self.setup.beacon_interval_s / self.setup.dt_s).round() as u64).max(1);
-                self.schedule(
-                    now + self.dt * k,
-                    PHASE_BEACON_SEND,
-                    Event::BeaconSend(sender),
-                );
+                self.schedule(now + self.dt * k, Event::BeaconSend(sender));
             }
-            Event::BeaconDelivery { receiver, beacon } => self.deliver(receiver.index(), beacon),
-            Event::LaneChange(v) => {
+            Event::BeaconDelivery { receiver, beacon } => {
+                self.beacons.deliver(receiver.index(), beacon);
+            }
+            Event::Own(v) => {
                 self.evaluate_lane_change(v.index());
                 let k = ((self.setup.mobil.period_s / self.setup.dt_s).round() as u64).max(1);
-                self.schedule(now + self.dt * k, PHASE_LANE_CHANGE, Event::LaneChange(v));
+                self.schedule(now + self.dt * k, Event::Own(v));
             }
             Event::ControlTick => {
                 let hit = self.radar_pass(now);
@@ -682,7 +628,7 @@ impl RingSimulation {
                     return;
                 }
                 self.control_tick(now);
-                self.schedule(now + self.dt, PHASE_CONTROL_TICK, Event::ControlTick);
+                self.schedule(now + self.dt, Event::ControlTick);
             }
         }
     }
@@ -820,7 +766,7 @@ impl RingSimulation {
                     (s.position, s.speed, s.acceleration, s.command)
                 }
                 Driver::Member(c) => {
-                    let slots = self.router.inbox(self.slot_of[i] as usize);
+                    let slots = self.beacons.inbox(i);
                     let inputs = ControlInputs {
                         time_s,
                         dt_s,
@@ -885,7 +831,6 @@ impl RingSimulation {
     }
 
     fn send_beacon(&mut self, j: usize, now: SimTime) {
-        let s = self.slot_of[j] as usize;
         let (platoon, index) = self.platoon[j].unwrap_or((0, 0));
         let beacon = Beacon {
             sender: VehicleId::from_index(j),
@@ -901,48 +846,16 @@ impl RingSimulation {
             length: self.len[j],
             platoon,
             platoon_index: index,
-            sequence: self.sequence[s],
+            sequence: self.beacons.sequence(j),
         };
-        self.sequence[s] += 1;
-        self.beacons.sent += 1;
-        let (odo, slot_vehicle) = (&self.odo, &self.slot_vehicle);
-        let (counters, queue) = (&mut self.beacons, &mut self.queue);
-        self.router.broadcast(
-            s,
-            &beacon,
-            &mut *self.channel,
-            &mut self.channel_rng,
-            |r| {
-                let receiver = slot_vehicle[r] as usize;
-                (
-                    VehicleId::from_index(receiver),
-                    (odo[j] - odo[receiver]).abs(),
-                )
-            },
-            |r, fate| match fate {
-                Fate::Delivered => counters.received += 1,
-                Fate::Dropped => counters.lost += 1,
-                Fate::InFlight(delay) => schedule_on(
-                    queue,
-                    now + delay,
-                    PHASE_BEACON_DELIVERY,
-                    Event::BeaconDelivery {
-                        receiver: VehicleId::from_index(slot_vehicle[r] as usize),
-                        beacon,
-                    },
-                ),
-            },
+        let odo = &self.odo;
+        self.beacons.send(
+            j,
+            beacon,
+            now,
+            |receiver| (odo[j] - odo[receiver]).abs(),
+            &mut self.queue,
         );
-    }
-
-    fn deliver(&mut self, receiver: usize, beacon: Beacon) {
-        let sender = self.slot_of[beacon.sender.index()] as usize;
-        if self
-            .router
-            .deliver(sender, self.slot_of[receiver] as usize, beacon)
-        {
-            self.beacons.received += 1;
-        }
     }
 
     /// Radar target of `rear` if `front` (≠ rear) is within range.
@@ -1158,7 +1071,7 @@ impl RingSimulation {
             vehicles,
             collision: self.collision,
             lane_changes: self.lane_changes,
-            beacons: self.beacons,
+            beacons: self.beacons.total(),
             steps: self.steps,
             vehicle_updates: self.vehicle_updates,
             end_time_s: self.now.as_secs_f64(),
@@ -1172,5 +1085,21 @@ fn state_of(ego: &EgoState) -> VehicleState {
         speed: ego.speed,
         acceleration: ego.acceleration,
         command: ego.command,
+    }
+}
+
+impl Kernel for RingSimulation {
+    type Own = VehicleId;
+
+    fn queue(&mut self) -> &mut EventQueue<Event> {
+        &mut self.queue
+    }
+
+    fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    fn dispatch(&mut self, now: SimTime, event: Event) {
+        RingSimulation::dispatch(self, now, event);
     }
 }
