@@ -31,15 +31,10 @@ struct LinkStreams {
     /// Handed out for a link that has no stream (never, by construction: the router
     /// only broadcasts on subscribed links).
     spare: SimRng,
-    /// One stream shared by every link instead (the ring's former draws).
-    shared: Option<SimRng>,
 }
 
 impl LinkRngs for LinkStreams {
     fn for_link(&mut self, sender: usize, receiver: usize) -> &mut SimRng {
-        if let Some(rng) = self.shared.as_mut() {
-            return rng;
-        }
         let receiver = receiver as u32;
         match self.by_sender[sender]
             .iter_mut()
@@ -104,7 +99,6 @@ impl Beacons {
             links: LinkStreams {
                 by_sender: vec![Vec::new(); k],
                 spare: streams.stream("channel-spare"),
-                shared: None,
             },
             endpoint_of,
             vehicle_of,
@@ -112,11 +106,6 @@ impl Beacons {
             sequence: vec![0; k],
             sources: vec![[None; 3]; k],
         }
-    }
-
-    /// Every link draws from the one `"channel"` stream of `streams` instead.
-    pub(crate) fn share_one_stream(&mut self) {
-        self.links.shared = Some(self.streams.stream("channel"));
     }
 
     /// Uses another channel model from now on.

@@ -354,7 +354,6 @@ impl RingSimulation {
             setup.channel.build()?,
             &streams,
         );
-        beacons.share_one_stream();
         for &[m, pred, leader, follower] in &member_egos {
             let Some(m) = m else { continue };
             let needs = match &drivers[m] {

@@ -101,17 +101,17 @@ const RING_GOLDEN: &[(&str, usize, &str)] = &[
     (
         "runs.csv",
         162,
-        "bc3d090d532534f6b06de0d7dc658643efe0e03e322bf33c41fb6c46ccbaaa44",
+        "962a02b3a227262515c21cdd841c7f9e1defaabe5a1d533559355464d120029c",
     ),
     (
         "trace.csv",
-        381814,
-        "3cbdef33631cbf2ded7fabb90dd53e1562d2dd7a92fec36381754d1bb692b69b",
+        381776,
+        "a4ac48d3af7d20e7e56b8c5fe124480c64de675d54dadfcb03cd06e9127692d4",
     ),
     (
         "volatility.csv",
-        1104,
-        "37145acfef82a4a88bf953dc0e232930b3cfdd461f61a0fb018f7f628d1a44a6",
+        1105,
+        "278d8c9814550db68f2590bdeb95ec35dc7bfe4aee2c5a9e46152f7934a13d0a",
     ),
 ];
 
