@@ -1504,7 +1504,7 @@ pub fn run_experiment(exp: &Experiment, out: &Path) -> Result<ExperimentOutcome,
             let file =
                 crate::output::trace::TraceFile::create(&out.join(format!("trace_{c}.csv")))?;
             let mut sim = PlatoonSimulation::new(&exp.setup, c)?;
-            sim.set_trace_sink(Box::new(file.clone()));
+            sim.add_observer(Box::new(file.clone()));
             let _ = sim.run();
             traces.push(file);
         }

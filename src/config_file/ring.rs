@@ -89,7 +89,7 @@ pub struct RingOutputSpec {
     pub figure: RingFigure,
     /// A per-step trace CSV, `trace.csv` next to `runs.csv` (columns
     /// `time_s,vehicle,lane,x,v,a,u,gap`, one row per vehicle and control step, see
-    /// [`crate::output::trace`] and [`crate::ring::RingSimulation::set_trace_sink`]). Default
+    /// [`crate::output::trace`] and [`crate::ring::RingSimulation::add_observer`]). Default
     /// false; only for `kind = "ring"` files (not yet supported for ring campaigns).
     pub trace: bool,
 }
@@ -277,7 +277,7 @@ fn write_trace(file: &RingFile, out: &Path) -> Result<PathBuf, RingRunError> {
     let setup = file.campaign.jobs[0].setup(&file.campaign.base);
     let mut sim = RingSimulation::new(&setup).map_err(RingRunError::Trace)?;
     let trace = crate::output::trace::TraceFile::create(&path)?;
-    sim.set_trace_sink(Box::new(trace.clone()));
+    sim.add_observer(Box::new(trace.clone()));
     drop(sim.run());
     trace.finish()?;
     Ok(path)

@@ -15,8 +15,10 @@
 //! See `docs/model.md`, *Communication*, for what a beacon carries and when it is used.
 
 mod beacons;
+mod observer;
 
 pub use beacons::Beacons;
+pub use observer::{Finish, Observer, StepView, Tick};
 
 use net_models::Beacon;
 use sim_core::{EventQueue, Phase, SimTime, VehicleId};
@@ -77,6 +79,37 @@ impl<K> Event<K> {
             Self::BeaconDelivery { .. } => phase::BEACON_DELIVERY,
             Self::Own(_) => phase::OWN,
             Self::ControlTick => phase::CONTROL_TICK,
+        }
+    }
+}
+
+/// A control law returned a non-finite acceleration (NaN or ±∞): the run stopped at that
+/// control tick, before anybody moved, and its results must not be used as if it had
+/// ended normally (a platoon study reports it as an error; see
+/// [`crate::RunOutcome::failure`] and [`crate::ring::RingOutcome::failure`]).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("{vehicle} commanded a non-finite acceleration ({value}) at t = {time_s} s")]
+pub struct ControllerFailure {
+    /// The vehicle whose law failed.
+    pub vehicle: VehicleId,
+    /// The control tick \[s\].
+    pub time_s: f64,
+    /// The value it returned.
+    pub value: f64,
+}
+
+impl ControllerFailure {
+    /// `Err` naming `vehicle` and `now` if `value` is not finite.
+    #[inline]
+    pub(crate) fn check(vehicle: usize, now: SimTime, value: f64) -> Result<f64, Self> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(Self {
+                vehicle: VehicleId::from_index(vehicle),
+                time_s: now.as_secs_f64(),
+                value,
+            })
         }
     }
 }

@@ -10,11 +10,14 @@
 //! as RMS and max |δ_i|, SPEC §3 and §6); [`config_metrics`] passes it through to
 //! [`VehicleMetrics::comm`] and so to the last four columns of `vehicles.csv`.
 
+pub mod ring;
+
 use std::collections::BTreeMap;
 
-use sim_core::VehicleId;
+use sim_core::{SimTime, VehicleId};
 use vehicles::{Configuration, ControllerKind};
 
+use crate::kernel::{Observer, StepView, Tick};
 use crate::platoon::scenario::ScenarioKind;
 
 /// Where and when a run collided (any bumper-to-bumper gap below 0).
@@ -327,11 +330,15 @@ pub fn config_metrics(
 
 /// Streaming reduction of a run's samples over the metric window into per-vehicle peaks,
 /// minimum gaps and L_max (no trace is kept).
+///
+/// As an [`Observer`] it reads every sample at or after its window start
+/// ([`MetricWindow::from`]; the platoon kernel starts it at the manoeuvre start t0).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MetricWindow {
     vehicles: Vec<VehicleSummary>,
     max_total_gap: f64,
     samples: u64,
+    from: SimTime,
 }
 
 impl MetricWindow {
@@ -348,6 +355,16 @@ impl MetricWindow {
             ],
             max_total_gap: f64::NEG_INFINITY,
             samples: 0,
+            from: SimTime::ZERO,
+        }
+    }
+
+    /// The same window, observing only the samples at or after `start`.
+    #[must_use]
+    pub fn from(self, start: SimTime) -> Self {
+        Self {
+            from: start,
+            ..self
         }
     }
 
@@ -368,6 +385,23 @@ impl MetricWindow {
         self.samples += 1;
     }
 
+    /// The samples of one instant: like [`MetricWindow::observe`], with the realised
+    /// accelerations read from `states`.
+    fn observe_view(&mut self, view: &StepView<'_>) {
+        let mut total = 0.0;
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
+            let a = view.states[i].acceleration;
+            v.max_abs_acc = v.max_abs_acc.max(a.abs());
+            v.max_acc = v.max_acc.max(a);
+            if i > 0 {
+                v.min_gap = v.min_gap.min(view.gaps[i]);
+                total += view.gaps[i];
+            }
+        }
+        self.max_total_gap = self.max_total_gap.max(total);
+        self.samples += 1;
+    }
+
     /// Number of instants observed.
     pub fn samples(&self) -> u64 {
         self.samples
@@ -381,6 +415,58 @@ impl MetricWindow {
     /// L_max so far \[m\].
     pub fn max_total_gap(&self) -> f64 {
         self.max_total_gap
+    }
+}
+
+impl Observer for MetricWindow {
+    #[inline]
+    fn on_sample(&mut self, view: &StepView<'_>) {
+        if view.time >= self.from {
+            self.observe_view(view);
+        }
+    }
+}
+
+/// GSBL's δ_i statistics of every vehicle over the metric window: an [`Observer`] that
+/// records, at each control tick at or after its start where the kernel computed δ, the
+/// δ_i of the vehicles it measures (the built-in GSBL vehicles).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeltaMeters {
+    from: SimTime,
+    measured: Vec<bool>,
+    meters: Vec<DeltaMeter>,
+}
+
+impl DeltaMeters {
+    /// Meters for the vehicles with `measured[i]`, from `start` on.
+    pub fn new(measured: Vec<bool>, start: SimTime) -> Self {
+        Self {
+            from: start,
+            meters: vec![DeltaMeter::default(); measured.len()],
+            measured,
+        }
+    }
+
+    /// The statistics per vehicle (zero samples for the vehicles not measured).
+    pub fn stats(&self) -> Vec<DeltaStats> {
+        self.meters.iter().map(DeltaMeter::stats).collect()
+    }
+}
+
+impl Observer for DeltaMeters {
+    #[inline]
+    fn on_tick(&mut self, view: &StepView<'_>, tick: &Tick<'_>) {
+        let Some(delta) = tick.delta else {
+            return;
+        };
+        if view.time < self.from {
+            return;
+        }
+        for ((m, &on), &d) in self.meters.iter_mut().zip(&self.measured).zip(delta) {
+            if on {
+                m.record(d);
+            }
+        }
     }
 }
 

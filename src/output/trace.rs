@@ -9,9 +9,9 @@
 //! - `x` front-bumper position \[m\], `v` speed \[m/s\], `a` realised acceleration
 //!   \[m/s²\], `u` stored controller output \[m/s²\], `gap` bumper-to-bumper distance to the
 //!   predecessor \[m\] (empty for V0); `lane` is 0 on a single-platoon road.
-//! - [`TraceSink`] is what a simulation calls at every sample instant
-//!   ([`crate::PlatoonSimulation::set_trace_sink`]; on the ring every control step,
-//!   [`crate::ring::RingSimulation::set_trace_sink`]); [`TraceFile`] is the CSV sink.
+//! - [`TraceFile`] is an [`Observer`] writing every sample instant
+//!   ([`crate::PlatoonSimulation::add_observer`]; on the ring every control step,
+//!   [`crate::ring::RingSimulation::add_observer`]).
 //! - **Streamed**: rows go through a [`BufWriter`] to a temporary file next to the
 //!   target, never collected in memory.
 //! - **Atomic**: [`TraceFile::finish`] flushes, syncs and renames the temporary file onto
@@ -28,7 +28,7 @@
 //! setup.start_s = 1.0;
 //! let file = TraceFile::create(&path)?;
 //! let mut sim = PlatoonSimulation::new(&setup, &"-PL".parse()?)?;
-//! sim.set_trace_sink(Box::new(file.clone()));
+//! sim.add_observer(Box::new(file.clone()));
 //! let outcome = sim.run();
 //! let rows = file.finish()?;
 //! assert_eq!(rows, 3 * (outcome.summary.steps + 1)); // V0, V1, V2 at every sample
@@ -46,17 +46,11 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use vehicles::VehicleState;
 
+use crate::kernel::{Observer, StepView};
 use crate::output::OutputError;
 
 /// The trace CSV header.
 pub const TRACE_HEADER: &str = "time_s,vehicle,lane,x,v,a,u,gap";
-
-/// Receives the state of every vehicle at each sample instant of a run.
-pub trait TraceSink {
-    /// One sample instant: `states[i]` and `gaps[i]` (NaN for a vehicle without a
-    /// predecessor) of vehicle i, `lanes[i]` its lane (empty: every vehicle in lane 0).
-    fn sample(&mut self, time_s: f64, states: &[VehicleState], gaps: &[f64], lanes: &[usize]);
-}
 
 static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
@@ -224,12 +218,15 @@ impl TraceFile {
     }
 }
 
-impl TraceSink for TraceFile {
-    fn sample(&mut self, time_s: f64, states: &[VehicleState], gaps: &[f64], lanes: &[usize]) {
+/// One row per vehicle at every sample: `gaps[i]` NaN writes an empty gap, an empty
+/// `lanes` lane 0.
+impl Observer for TraceFile {
+    fn on_sample(&mut self, view: &StepView<'_>) {
+        let time_s = view.time.as_secs_f64();
         let mut g = self.lock();
-        for (i, s) in states.iter().enumerate() {
-            let gap = gaps.get(i).copied().unwrap_or(f64::NAN);
-            let lane = lanes.get(i).copied().unwrap_or(0);
+        for (i, s) in view.states.iter().enumerate() {
+            let gap = view.gaps.get(i).copied().unwrap_or(f64::NAN);
+            let lane = view.lanes.get(i).copied().unwrap_or(0);
             g.write_row(time_s, i, lane, s, gap);
         }
     }

@@ -48,9 +48,8 @@ use vehicles::{
 };
 
 use crate::error::SetupError;
-use crate::kernel::{self, Beacons, Kernel};
-use crate::metrics::{Collision, CommSummary, DeltaMeter, DeltaStats, MetricWindow, RunSummary};
-use crate::output::trace::TraceSink;
+use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
+use crate::metrics::{Collision, CommSummary, DeltaMeters, DeltaStats, MetricWindow, RunSummary};
 use crate::platoon::profile::LeaderProfile;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
 
@@ -115,6 +114,11 @@ pub struct RunOutcome {
     pub beacon_offsets: Vec<u32>,
     /// The per-step trace, if requested.
     pub trace: Option<Trace>,
+    /// Set if a law returned a non-finite acceleration: the run stopped at that control
+    /// tick (`summary.end_time_s`), before anybody moved. The summary then covers a cut
+    /// run and must not be scored as a normal one; a study reports the failure as an
+    /// error ([`crate::platoon::study::StudyError::Controller`]).
+    pub failure: Option<ControllerFailure>,
 }
 
 /// A single-platoon simulation ready to run.
@@ -144,11 +148,10 @@ pub struct PlatoonSimulation {
     truth: Vec<Beacon>,
     /// Synthetic bounded δ per vehicle: its random stream and bound (GSBL with δ̄ > 0).
     synthetic_delta: Vec<Option<(SimRng, f64)>>,
-    delta: Vec<DeltaMeter>,
     /// Compute GSBL's δ_i (default true; see [`PlatoonSimulation::set_delta_recording`]).
     record_delta: bool,
-    /// Streams every sample instant out (see [`PlatoonSimulation::set_trace_sink`]).
-    trace_sink: Option<Box<dyn TraceSink + Send>>,
+    /// The user's observers (see [`PlatoonSimulation::add_observer`]).
+    observers: Vec<Box<dyn Observer + Send>>,
     /// V0's instructions replacing the scenario's (see
     /// [`PlatoonSimulation::set_leader_profile`]).
     leader_profile: Option<LeaderProfile>,
@@ -260,9 +263,8 @@ impl PlatoonSimulation {
             truth_senders: Vec::new(),
             truth: vec![Beacon::default(); n],
             synthetic_delta,
-            delta: vec![DeltaMeter::default(); n],
             record_delta: true,
-            trace_sink: None,
+            observers: Vec::new(),
             leader_profile: setup.leader_profile.clone(),
             dt,
             start,
@@ -313,11 +315,14 @@ impl PlatoonSimulation {
         self.record_delta = on;
     }
 
-    /// Streams the state of every vehicle at each sample instant (every step from t = 0,
-    /// the instants of [`Trace::time_s`]) to `sink`, lane 0, without keeping it in memory
-    /// (e.g. a [`crate::output::trace::TraceFile`]). Nothing else changes.
-    pub fn set_trace_sink(&mut self, sink: Box<dyn TraceSink + Send>) {
-        self.trace_sink = Some(sink);
+    /// Adds an observer of the run (see [`crate::kernel::Observer`]): it sees the state
+    /// of every vehicle at each sample instant (every step from t = 0, the instants of
+    /// [`Trace::time_s`], lanes empty), the commands (and GSBL's δ, when computed) of
+    /// every control tick and the end of the run, e.g. a
+    /// [`crate::output::trace::TraceFile`] streaming the trace to disk. Observers only
+    /// read: nothing else changes.
+    pub fn add_observer(&mut self, observer: Box<dyn Observer + Send>) {
+        self.observers.push(observer);
     }
 
     /// Drives V0 by a custom speed profile from the manoeuvre start `start_s` on (the
@@ -469,8 +474,13 @@ impl PlatoonSimulation {
             steps: progress.steps,
             comm: Vec::new(),
         };
+        self.observers.on_finish(&Finish {
+            time: progress.end_time,
+            collided: progress.collision.is_some(),
+            failure: progress.failure,
+        });
         let data_age: Vec<AgeStats> = self.ages.iter().map(AgeMeter::stats).collect();
-        let delta: Vec<DeltaStats> = self.delta.iter().map(DeltaMeter::stats).collect();
+        let delta: Vec<DeltaStats> = progress.delta.stats();
         let comm = (0..n)
             .map(|i| CommSummary {
                 beacons_lost: self.beacons.counters()[i].lost,
@@ -486,6 +496,7 @@ impl PlatoonSimulation {
             delta,
             beacon_offsets: self.offsets,
             trace: progress.trace,
+            failure: progress.failure,
         }
     }
 
@@ -558,13 +569,20 @@ impl PlatoonSimulation {
         Progress {
             beacon_interval,
             end_rule,
-            window: MetricWindow::new(n),
+            window: MetricWindow::new(n).from(t0),
+            delta: DeltaMeters::new(
+                self.controllers
+                    .iter()
+                    .map(|c| matches!(c, VehicleController::Builtin(BuiltinController::Gsbl(_))))
+                    .collect(),
+                t0,
+            ),
+            failure: None,
             trace: self.setup.record_trace.then(Trace::default),
             collision: None,
             now: SimTime::ZERO,
             end_time: SimTime::ZERO,
             steps: 0,
-            accelerations: vec![0.0; n],
             gaps: vec![f64::NAN; n],
             commands: vec![0.0; n],
             deltas: vec![0.0; n],
@@ -584,15 +602,17 @@ impl PlatoonSimulation {
         match event {
             Event::Sample => {
                 p.end_time = now;
-                for i in 0..self.states.len() {
-                    p.accelerations[i] = self.states[i].acceleration;
-                    if i > 0 {
-                        p.gaps[i] = self.gap(i);
-                    }
+                for i in 1..self.states.len() {
+                    p.gaps[i] = self.gap(i);
                 }
-                if let Some(sink) = self.trace_sink.as_mut() {
-                    sink.sample(now.as_secs_f64(), &self.states, &p.gaps, &[]);
-                }
+                let view = StepView {
+                    time: now,
+                    states: &self.states,
+                    gaps: &p.gaps,
+                    lanes: &[],
+                };
+                p.window.on_sample(&view);
+                self.observers.on_sample(&view);
                 if let Some(tr) = p.trace.as_mut() {
                     tr.time_s.push(now.as_secs_f64());
                     tr.states.push(self.states.clone());
@@ -600,7 +620,6 @@ impl PlatoonSimulation {
                 }
                 let mut over = false;
                 if now >= t0 {
-                    p.window.observe(&p.accelerations, &p.gaps);
                     let elapsed = (now.as_nanos() - t0.as_nanos()) as f64 * 1e-9;
                     over = match p.end_rule {
                         EndRule::After(d) => elapsed >= d - 1e-9,
@@ -632,7 +651,32 @@ impl PlatoonSimulation {
                 }
             }
             Event::ControlTick => {
-                self.control_tick(now, now >= t0, &mut p.commands, &mut p.deltas);
+                let computed = match self.decide(now, now >= t0, &mut p.commands, &mut p.deltas) {
+                    Ok(computed) => computed,
+                    Err(failure) => {
+                        p.failure = Some(failure);
+                        p.end_time = now;
+                        p.finished = true;
+                        self.progress = Some(p);
+                        return;
+                    }
+                };
+                let view = StepView {
+                    time: now,
+                    states: &self.states,
+                    gaps: &p.gaps,
+                    lanes: &[],
+                };
+                let tick = Tick {
+                    commands: &p.commands,
+                    delta: computed.then_some(&p.deltas[..]),
+                };
+                p.delta.on_tick(&view, &tick);
+                self.observers.on_tick(&view, &tick);
+                let dt_s = self.setup.dt_s;
+                for (state, &command) in self.states.iter_mut().zip(p.commands.iter()) {
+                    *state = self.lag.advance(state, command, dt_s);
+                }
                 if let Some(tr) = p.trace.as_mut() {
                     tr.delta.push(p.deltas.clone());
                 }
@@ -681,16 +725,18 @@ impl PlatoonSimulation {
         );
     }
 
-    /// One control step of every vehicle; `deltas[i]` gets GSBL's δ_i (0 for others),
-    /// which is recorded into the δ statistics when `in_window`. Outside the window δ_i
-    /// is computed only for the trace (otherwise `deltas` is left alone).
-    fn control_tick(
+    /// Every law of one control step on the start-of-step state: `commands[i]` gets the
+    /// bounded command, `deltas[i]` GSBL's δ_i (0 for others). δ is computed in the
+    /// metric window (`in_window`) and, for the trace, outside it; the result says
+    /// whether it was (otherwise `deltas` is left alone). A non-finite law output stops
+    /// there, as an error naming the vehicle.
+    fn decide(
         &mut self,
         now: SimTime,
         in_window: bool,
         commands: &mut [f64],
         deltas: &mut [f64],
-    ) {
+    ) -> Result<bool, ControllerFailure> {
         let n = self.controllers.len();
         let time_s = now.as_secs_f64();
         let dt_s = self.setup.dt_s;
@@ -761,16 +807,13 @@ impl PlatoonSimulation {
                             follower: f.map(|j| &truth[j]),
                             ..inputs
                         };
-                        let delta = u - shadow.desired_acceleration(&true_inputs);
-                        deltas[i] = delta;
-                        if in_window {
-                            self.delta[i].record(delta);
-                        }
+                        deltas[i] = u - shadow.desired_acceleration(&true_inputs);
                     }
                     u
                 }
                 other => other.desired_acceleration(&inputs),
             };
+            let raw = ControllerFailure::check(i, now, raw)?;
             *command = vehicles::powertrain::bound_command(
                 raw,
                 s.speed,
@@ -779,9 +822,7 @@ impl PlatoonSimulation {
                 radar.is_some(),
             );
         }
-        for (state, &command) in self.states.iter_mut().zip(commands.iter()) {
-            *state = self.lag.advance(state, command, dt_s);
-        }
+        Ok(want_delta)
     }
 
     fn find_collision(&self, at: SimTime) -> Option<Collision> {
@@ -811,15 +852,16 @@ struct Progress {
     beacon_interval: SimDuration,
     end_rule: EndRule,
     window: MetricWindow,
+    delta: DeltaMeters,
     trace: Option<Trace>,
     collision: Option<Collision>,
+    failure: Option<ControllerFailure>,
     /// Time of the last event run.
     now: SimTime,
     /// Time of the last sample (or of the collision).
     end_time: SimTime,
     steps: u64,
     // scratch rows, reused at every sample / tick
-    accelerations: Vec<f64>,
     gaps: Vec<f64>,
     commands: Vec<f64>,
     deltas: Vec<f64>,

@@ -6,6 +6,7 @@ use rayon::prelude::*;
 use vehicles::{Configuration, ControllerKind};
 
 use crate::error::SetupError;
+use crate::kernel::ControllerFailure;
 use crate::metrics::{config_metrics, Baselines, ConfigMetrics, MetricsError, RunSummary};
 use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
 use crate::platoon::PlatoonSimulation;
@@ -28,6 +29,26 @@ pub enum StudyError {
     /// Nothing to run.
     #[error("no configurations given")]
     Empty,
+    /// A law returned a non-finite acceleration: the run has no metrics.
+    #[error("configuration `{config}`: {failure}")]
+    Controller {
+        /// The configuration that failed.
+        config: String,
+        /// Which vehicle, when, and what it returned.
+        failure: ControllerFailure,
+    },
+}
+
+/// The summary of a run of `config`, or the error of a failed one.
+fn summary_of(setup: &PlatoonSetup, config: &Configuration) -> Result<RunSummary, StudyError> {
+    let outcome = PlatoonSimulation::new(setup, config)?.run();
+    match outcome.failure {
+        Some(failure) => Err(StudyError::Controller {
+            config: config.to_string(),
+            failure,
+        }),
+        None => Ok(outcome.summary),
+    }
 }
 
 /// Metrics of every configuration of one (scenario, N), in the order given.
@@ -100,8 +121,8 @@ impl Scorer {
         let required = Baselines::required(n, kinds);
         let runs: Vec<RunSummary> = required
             .par_iter()
-            .map(|c| Ok(PlatoonSimulation::new(setup, c)?.run().summary))
-            .collect::<Result<_, SetupError>>()?;
+            .map(|c| summary_of(setup, c))
+            .collect::<Result<_, StudyError>>()?;
         let baselines = Baselines::from_runs(&runs).ok_or(MetricsError::MissingBaseline('A', n))?;
         Ok(Self {
             setup: setup.clone(),
@@ -162,7 +183,7 @@ impl Scorer {
         let (metrics, simulated_steps) = match self.runs.iter().find(|r| &r.config == config) {
             Some(run) => (config_metrics(run, &self.baselines)?, None),
             None => {
-                let run = PlatoonSimulation::new(&self.setup, config)?.run().summary;
+                let run = summary_of(&self.setup, config)?;
                 (config_metrics(&run, &self.baselines)?, Some(run.steps))
             }
         };

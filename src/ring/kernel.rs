@@ -6,11 +6,10 @@
 //!
 //! | phase | event | what it does |
 //! |---|---|---|
-//! | 0 | `Sample` | every 0.5 s in the measurement window: each vehicle's speed → volatility |
 //! | 1 | `BeaconSend(j)` | platoon member j broadcasts its state to the members that listen |
 //! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver |
 //! | 3 | `Own(i)` | MOBIL evaluation of non-platoon vehicle i (every 0.5 s, own phase) |
-//! | 4 | `ControlTick` | radar pass (collision check), every law on the start-of-step state, bounds, lag, integration, detectors → t + dt |
+//! | 4 | `ControlTick` | radar pass (collision check), observers (detectors, speed samples, trace) on the start-of-step state, every law, bounds, lag, integration → t + dt |
 //!
 //! # State
 //! Struct-of-arrays indexed by vehicle; each lane keeps its vehicles as a `Vec` sorted by
@@ -20,8 +19,8 @@
 //! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
 //! one sweep per lane per step.
 
-use crate::kernel::{self, Beacons, Kernel};
-use crate::output::trace::TraceSink;
+use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
+use crate::metrics::ring::{LoopDetectors, SpeedSamples};
 use net_models::{Beacon, LinkCounters};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, RngStreams, SimDuration, SimTime, VehicleId};
@@ -36,8 +35,7 @@ use super::lane_change::mobil::{Candidate, Direction, NO_PASSING_RIGHT_MIN_SPEED
 use super::population::{self, Population};
 use super::{RingError, RingSetup};
 
-/// Number of loop detectors (N, E, S, W), equally spaced from ring position 0.
-pub const DETECTORS: usize = 4;
+pub use crate::metrics::ring::DETECTORS;
 
 /// The law a ring vehicle runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -173,6 +171,9 @@ pub struct RingOutcome {
     pub vehicle_updates: u64,
     /// Simulated end \[s\].
     pub end_time_s: f64,
+    /// Set if a law returned a non-finite acceleration: the run stopped after that
+    /// control tick, and, as for a collision, it has no throughput and no mean speed.
+    pub failure: Option<ControllerFailure>,
 }
 
 impl RingOutcome {
@@ -198,23 +199,6 @@ enum Driver {
     Human(Box<Eidm>),
     Acc(Acc),
     Member(BuiltinController),
-}
-
-/// Running mean and M2 (Welford).
-#[derive(Debug, Clone, Copy, Default)]
-struct Welford {
-    count: u64,
-    mean: f64,
-    m2: f64,
-}
-
-impl Welford {
-    fn push(&mut self, x: f64) {
-        self.count += 1;
-        let d = x - self.mean;
-        self.mean += d / self.count as f64;
-        self.m2 += d * (x - self.mean);
-    }
 }
 
 /// ACC law value for own speed and an optional radar target (SPEC §3).
@@ -261,26 +245,21 @@ pub struct RingSimulation {
     queue: EventQueue<Event>,
     dt: SimDuration,
     end: SimTime,
-    warmup: SimTime,
-    detector_interval_ns: u64,
     // measurement
-    detector_counts: Vec<Vec<u32>>,
-    speed_stats: Vec<Welford>,
+    detectors: LoopDetectors,
+    speeds: SpeedSamples,
+    failure: Option<ControllerFailure>,
     lane_changes: LaneChangeStats,
     collision: Option<RingCollision>,
     steps: u64,
     vehicle_updates: u64,
     now: SimTime,
     finished: bool,
-    /// Streams every step out (see [`RingSimulation::set_trace_sink`]).
-    trace: Option<RingTrace>,
-}
-
-/// A trace sink and its scratch rows (allocated only once a sink is set).
-struct RingTrace {
-    sink: Box<dyn TraceSink + Send>,
-    states: Vec<VehicleState>,
-    gaps: Vec<f64>,
+    /// The user's observers (see [`RingSimulation::add_observer`]).
+    observers: Vec<Box<dyn Observer + Send>>,
+    /// Scratch rows of the observers' view (start-of-step state and gaps).
+    view_states: Vec<VehicleState>,
+    view_gaps: Vec<f64>,
 }
 
 fn duration(field: &'static str, s: f64) -> Result<SimDuration, RingError> {
@@ -300,7 +279,6 @@ impl RingSimulation {
         let n = vehicles.len();
         let l = setup.length_m;
         let dt = duration("dt_s", setup.dt_s)?;
-        let dt_ns = dt.as_nanos();
         let warmup = SimTime::ZERO + duration("warmup_s", setup.warmup_s)?;
         let end = warmup + duration("measure_s", setup.measure_s)?;
         let steps_of = |s: f64| ((s / setup.dt_s).round() as u64).max(1);
@@ -371,10 +349,6 @@ impl RingSimulation {
         for ord in &mut lanes {
             ord.sort_by(|&a, &b| pos[a as usize].total_cmp(&pos[b as usize]).then(a.cmp(&b)));
         }
-        let n_intervals = {
-            let iv = steps_of(setup.detector_interval_s) * dt_ns;
-            (end.as_nanos() - warmup.as_nanos()).div_ceil(iv) as usize
-        };
         let has_human = kind.contains(&VehicleKind::Human);
         let mut sim = Self {
             length: l,
@@ -405,17 +379,18 @@ impl RingSimulation {
             queue: EventQueue::with_capacity(2 * n + 8),
             dt,
             end,
-            warmup,
-            detector_interval_ns: steps_of(setup.detector_interval_s) * dt_ns,
-            detector_counts: vec![vec![0; n_intervals]; DETECTORS],
-            speed_stats: vec![Welford::default(); n],
+            detectors: LoopDetectors::new(l, warmup, end, dt * steps_of(setup.detector_interval_s)),
+            speeds: SpeedSamples::new(n, warmup, end, dt * steps_of(setup.sample_period_s)),
+            failure: None,
             lane_changes: LaneChangeStats::default(),
             collision: None,
             steps: 0,
             vehicle_updates: 0,
             now: SimTime::ZERO,
             finished: false,
-            trace: None,
+            observers: Vec::new(),
+            view_states: Vec::with_capacity(n),
+            view_gaps: vec![f64::NAN; n],
             setup: setup.clone(),
         };
 
@@ -441,8 +416,6 @@ impl RingSimulation {
                 }
             }
         }
-        let sample = dt * steps_of(setup.sample_period_s);
-        sim.schedule(warmup + sample, Event::Sample);
         sim.schedule(SimTime::ZERO, Event::ControlTick);
         Ok(sim)
     }
@@ -451,41 +424,45 @@ impl RingSimulation {
         kernel::schedule(&mut self.queue, time, event);
     }
 
-    /// Streams the state of every vehicle at every control step (`t = 0, dt, …`, up
-    /// to the end or the collision step) to `sink` (e.g. a [`crate::output::trace::TraceFile`]):
-    /// lane, ring position `x` in `[0, L)`, speed, realised acceleration, stored command
-    /// `u` (for EIDM drivers the applied acceleration) and the bumper gap to the leader in
-    /// the lane (empty when alone in it), on the start-of-step state. Nothing else changes.
-    pub fn set_trace_sink(&mut self, sink: Box<dyn TraceSink + Send>) {
-        let n = self.pos.len();
-        self.trace = Some(RingTrace {
-            sink,
-            states: Vec::with_capacity(n),
-            gaps: vec![f64::NAN; n],
-        });
+    /// Adds an observer of the run (see [`crate::kernel::Observer`]): at every control
+    /// step (`t = 0, dt, …`, up to the end or the collision step) it sees the
+    /// start-of-step state, with lane, ring position `x` in `[0, L)`, speed, realised
+    /// acceleration, stored command `u` (for EIDM drivers the applied acceleration) and
+    /// the bumper gap to the leader in the lane (NaN when alone in it), then the commands
+    /// of the step, and the end of the run; e.g. a [`crate::output::trace::TraceFile`].
+    /// Observers only read: nothing else changes.
+    pub fn add_observer(&mut self, observer: Box<dyn Observer + Send>) {
+        self.observers.push(observer);
     }
 
-    /// Hands the start-of-step state (gaps fresh from the radar pass) to the trace sink.
-    fn emit_trace(&mut self, now: SimTime) {
-        let Some(tr) = self.trace.as_mut() else {
-            return;
-        };
-        tr.states.clear();
-        tr.states.extend((0..self.pos.len()).map(|i| VehicleState {
-            position: self.pos[i],
-            speed: self.speed[i],
-            acceleration: self.accel[i],
-            command: self.command[i],
-        }));
-        for (i, g) in tr.gaps.iter_mut().enumerate() {
+    /// Fills the observers' view with the start-of-step state (gaps fresh from the radar
+    /// pass).
+    fn fill_view(&mut self) {
+        self.view_states.clear();
+        self.view_states
+            .extend((0..self.pos.len()).map(|i| VehicleState {
+                position: self.pos[i],
+                speed: self.speed[i],
+                acceleration: self.accel[i],
+                command: self.command[i],
+            }));
+        for (i, g) in self.view_gaps.iter_mut().enumerate() {
             *g = if self.lanes[self.lane[i]].len() < 2 {
                 f64::NAN
             } else {
                 self.gap[i]
             };
         }
-        tr.sink
-            .sample(now.as_secs_f64(), &tr.states, &tr.gaps, &self.lane);
+    }
+
+    /// Ends the run at `now` and tells the observers.
+    fn end_run(&mut self, now: SimTime) {
+        self.finished = true;
+        self.observers.on_finish(&Finish {
+            time: now,
+            collided: self.collision.is_some(),
+            failure: self.failure,
+        });
     }
 
     /// Number of vehicles.
@@ -588,17 +565,8 @@ impl RingSimulation {
     fn dispatch(&mut self, now: SimTime, event: Event) {
         self.now = now;
         match event {
-            Event::Sample => {
-                for (w, &v) in self.speed_stats.iter_mut().zip(&self.speed) {
-                    w.push(v);
-                }
-                let next = now
-                    + self.dt
-                        * ((self.setup.sample_period_s / self.setup.dt_s).round() as u64).max(1);
-                if next <= self.end {
-                    self.schedule(next, Event::Sample);
-                }
-            }
+            // the ring samples at its control ticks (observers); it schedules no Sample
+            Event::Sample => {}
             Event::BeaconSend(sender) => {
                 self.send_beacon(sender.index(), now);
                 let k = ((self.setup.beacon_interval_s / self.setup.dt_s).round() as u64).max(1);
@@ -614,19 +582,43 @@ impl RingSimulation {
             }
             Event::ControlTick => {
                 let hit = self.radar_pass(now);
-                if self.trace.is_some() {
-                    self.emit_trace(now);
-                }
+                self.fill_view();
+                let view = StepView {
+                    time: now,
+                    states: &self.view_states,
+                    gaps: &self.view_gaps,
+                    lanes: &self.lane,
+                };
+                self.detectors.on_sample(&view);
+                self.speeds.on_sample(&view);
+                self.observers.on_sample(&view);
                 if let Some(c) = hit {
                     self.collision = Some(c);
-                    self.finished = true;
+                    self.end_run(now);
                     return;
                 }
                 if now >= self.end {
-                    self.finished = true;
+                    self.end_run(now);
                     return;
                 }
                 self.control_tick(now);
+                if !self.observers.is_empty() {
+                    let view = StepView {
+                        time: now,
+                        states: &self.view_states,
+                        gaps: &self.view_gaps,
+                        lanes: &self.lane,
+                    };
+                    let tick = Tick {
+                        commands: &self.command,
+                        delta: None,
+                    };
+                    self.observers.on_tick(&view, &tick);
+                }
+                if self.failure.is_some() {
+                    self.end_run(now);
+                    return;
+                }
                 self.schedule(now + self.dt, Event::ControlTick);
             }
         }
@@ -713,12 +705,14 @@ impl RingSimulation {
         let range = self.setup.radar_range_m;
         let max_accel = self.setup.powertrain.max_accel;
         let l = self.length;
-        let quarter = l / DETECTORS as f64;
-        let step_end = (now + self.dt).as_nanos();
-        let interval =
-            (step_end > self.warmup.as_nanos() && step_end <= self.end.as_nanos()).then(|| {
-                ((step_end - self.warmup.as_nanos() - 1) / self.detector_interval_ns) as usize
-            });
+        let mut failure = None;
+        // a non-finite law output: the first one is reported, the step goes on with 0
+        let mut finite = |i: usize, a: f64| {
+            ControllerFailure::check(i, now, a).unwrap_or_else(|f| {
+                failure.get_or_insert(f);
+                0.0
+            })
+        };
         // Jacobi: every law reads the start-of-step state (odometer, speed, gaps), then
         // each vehicle is moved; nobody reads a moved neighbour within the step.
         for i in 0..n {
@@ -753,13 +747,12 @@ impl RingSimulation {
                             gap: self.left_gap[i],
                             speed: self.left_speed[i],
                         });
-                    let a = e.desired_acceleration_advised(&inputs, advice);
-                    let a = if a.is_finite() { a } else { 0.0 };
+                    let a = finite(i, e.desired_acceleration_advised(&inputs, advice));
                     let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
                     (x, v1, realised, a)
                 }
                 Driver::Acc(c) => {
-                    let raw = acc_law(&c.params, c.desired_speed, v, radar);
+                    let raw = finite(i, acc_law(&c.params, c.desired_speed, v, radar));
                     let u = bound_command(raw, v, dt_s, max_accel, radar.is_some());
                     let s = self.lag.advance(&state_of(&ego), u, dt_s);
                     (s.position, s.speed, s.acceleration, s.command)
@@ -775,7 +768,7 @@ impl RingSimulation {
                         leader: slots[1].latest(),
                         follower: slots[2].latest(),
                     };
-                    let raw = c.desired_acceleration(&inputs);
+                    let raw = finite(i, c.desired_acceleration(&inputs));
                     let u = bound_command(raw, v, dt_s, max_accel, radar.is_some());
                     let s = self.lag.advance(&state_of(&ego), u, dt_s);
                     (s.position, s.speed, s.acceleration, s.command)
@@ -787,15 +780,6 @@ impl RingSimulation {
                 p -= l;
                 self.wrapped.push(i as u32);
                 self.just_wrapped[i] = true;
-            }
-            if let Some(k) = interval {
-                let q_old = ((old / quarter) as usize).min(DETECTORS - 1);
-                let q_new = ((p / quarter) as usize).min(DETECTORS - 1);
-                if q_old != q_new {
-                    let series = &mut self.detector_counts[q_new];
-                    let last = series.len() - 1;
-                    series[k.min(last)] += 1;
-                }
             }
             self.pos[i] = p;
             self.odo[i] = odo;
@@ -827,6 +811,9 @@ impl RingSimulation {
         }
         self.steps += 1;
         self.vehicle_updates += n as u64;
+        if failure.is_some() {
+            self.failure = failure;
+        }
     }
 
     fn send_beacon(&mut self, j: usize, now: SimTime) {
@@ -1007,41 +994,14 @@ impl RingSimulation {
     /// Reduces the run to its outcome.
     pub fn finish(self) -> RingOutcome {
         let measured_s = self.setup.measure_s;
-        let collided = self.collision.is_some();
-        let iv_s = self.detector_interval_ns as f64 * 1e-9;
-        let total_ns = self.end.as_nanos() - self.warmup.as_nanos();
-        let detector_flows: Vec<Vec<f64>> = self
-            .detector_counts
-            .iter()
-            .map(|series| {
-                series
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &c)| {
-                        // the last interval may be shorter than 15 s
-                        let len_ns = (total_ns - k as u64 * self.detector_interval_ns)
-                            .min(self.detector_interval_ns);
-                        let _ = iv_s;
-                        c as f64 * 3600.0 / (len_ns as f64 * 1e-9)
-                    })
-                    .collect()
-            })
-            .collect();
+        // a collided or failed run has no throughput and no mean speed
+        let collided = self.collision.is_some() || self.failure.is_some();
+        let detector_flows = self.detectors.flows();
         // each detector's flow over the window = its count / window; road = mean of four
-        let throughput = (!collided).then(|| {
-            let per_detector: Vec<f64> = self
-                .detector_counts
-                .iter()
-                .map(|s| s.iter().map(|&c| c as f64).sum::<f64>() * 3600.0 / measured_s)
-                .collect();
-            per_detector.iter().sum::<f64>() / per_detector.len() as f64
-        });
+        let throughput = (!collided).then(|| self.detectors.throughput_vph(measured_s));
         let vehicles: Vec<VehicleRecord> = (0..self.pos.len())
             .map(|i| {
-                let w = self.speed_stats[i];
-                let mean = if w.count > 0 { w.mean } else { f64::NAN };
-                let volatility = (w.count >= 3 && mean.abs() > 0.1)
-                    .then(|| (w.m2 / w.count as f64).max(0.0).sqrt() / mean.abs());
+                let (mean, volatility) = self.speeds.mean_and_volatility(i);
                 VehicleRecord {
                     id: VehicleId::from_index(i),
                     kind: self.kind[i],
@@ -1074,6 +1034,7 @@ impl RingSimulation {
             steps: self.steps,
             vehicle_updates: self.vehicle_updates,
             end_time_s: self.now.as_secs_f64(),
+            failure: self.failure,
         }
     }
 }

@@ -428,12 +428,14 @@ fn an_unfinished_trace_leaves_nothing_behind() {
     {
         let file = mixplat::output::trace::TraceFile::create(&path).unwrap();
         let mut sink = file.clone();
-        mixplat::output::trace::TraceSink::sample(
+        mixplat::kernel::Observer::on_sample(
             &mut sink,
-            0.0,
-            &[Default::default()],
-            &[f64::NAN],
-            &[],
+            &mixplat::kernel::StepView {
+                time: mixplat::sim_core::SimTime::ZERO,
+                states: &[Default::default()],
+                gaps: &[f64::NAN],
+                lanes: &[],
+            },
         );
         // dropped without finish: an error path
     }

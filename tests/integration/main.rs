@@ -8,6 +8,7 @@ mod common;
 mod determinism;
 mod experiments_analysis;
 mod golden;
+mod kernel;
 mod physics;
 mod ring;
 mod sweep;

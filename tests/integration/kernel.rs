@@ -1,0 +1,127 @@
+//! The kernel layer seen from outside: observers and a law's non-finite output.
+
+use std::sync::{Arc, Mutex};
+
+use mixplat::kernel::{Finish, Observer, StepView, Tick};
+use mixplat::ring::{Composition, RingSetup, RingSimulation};
+use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
+use vehicles::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
+
+/// A radar-only constant-time-gap law (0 at its equilibrium gap) that returns `bad`
+/// from `from_s` on.
+struct FailsAt {
+    from_s: f64,
+    bad: f64,
+}
+
+impl Controller for FailsAt {
+    fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
+        if inputs.time_s >= self.from_s {
+            return self.bad;
+        }
+        let Some(radar) = inputs.radar else {
+            return 0.0;
+        };
+        let v = inputs.ego.speed;
+        0.3 * (radar.gap - 2.0 - 0.8 * v) + (radar.speed - v)
+    }
+
+    fn data_needs(&self) -> DataNeeds {
+        DataNeeds {
+            radar: true,
+            ..DataNeeds::default()
+        }
+    }
+
+    fn equilibrium_gap(&self, speed: f64) -> EquilibriumGap {
+        EquilibriumGap::Gap(2.0 + 0.8 * speed)
+    }
+
+    fn letter(&self) -> char {
+        'X'
+    }
+}
+
+/// What an observer saw, shared with the test.
+#[derive(Debug, Default)]
+struct Seen {
+    samples: u64,
+    ticks: u64,
+    finish: Vec<Finish>,
+}
+
+#[derive(Clone, Default)]
+struct Probe(Arc<Mutex<Seen>>);
+
+impl Observer for Probe {
+    fn on_sample(&mut self, _view: &StepView<'_>) {
+        self.0.lock().unwrap().samples += 1;
+    }
+    fn on_tick(&mut self, _view: &StepView<'_>, tick: &Tick<'_>) {
+        assert!(tick.commands.iter().all(|u| u.is_finite()));
+        self.0.lock().unwrap().ticks += 1;
+    }
+    fn on_finish(&mut self, end: &Finish) {
+        self.0.lock().unwrap().finish.push(*end);
+    }
+}
+
+/// A user law returning NaN (or ±∞) from t = 2 s on stops the run at that tick with
+/// an error naming the vehicle and the time; nobody moved at that tick, and the run's
+/// metrics are not those of a normal end.
+#[test]
+fn a_non_finite_law_output_stops_the_run_and_names_vehicle_and_time() {
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let setup = PlatoonSetup::new(ScenarioKind::Braking);
+        let mut sim = PlatoonSimulation::new(&setup, &"-AAA".parse().unwrap()).unwrap();
+        sim.replace_controller(2, Box::new(FailsAt { from_s: 2.0, bad }))
+            .unwrap();
+        let probe = Probe::default();
+        sim.add_observer(Box::new(probe.clone()));
+        let out = sim.run();
+        let f = out.failure.expect("the run failed");
+        assert_eq!(f.vehicle.index(), 2);
+        assert_eq!(f.time_s, 2.0, "the first tick at t >= 2 s, dt = 10 ms");
+        assert!(f.value.is_nan() == bad.is_nan() && (bad.is_nan() || f.value == bad));
+        let text = f.to_string();
+        assert!(text.contains("V2") && text.contains("t = 2 s"), "{text}");
+        // ticks at 0, 0.01, …, 1.99 ran; the one at 2 s did not move anybody
+        assert_eq!(out.summary.steps, 200);
+        assert_eq!(out.summary.end_time_s, 2.0);
+        assert!(out.summary.collision.is_none());
+        let seen = probe.0.lock().unwrap();
+        assert_eq!((seen.samples, seen.ticks), (201, 200));
+        assert_eq!(seen.finish.len(), 1);
+        let g = seen.finish[0]
+            .failure
+            .expect("the observers hear of the failure");
+        assert_eq!((g.vehicle, g.time_s), (f.vehicle, f.time_s));
+        assert!(!seen.finish[0].collided);
+    }
+}
+
+/// A user observer on the ring sees one sample per control step, one tick per step
+/// moved, and the end once.
+#[test]
+fn ring_observers_see_every_control_step() {
+    let setup = RingSetup {
+        length_m: 600.0,
+        density_per_km: 20.0,
+        composition: Composition::Acc,
+        warmup_s: 1.0,
+        measure_s: 2.0,
+        dt_s: 0.1,
+        ..RingSetup::default()
+    };
+    let mut sim = RingSimulation::new(&setup).unwrap();
+    let probe = Probe::default();
+    sim.add_observer(Box::new(probe.clone()));
+    let out = sim.run();
+    assert!(out.collision.is_none() && out.failure.is_none());
+    let seen = probe.0.lock().unwrap();
+    // steps at 0, 0.1, …, 2.9 move the ring; the sample at 3 s ends it
+    assert_eq!(out.steps, 30);
+    assert_eq!((seen.samples, seen.ticks), (31, 30));
+    assert_eq!(seen.finish.len(), 1);
+    assert_eq!(seen.finish[0].time.as_secs_f64(), 3.0);
+}
