@@ -18,8 +18,8 @@ use serde::{Deserialize, Serialize};
 use vehicles::{Configuration, ControllerKind};
 
 use super::{ExperimentError, ParamError};
-use crate::config_file::MAX_VEHICLES;
 use crate::output::{write_files, OutputError};
+use crate::platoon::scenario::MAX_VEHICLES;
 use crate::{PlatoonSetup, PlatoonSimulation, Scenario, ScenarioKind, Trace};
 
 /// The `ego_leader` experiment's parameters (the example's flags but `--out`).
@@ -277,4 +277,44 @@ pub fn run_ego_leader(
         report,
         written,
     })
+}
+
+impl super::Experiment for EgoLeaderParams {
+    const KIND: &'static str = "ego_leader";
+    type Outcome = EgoLeaderOutcome;
+
+    fn validate(&self) -> Result<(), ParamError> {
+        EgoLeaderParams::validate(self).map(drop)
+    }
+
+    fn describe(&self, name: &str) -> String {
+        format!(
+            "ego_leader experiment `{name}`: {}, sinusoidal, seed {}, with and without the \
+             egoLeader election; writes gaps.csv, gaps.svg",
+            self.config, self.seed
+        )
+    }
+
+    fn set_seed(&mut self, seed: u64) -> Result<(), String> {
+        self.seed = seed;
+        Ok(())
+    }
+
+    fn run(
+        &self,
+        out: &Path,
+        _log: &mut (dyn FnMut(&str) + Send),
+    ) -> Result<EgoLeaderOutcome, ExperimentError> {
+        run_ego_leader(self, out)
+    }
+}
+
+impl super::Report for EgoLeaderOutcome {
+    fn report(&self) -> String {
+        self.report.clone()
+    }
+
+    fn check(&self) -> Result<(), ExperimentError> {
+        EgoLeaderOutcome::check(self)
+    }
 }
