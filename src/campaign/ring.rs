@@ -27,16 +27,18 @@ use std::path::{Path, PathBuf};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 
 use crate::campaign::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
     ShardSet, CHUNKS_DIR,
 };
 use crate::campaign::sweep::{MergeError, MergeKind, SweepOptions};
+use crate::error::SetupError;
 use crate::output::csv::{runs, volatility};
 use crate::output::ring::{self as ring_output, RunRow};
 use crate::output::OutputError;
-use crate::ring::{Composition, Followers, RingError, RingSetup, RingSimulation};
+use crate::ring::{Composition, Followers, RingSetup, RingSimulation};
 
 /// Every composition label, in the figures' order.
 pub const COMPOSITION_LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
@@ -93,15 +95,11 @@ pub fn jobs(
     ns: &[usize],
     rs: &[f64],
     seeds: &[u64],
-) -> Result<Vec<RingJob>, RingError> {
+) -> Result<Vec<RingJob>, SetupError> {
     let mut out = Vec::new();
     for label in compositions {
         if Composition::from_label(label, 2, 0.0).is_none() {
-            return Err(RingError::Invalid {
-                field: "compositions",
-                value: label.clone(),
-                expected: "eidm, acc, P, L, G or mix",
-            });
+            return Err(FieldError::new("compositions", label, "eidm, acc, P, L, G or mix").into());
         }
     }
     for &d in densities {
@@ -159,7 +157,7 @@ pub enum CampaignError {
         key: String,
         /// The reason.
         #[source]
-        source: RingError,
+        source: SetupError,
     },
     /// `chunk_size` is 0.
     #[error("chunk_size must be >= 1")]
@@ -560,7 +558,7 @@ pub fn jobs_for_pairs(
     compositions: &[String],
     pairs: &[(usize, f64)],
     seeds: &[u64],
-) -> Result<Vec<RingJob>, RingError> {
+) -> Result<Vec<RingJob>, SetupError> {
     let mut out = Vec::new();
     for &d in densities {
         let base: Vec<String> = compositions

@@ -29,17 +29,18 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim_core::FieldError;
 use vehicles::{ConfigError, Configuration, ControllerKind};
 
+use super::ExperimentError;
 use crate::analysis::{
-    frequency_grid, sinusoid_input, trace_amplitudes, AnalysisError, Domain, LinearModel,
-    ModelParams, SinusoidPrediction, StringStability,
+    frequency_grid, sinusoid_input, trace_amplitudes, Domain, LinearModel, ModelParams,
+    SinusoidPrediction, StringStability,
 };
-use crate::experiments::ParamError;
 use crate::output::{write_atomic, OutputError};
 use crate::platoon::scenario::MAX_VEHICLES;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
-use crate::{PlatoonSimulation, SetupError};
+use crate::PlatoonSimulation;
 
 /// The configurations of the report when none are given: the study's four example
 /// topologies and the homogeneous ACC and GSBL platoons of N = 5 and N = 8.
@@ -92,45 +93,23 @@ impl Default for StringStabilityParams {
     }
 }
 
-/// Why the report could not be made.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum StringStabilityError {
-    /// A parameter outside its range (including a `configs` entry that is no usable
-    /// configuration); nothing was run or written.
-    #[error(transparent)]
-    Param(#[from] ParamError),
-    /// A configuration has no linear model (e.g. no follower).
-    #[error(transparent)]
-    Analysis(#[from] AnalysisError),
-    /// A simulation could not be set up.
-    #[error(transparent)]
-    Setup(#[from] SetupError),
-    /// A figure could not be drawn or written.
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// The simulation returned no trace (an internal error).
-    #[error("configuration `{0}`: the simulation recorded no trace")]
-    NoTrace(String),
-}
-
 impl StringStabilityParams {
     /// Checks every field; errors name the field.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         self.parsed_configs().map(|_| ())
     }
 
     /// Validates and parses the configurations.
-    fn parsed_configs(&self) -> Result<Vec<Configuration>, ParamError> {
+    fn parsed_configs(&self) -> Result<Vec<Configuration>, FieldError> {
         if !(self.amplitude_kmh.is_finite() && self.amplitude_kmh > 0.0) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "amplitude_kmh",
                 self.amplitude_kmh,
                 "a finite speed > 0 km/h",
             ));
         }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "duration_s",
                 self.duration_s,
                 "a finite duration > 0 s",
@@ -139,28 +118,28 @@ impl StringStabilityParams {
         let (_, omega) = sinusoid_input(&self.setup());
         let window = MEASURED_PERIODS * 2.0 * std::f64::consts::PI / omega;
         if self.duration_s < window {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "duration_s",
                 self.duration_s,
                 format!("at least the measured window of {MEASURED_PERIODS} periods ({window} s)"),
             ));
         }
         if self.points < 2 {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "points",
                 self.points,
                 "at least 2 grid points",
             ));
         }
         if self.points > MAX_POINTS {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "points",
                 self.points,
                 format!("2..={MAX_POINTS} grid points"),
             ));
         }
         if self.configs.is_empty() {
-            return Err(ParamError::new(
+            return Err(FieldError::new(
                 "configs",
                 "[]",
                 "at least one configuration",
@@ -168,7 +147,7 @@ impl StringStabilityParams {
         }
         let mut parsed: Vec<Configuration> = Vec::with_capacity(self.configs.len());
         for text in &self.configs {
-            let invalid = |expected: String| ParamError::new("configs", text, expected);
+            let invalid = |expected: String| FieldError::new("configs", text, expected);
             let config: Configuration = text
                 .parse()
                 .map_err(|e: ConfigError| invalid(format!("a configuration ({e})")))?;
@@ -245,7 +224,7 @@ pub struct StringStabilityOutcome {
 pub fn run(
     params: &StringStabilityParams,
     out_dir: &Path,
-) -> Result<StringStabilityOutcome, StringStabilityError> {
+) -> Result<StringStabilityOutcome, ExperimentError> {
     run_logged(params, out_dir, &mut |_| {})
 }
 
@@ -255,7 +234,7 @@ pub fn run_logged(
     params: &StringStabilityParams,
     out_dir: &Path,
     log: &mut dyn FnMut(&str),
-) -> Result<StringStabilityOutcome, StringStabilityError> {
+) -> Result<StringStabilityOutcome, ExperimentError> {
     let configs = params.parsed_configs()?;
     let mut text = String::new();
     let mut emit = |piece: String| {
@@ -303,7 +282,7 @@ pub fn run_logged(
         let run = PlatoonSimulation::new(&setup, &config)?.run();
         let trace = run
             .trace
-            .ok_or_else(|| StringStabilityError::NoTrace(config.to_string()))?;
+            .ok_or_else(|| ExperimentError::NoTrace(config.to_string()))?;
         let end = trace.time_s.last().copied().unwrap_or(0.0);
         let simulated = trace_amplitudes(&trace, end - MEASURED_PERIODS * period);
         let cont = continuous.sinusoid(amp, omega);
@@ -434,7 +413,7 @@ impl crate::experiments::Experiment for StringStabilityParams {
     const KIND: &'static str = "string_stability";
     type Outcome = StringStabilityOutcome;
 
-    fn validate(&self) -> Result<(), ParamError> {
+    fn validate(&self) -> Result<(), FieldError> {
         StringStabilityParams::validate(self)
     }
 
@@ -460,7 +439,7 @@ impl crate::experiments::Experiment for StringStabilityParams {
         out: &Path,
         log: &mut (dyn FnMut(&str) + Send),
     ) -> Result<StringStabilityOutcome, crate::experiments::ExperimentError> {
-        Ok(run_logged(self, out, log)?)
+        run_logged(self, out, log)
     }
 }
 

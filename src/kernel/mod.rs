@@ -6,7 +6,7 @@
 //!   platoon, lane-change evaluations on the ring).
 //! - [`phase`]: the order of events at one instant. Events at equal time run by
 //!   (time, phase, insertion sequence), the order of [`sim_core::EventQueue`].
-//! - [`Kernel`] and [`run_until`]: the one run loop.
+//! - `Kernel` and `run_until`: the one run loop.
 //! - [`Beacons`]: the beacon component (router, per-link channel streams, counters,
 //!   subscriptions from the controllers' data needs, send, delayed delivery).
 //! - [`Observer`]: what a run shows to metric reductions and writers, at every sample,

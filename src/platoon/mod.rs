@@ -41,7 +41,7 @@ pub mod study;
 
 use net_models::{AgeMeter, AgeStats, Beacon, ChannelModel, LinkCounters};
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
 use vehicles::{
     BuiltinController, Configuration, ControlInputs, Controller, ControllerKind, EgoState,
     EquilibriumGap, FirstOrderLag, LeaderMode, RadarTarget, VehicleState,
@@ -209,16 +209,10 @@ impl PlatoonSimulation {
                 VehicleController::Builtin(c)
             })
             .collect();
-        let dt = SimDuration::from_secs_f64(setup.dt_s).map_err(|_| SetupError::Invalid {
-            field: "dt_s",
-            value: setup.dt_s.to_string(),
-            expected: "a representable duration",
-        })?;
-        let start = SimTime::from_secs_f64(setup.start_s).map_err(|_| SetupError::Invalid {
-            field: "start_s",
-            value: setup.start_s.to_string(),
-            expected: "a representable instant",
-        })?;
+        let dt = SimDuration::from_secs_f64(setup.dt_s)
+            .map_err(|_| FieldError::new("dt_s", setup.dt_s, "a representable duration"))?;
+        let start = SimTime::from_secs_f64(setup.start_s)
+            .map_err(|_| FieldError::new("start_s", setup.start_s, "a representable instant"))?;
         let lag = FirstOrderLag::new(&setup.powertrain, setup.dt_s)?;
         let offsets = match (&setup.comm.offsets, setup.comm.mode) {
             (Some(o), _) if o.len() < n => {

@@ -13,3 +13,4 @@ mod kernel;
 mod physics;
 mod ring;
 mod sweep;
+mod user_law;

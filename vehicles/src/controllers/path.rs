@@ -4,11 +4,12 @@
 //! `u = α1 u~_{i−1} + α2 u~_L + α3 (v − v~_{i−1}) + α4 (v − v~_L) + α5 (d − g)`.
 
 use serde::{Deserialize, Serialize};
+use sim_core::error::{ensure, finite, non_negative};
+use sim_core::FieldError;
 
 use crate::config::ControllerKind;
 use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
 use crate::controllers::ploeg::radar_or_far;
-use crate::error::{finite, non_negative, ParamError};
 use crate::linear::{Dynamics, LinearContext, Linearise, StateKind};
 
 /// PATH parameters.
@@ -42,17 +43,16 @@ impl Default for PathParams {
 
 impl PathParams {
     /// Checks every field.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        finite("path.c1", self.c1)?;
-        if !(self.xi.is_finite() && self.xi >= 1.0) {
-            return Err(ParamError {
-                field: "path.xi",
-                value: self.xi,
-                expected: "must be finite and >= 1",
-            });
-        }
-        non_negative("path.omega_n", self.omega_n)?;
-        non_negative("path.spacing_m", self.spacing_m)
+    pub fn validate(&self) -> Result<(), FieldError> {
+        finite("c1", self.c1)?;
+        ensure(
+            self.xi.is_finite() && self.xi >= 1.0,
+            "xi",
+            self.xi,
+            "finite and >= 1",
+        )?;
+        non_negative("omega_n", self.omega_n)?;
+        non_negative("spacing_m", self.spacing_m)
     }
 
     /// The gains (α1 … α5) of eq. 7.39.
