@@ -4,6 +4,8 @@
 use sim_core::FieldError;
 use vehicles::ConfigError;
 
+use crate::kernel::ControllerFailure;
+
 /// A set-up (a platoon run or a ring run) that cannot run. The simulation never
 /// started; nothing was written.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -88,4 +90,12 @@ pub enum StudyError {
     /// Nothing to run.
     #[error("no configurations given")]
     Empty,
+    /// A law returned a non-finite acceleration: the run has no metrics.
+    #[error("configuration `{config}`: {failure}")]
+    Controller {
+        /// The configuration that failed.
+        config: String,
+        /// Which vehicle, when, and what it returned.
+        failure: ControllerFailure,
+    },
 }

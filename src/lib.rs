@@ -55,6 +55,7 @@ pub mod config_file;
 mod error;
 #[cfg(all(feature = "files", feature = "plots"))]
 pub mod experiments;
+pub mod kernel;
 pub mod metrics;
 pub mod output;
 mod par;

@@ -1,15 +1,15 @@
 //! One single-platoon run on the discrete-event kernel (SPEC §2, §5, §6).
 //!
 //! # Event flow
-//! The run is driven by a [`sim_core::EventQueue`] holding one closed [`Event`] enum. At
-//! each instant, events run in phase order:
+//! The run is driven by a [`sim_core::EventQueue`] holding the kernel layer's closed
+//! [`Event`] enum ([`crate::kernel`]). At each instant, events run in phase order:
 //!
 //! | phase | event | what it does |
 //! |---|---|---|
 //! | 0 | `Sample` | records the state at t into the metric window (and trace); checks the end |
 //! | 1 | `BeaconSend(j)` | V_j broadcasts its state at t to the vehicles that listen to it |
 //! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver (zero delay: delivered at once) |
-//! | 3 | `LeaderProfile` | V0's instruction changes (braking start, CC set-point update) |
+//! | 3 | `Own(mode)` | V0's instruction changes (braking start, CC set-point update) |
 //! | 4 | `ControlTick` | every controller on the start-of-step state, then bounds, lag, integration → t + dt |
 //!
 //! So a beacon sent at t is used by the control tick at t (SPEC §6), and every vehicle is
@@ -17,11 +17,11 @@
 //!
 //! # Channel randomness
 //! Every directed link sender j → receiver i draws from its own random stream,
-//! `RngStreams::substream("channel", (j << 32) | i)` of the run's seed. So the k-th
-//! beacon on a link meets the same random numbers whatever the other vehicles run:
-//! changing one vehicle's controller (and so who listens to whom) does not change which
-//! beacons the other links lose (common random numbers across configurations). The
-//! ideal channel draws nothing.
+//! `RngStreams::substream("channel", (j << 32) | i)` of the run's seed ([`Beacons`]). So
+//! the k-th beacon on a link meets the same random numbers whatever the other vehicles
+//! run: changing one vehicle's controller (and so who listens to whom) does not change
+//! which beacons the other links lose (common random numbers across configurations).
+//! The ideal channel draws nothing.
 //!
 //! # GSBL's communication disturbance δ_i (SPEC §3)
 //! At every control tick, for every vehicle running the built-in GSBL law, the kernel
@@ -39,49 +39,23 @@ pub mod profile;
 pub mod scenario;
 pub mod study;
 
-use net_models::{
-    AgeMeter, AgeStats, Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, PerLinkRngs, Role,
-};
+use net_models::{AgeMeter, AgeStats, Beacon, ChannelModel, LinkCounters};
 use sim_core::rand::RngExt as _;
-use sim_core::{
-    EventQueue, FieldError, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId,
-};
+use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
 use vehicles::{
     BuiltinController, Configuration, ControlInputs, Controller, ControllerKind, EgoState,
     EquilibriumGap, FirstOrderLag, LeaderMode, RadarTarget, VehicleState,
 };
 
 use crate::error::SetupError;
-use crate::metrics::{Collision, CommSummary, DeltaMeter, DeltaStats, MetricWindow, RunSummary};
-use crate::output::trace::TraceSink;
+use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
+use crate::metrics::{Collision, CommSummary, DeltaMeters, DeltaStats, MetricWindow, RunSummary};
 use crate::platoon::profile::LeaderProfile;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
 
-const PHASE_SAMPLE: Phase = Phase(0);
-const PHASE_BEACON_SEND: Phase = Phase(1);
-const PHASE_BEACON_DELIVERY: Phase = Phase(2);
-const PHASE_LEADER_PROFILE: Phase = Phase(3);
-const PHASE_CONTROL_TICK: Phase = Phase(4);
-
-/// The closed set of things that happen in a single-platoon run.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Event {
-    /// Record the state and check whether the run is over.
-    Sample,
-    /// A vehicle broadcasts a beacon.
-    BeaconSend(VehicleId),
-    /// A delayed beacon arrives.
-    BeaconDelivery {
-        /// Receiving vehicle.
-        receiver: VehicleId,
-        /// The beacon.
-        beacon: Beacon,
-    },
-    /// V0 gets a new instruction.
-    LeaderProfile(LeaderMode),
-    /// All vehicles advance one step.
-    ControlTick,
-}
+/// The closed set of things that happen in a single-platoon run: the kernel layer's
+/// events, whose own event ([`kernel::Event::Own`]) gives V0 a new instruction.
+pub type Event = kernel::Event<LeaderMode>;
 
 /// A follower's controller: a built-in law or a user's.
 enum VehicleController {
@@ -140,6 +114,11 @@ pub struct RunOutcome {
     pub beacon_offsets: Vec<u32>,
     /// The per-step trace, if requested.
     pub trace: Option<Trace>,
+    /// Set if a law returned a non-finite acceleration: the run stopped at that control
+    /// tick (`summary.end_time_s`), before anybody moved. The summary then covers a cut
+    /// run and must not be scored as a normal one; a study reports the failure as an
+    /// error ([`crate::platoon::study::StudyError::Controller`]).
+    pub failure: Option<ControllerFailure>,
 }
 
 /// A single-platoon simulation ready to run.
@@ -159,11 +138,9 @@ pub struct PlatoonSimulation {
     /// `letters[j]`: the controller letter V_j's beacons carry.
     letters: Vec<char>,
     lag: FirstOrderLag,
-    channel: Box<dyn ChannelModel + Send>,
-    /// Random stream of each directed link j → i.
-    link_rngs: PerLinkRngs,
-    /// `sources[i]` = senders of the (predecessor, leader, follower) slots of vehicle i.
-    sources: Vec<[Option<usize>; 3]>,
+    /// Who listens to whom (every vehicle is a member), each vehicle's inbox, the
+    /// channel and its per-link streams, the counters.
+    beacons: Beacons,
     /// Senders whose true current state some built-in GSBL vehicle needs for δ_i.
     truth_senders: Vec<usize>,
     /// `truth[j]`: beacon of V_j's current state (age 0), refreshed at each control tick
@@ -171,22 +148,17 @@ pub struct PlatoonSimulation {
     truth: Vec<Beacon>,
     /// Synthetic bounded δ per vehicle: its random stream and bound (GSBL with δ̄ > 0).
     synthetic_delta: Vec<Option<(SimRng, f64)>>,
-    delta: Vec<DeltaMeter>,
     /// Compute GSBL's δ_i (default true; see [`PlatoonSimulation::set_delta_recording`]).
     record_delta: bool,
-    /// Streams every sample instant out (see [`PlatoonSimulation::set_trace_sink`]).
-    trace_sink: Option<Box<dyn TraceSink + Send>>,
+    /// The user's observers (see [`PlatoonSimulation::add_observer`]).
+    observers: Vec<Box<dyn Observer + Send>>,
     /// V0's instructions replacing the scenario's (see
     /// [`PlatoonSimulation::set_leader_profile`]).
     leader_profile: Option<LeaderProfile>,
     states: Vec<VehicleState>,
     lengths: Vec<f64>,
-    /// Who listens to whom (endpoint = vehicle index) and each vehicle's inbox.
-    router: BeaconRouter,
     ego_leaders: Vec<Option<usize>>,
-    counters: Vec<LinkCounters>,
     ages: Vec<AgeMeter>,
-    sequence: Vec<u64>,
     offsets: Vec<u32>,
     queue: EventQueue<Event>,
     dt: SimDuration,
@@ -262,9 +234,7 @@ impl PlatoonSimulation {
             }
         };
         let streams = RngStreams::new(setup.seed);
-        let link_rngs = PerLinkRngs::new(n, |j, i| {
-            streams.substream("channel", ((j as u64) << 32) | i as u64)
-        });
+        let beacons = Beacons::new(n, 0..n, setup.channel.build()?, &streams);
         let delta_bound = setup.controllers.gsbl.synthetic_delta_max;
         let synthetic_delta = (0..n)
             .map(|i| {
@@ -275,26 +245,20 @@ impl PlatoonSimulation {
         let mut sim = Self {
             lengths: vec![setup.length_m; n],
             states: vec![VehicleState::default(); n],
-            router: BeaconRouter::new(n),
             ego_leaders: config.ego_leaders(setup.election),
-            counters: vec![LinkCounters::default(); n],
             ages: vec![AgeMeter::default(); n],
-            sequence: vec![0; n],
             offsets,
             queue: EventQueue::with_capacity(4 * n + 8),
             letters: controllers.iter().map(|c| c.get().letter()).collect(),
             controllers,
             config: config.clone(),
             lag,
-            channel: setup.channel.build()?,
-            link_rngs,
-            sources: vec![[None; 3]; n],
+            beacons,
             truth_senders: Vec::new(),
             truth: vec![Beacon::default(); n],
             synthetic_delta,
-            delta: vec![DeltaMeter::default(); n],
             record_delta: true,
-            trace_sink: None,
+            observers: Vec::new(),
             leader_profile: setup.leader_profile.clone(),
             dt,
             start,
@@ -332,7 +296,7 @@ impl PlatoonSimulation {
     /// ideal unless configured). It draws from the run's per-link `"channel"` random
     /// streams (module documentation).
     pub fn set_channel(&mut self, channel: Box<dyn ChannelModel + Send>) {
-        self.channel = channel;
+        self.beacons.set_channel(channel);
     }
 
     /// Switches the computation of GSBL's δ_i on (default) or off. It costs one extra
@@ -345,16 +309,19 @@ impl PlatoonSimulation {
         self.record_delta = on;
     }
 
-    /// Streams the state of every vehicle at each sample instant (every step from t = 0,
-    /// the instants of [`Trace::time_s`]) to `sink`, lane 0, without keeping it in memory
-    /// (e.g. a [`crate::output::trace::TraceFile`]). Nothing else changes.
-    pub fn set_trace_sink(&mut self, sink: Box<dyn TraceSink + Send>) {
-        self.trace_sink = Some(sink);
+    /// Adds an observer of the run (see [`crate::kernel::Observer`]): it sees the state
+    /// of every vehicle at each sample instant (every step from t = 0, the instants of
+    /// [`Trace::time_s`], lanes empty), the commands (and GSBL's δ, when computed) of
+    /// every control tick and the end of the run, e.g. a
+    /// [`crate::output::trace::TraceFile`] streaming the trace to disk. Observers only
+    /// read: nothing else changes.
+    pub fn add_observer(&mut self, observer: Box<dyn Observer + Send>) {
+        self.observers.push(observer);
     }
 
     /// Drives V0 by a custom speed profile from the manoeuvre start `start_s` on (the
     /// scenario's own leader instructions are not scheduled; its end rule still ends the
-    /// run): one [`Event::LeaderProfile`] per profile point, each a
+    /// run): one [`kernel::Event::Own`] per profile point, each a
     /// [`LeaderMode::ProfileSegment`] (feed-forward of the profile's acceleration plus
     /// a CC correction towards the interpolated speed; see [`crate::platoon::profile`]). It must be
     /// set before the first [`PlatoonSimulation::run_until`]; later it has no effect.
@@ -374,26 +341,15 @@ impl PlatoonSimulation {
 
     fn rebuild_listeners(&mut self) {
         let n = self.controllers.len();
-        self.router.clear_subscriptions();
-        for s in &mut self.sources {
-            *s = [None; 3];
-        }
+        self.beacons.clear_subscriptions();
         for i in 0..n {
             let needs = self.controllers[i].get().data_needs();
-            let sources = [
-                (needs.predecessor_beacon && i > 0).then(|| i - 1),
-                self.ego_leaders[i].filter(|_| needs.leader_beacon),
-                (needs.follower_beacon && i + 1 < n).then_some(i + 1),
+            let neighbours = [
+                i.checked_sub(1),
+                self.ego_leaders[i],
+                (i + 1 < n).then_some(i + 1),
             ];
-            for (role, source) in [Role::Predecessor, Role::Leader, Role::Follower]
-                .into_iter()
-                .zip(sources)
-            {
-                if let Some(j) = source {
-                    self.router.subscribe(j, i, role);
-                    self.sources[i][role.slot()] = Some(j);
-                }
-            }
+            self.beacons.subscribe_needs(i, needs, neighbours);
         }
         let mut senders: Vec<usize> = (0..n)
             .filter(|&i| {
@@ -402,7 +358,7 @@ impl PlatoonSimulation {
                     VehicleController::Builtin(BuiltinController::Gsbl(_))
                 )
             })
-            .flat_map(|i| self.sources[i].into_iter().flatten())
+            .flat_map(|i| self.beacons.sources(i).into_iter().flatten())
             .collect();
         senders.sort_unstable();
         senders.dedup();
@@ -446,8 +402,8 @@ impl PlatoonSimulation {
         self.states[i - 1].position - self.lengths[i - 1] - self.states[i].position
     }
 
-    fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
-        schedule_on(&mut self.queue, time, phase, event);
+    fn schedule(&mut self, time: SimTime, event: Event) {
+        kernel::schedule(&mut self.queue, time, event);
     }
 
     /// Runs to the end of the scenario (or the first collision).
@@ -480,15 +436,7 @@ impl PlatoonSimulation {
         if self.progress.is_none() {
             self.progress = Some(self.start());
         }
-        // a NaN or negative horizon counts as 0 (`max` drops NaN); one beyond the
-        // representable range as the end of time
-        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX);
-        while self.progress.as_ref().is_some_and(|p| !p.finished) {
-            let Some(item) = self.queue.pop_at_or_before(horizon) else {
-                break;
-            };
-            self.dispatch(item.time, item.event);
-        }
+        kernel::run_until(self, t_s);
     }
 
     /// Time of the last event run \[s\] (0 before the run starts).
@@ -520,11 +468,16 @@ impl PlatoonSimulation {
             steps: progress.steps,
             comm: Vec::new(),
         };
+        self.observers.on_finish(&Finish {
+            time: progress.end_time,
+            collided: progress.collision.is_some(),
+            failure: progress.failure,
+        });
         let data_age: Vec<AgeStats> = self.ages.iter().map(AgeMeter::stats).collect();
-        let delta: Vec<DeltaStats> = self.delta.iter().map(DeltaMeter::stats).collect();
+        let delta: Vec<DeltaStats> = progress.delta.stats();
         let comm = (0..n)
             .map(|i| CommSummary {
-                beacons_lost: self.counters[i].lost,
+                beacons_lost: self.beacons.counters()[i].lost,
                 max_age_s: data_age[i].max_s,
                 delta_rms: delta[i].rms,
                 delta_max: delta[i].max_abs,
@@ -532,11 +485,12 @@ impl PlatoonSimulation {
             .collect();
         RunOutcome {
             summary: RunSummary { comm, ..summary },
-            beacons: self.counters,
+            beacons: self.beacons.counters().to_vec(),
             data_age,
             delta,
             beacon_offsets: self.offsets,
             trace: progress.trace,
+            failure: progress.failure,
         }
     }
 
@@ -561,23 +515,15 @@ impl PlatoonSimulation {
             }
         };
         for (j, &t) in first_beacon.iter().enumerate() {
-            self.schedule(
-                t,
-                PHASE_BEACON_SEND,
-                Event::BeaconSend(VehicleId::from_index(j)),
-            );
+            self.schedule(t, Event::BeaconSend(VehicleId::from_index(j)));
         }
-        self.schedule(SimTime::ZERO, PHASE_SAMPLE, Event::Sample);
-        self.schedule(SimTime::ZERO, PHASE_CONTROL_TICK, Event::ControlTick);
+        self.schedule(SimTime::ZERO, Event::Sample);
+        self.schedule(SimTime::ZERO, Event::ControlTick);
         let custom = self.leader_profile.take();
         if let Some(profile) = &custom {
             for (t, mode) in profile.segments(t0.as_secs_f64()) {
                 if let Ok(d) = SimDuration::from_secs_f64(t) {
-                    self.schedule(
-                        SimTime::ZERO + d,
-                        PHASE_LEADER_PROFILE,
-                        Event::LeaderProfile(mode),
-                    );
+                    self.schedule(SimTime::ZERO + d, Event::Own(mode));
                 }
             }
         }
@@ -595,7 +541,7 @@ impl PlatoonSimulation {
                         let mode = LeaderMode::Cruise {
                             desired_speed: v0 + amp * (omega * elapsed).sin(),
                         };
-                        self.schedule(t, PHASE_LEADER_PROFILE, Event::LeaderProfile(mode));
+                        self.schedule(t, Event::Own(mode));
                         t += update;
                     }
                 }
@@ -605,8 +551,7 @@ impl PlatoonSimulation {
                 if custom.is_none() {
                     self.schedule(
                         t0,
-                        PHASE_LEADER_PROFILE,
-                        Event::LeaderProfile(LeaderMode::FixedAcceleration(-p.deceleration)),
+                        Event::Own(LeaderMode::FixedAcceleration(-p.deceleration)),
                     );
                 }
                 EndRule::Stopped {
@@ -618,13 +563,20 @@ impl PlatoonSimulation {
         Progress {
             beacon_interval,
             end_rule,
-            window: MetricWindow::new(n),
+            window: MetricWindow::new(n).from(t0),
+            delta: DeltaMeters::new(
+                self.controllers
+                    .iter()
+                    .map(|c| matches!(c, VehicleController::Builtin(BuiltinController::Gsbl(_))))
+                    .collect(),
+                t0,
+            ),
+            failure: None,
             trace: self.setup.record_trace.then(Trace::default),
             collision: None,
             now: SimTime::ZERO,
             end_time: SimTime::ZERO,
             steps: 0,
-            accelerations: vec![0.0; n],
             gaps: vec![f64::NAN; n],
             commands: vec![0.0; n],
             deltas: vec![0.0; n],
@@ -644,15 +596,17 @@ impl PlatoonSimulation {
         match event {
             Event::Sample => {
                 p.end_time = now;
-                for i in 0..self.states.len() {
-                    p.accelerations[i] = self.states[i].acceleration;
-                    if i > 0 {
-                        p.gaps[i] = self.gap(i);
-                    }
+                for i in 1..self.states.len() {
+                    p.gaps[i] = self.gap(i);
                 }
-                if let Some(sink) = self.trace_sink.as_mut() {
-                    sink.sample(now.as_secs_f64(), &self.states, &p.gaps, &[]);
-                }
+                let view = StepView {
+                    time: now,
+                    states: &self.states,
+                    gaps: &p.gaps,
+                    lanes: &[],
+                };
+                p.window.on_sample(&view);
+                self.observers.on_sample(&view);
                 if let Some(tr) = p.trace.as_mut() {
                     tr.time_s.push(now.as_secs_f64());
                     tr.states.push(self.states.clone());
@@ -660,7 +614,6 @@ impl PlatoonSimulation {
                 }
                 let mut over = false;
                 if now >= t0 {
-                    p.window.observe(&p.accelerations, &p.gaps);
                     let elapsed = (now.as_nanos() - t0.as_nanos()) as f64 * 1e-9;
                     over = match p.end_rule {
                         EndRule::After(d) => elapsed >= d - 1e-9,
@@ -674,21 +627,17 @@ impl PlatoonSimulation {
                 if over {
                     p.finished = true;
                 } else {
-                    self.schedule(now + dt, PHASE_SAMPLE, Event::Sample);
+                    self.schedule(now + dt, Event::Sample);
                 }
             }
             Event::BeaconSend(sender) => {
                 self.send_beacon(sender.index(), now);
-                self.schedule(
-                    now + p.beacon_interval,
-                    PHASE_BEACON_SEND,
-                    Event::BeaconSend(sender),
-                );
+                self.schedule(now + p.beacon_interval, Event::BeaconSend(sender));
             }
             Event::BeaconDelivery { receiver, beacon } => {
-                self.deliver(receiver.index(), beacon);
+                self.beacons.deliver(receiver.index(), beacon);
             }
-            Event::LeaderProfile(mode) => {
+            Event::Own(mode) => {
                 if let VehicleController::Builtin(c) = &mut self.controllers[0] {
                     if let Some(leader) = c.as_leader_mut() {
                         leader.mode = mode;
@@ -696,7 +645,32 @@ impl PlatoonSimulation {
                 }
             }
             Event::ControlTick => {
-                self.control_tick(now, now >= t0, &mut p.commands, &mut p.deltas);
+                let computed = match self.decide(now, now >= t0, &mut p.commands, &mut p.deltas) {
+                    Ok(computed) => computed,
+                    Err(failure) => {
+                        p.failure = Some(failure);
+                        p.end_time = now;
+                        p.finished = true;
+                        self.progress = Some(p);
+                        return;
+                    }
+                };
+                let view = StepView {
+                    time: now,
+                    states: &self.states,
+                    gaps: &p.gaps,
+                    lanes: &[],
+                };
+                let tick = Tick {
+                    commands: &p.commands,
+                    delta: computed.then_some(&p.deltas[..]),
+                };
+                p.delta.on_tick(&view, &tick);
+                self.observers.on_tick(&view, &tick);
+                let dt_s = self.setup.dt_s;
+                for (state, &command) in self.states.iter_mut().zip(p.commands.iter()) {
+                    *state = self.lag.advance(state, command, dt_s);
+                }
                 if let Some(tr) = p.trace.as_mut() {
                     tr.delta.push(p.deltas.clone());
                 }
@@ -707,7 +681,7 @@ impl PlatoonSimulation {
                     p.end_time = next;
                     p.finished = true;
                 } else {
-                    self.schedule(next, PHASE_CONTROL_TICK, Event::ControlTick);
+                    self.schedule(next, Event::ControlTick);
                 }
             }
         }
@@ -729,58 +703,34 @@ impl PlatoonSimulation {
             length: self.lengths[j],
             platoon: 0,
             platoon_index: j as u32,
-            sequence: self.sequence[j],
+            sequence: self.beacons.sequence(j),
         }
     }
 
     fn send_beacon(&mut self, j: usize, now: SimTime) {
         let beacon = self.beacon_of(j, now);
-        self.sequence[j] += 1;
-        self.counters[j].sent += 1;
         let states = &self.states;
-        let counters = &mut self.counters;
-        let queue = &mut self.queue;
-        self.router.broadcast(
+        self.beacons.send(
             j,
-            &beacon,
-            &mut *self.channel,
-            &mut self.link_rngs,
-            |i| {
-                let distance = (states[j].position - states[i].position).abs();
-                (VehicleId::from_index(i), distance)
-            },
-            |i, fate| match fate {
-                Fate::Delivered => counters[i].received += 1,
-                Fate::Dropped => counters[i].lost += 1,
-                Fate::InFlight(delay) => schedule_on(
-                    queue,
-                    now + delay,
-                    PHASE_BEACON_DELIVERY,
-                    Event::BeaconDelivery {
-                        receiver: VehicleId::from_index(i),
-                        beacon,
-                    },
-                ),
-            },
+            beacon,
+            now,
+            |i| (states[j].position - states[i].position).abs(),
+            &mut self.queue,
         );
     }
 
-    fn deliver(&mut self, receiver: usize, beacon: Beacon) {
-        if self.router.deliver(beacon.sender.index(), receiver, beacon) {
-            self.counters[receiver].received += 1;
-        }
-    }
-
-    /// One control step of every vehicle; `deltas[i]` gets GSBL's δ_i (0 for others),
-    /// which is recorded into the δ statistics when `in_window`. Outside the window δ_i
-    /// is computed only for the trace (otherwise `deltas` is left alone).
-    fn control_tick(
+    /// Every law of one control step on the start-of-step state: `commands[i]` gets the
+    /// bounded command, `deltas[i]` GSBL's δ_i (0 for others). δ is computed in the
+    /// metric window (`in_window`) and, for the trace, outside it; the result says
+    /// whether it was (otherwise `deltas` is left alone). A non-finite law output stops
+    /// there, as an error naming the vehicle.
+    fn decide(
         &mut self,
         now: SimTime,
         in_window: bool,
         commands: &mut [f64],
         deltas: &mut [f64],
-    ) {
+    ) -> Result<bool, ControllerFailure> {
         let n = self.controllers.len();
         let time_s = now.as_secs_f64();
         let dt_s = self.setup.dt_s;
@@ -809,7 +759,7 @@ impl PlatoonSimulation {
             } else {
                 None
             };
-            let slots = self.router.inbox(i);
+            let slots = self.beacons.inbox(i);
             // data age of each distinct sender used (the predecessor can also be the
             // egoLeader, e.g. V0 for V1; the follower is neither)
             let ages = &mut self.ages[i];
@@ -843,7 +793,7 @@ impl PlatoonSimulation {
                         u += rng.random_range(-*bound..=*bound);
                     }
                     if let Some(mut shadow) = shadow {
-                        let [p, l, f] = self.sources[i];
+                        let [p, l, f] = self.beacons.sources(i);
                         let truth = &self.truth;
                         let true_inputs = ControlInputs {
                             predecessor: p.map(|j| &truth[j]),
@@ -851,16 +801,13 @@ impl PlatoonSimulation {
                             follower: f.map(|j| &truth[j]),
                             ..inputs
                         };
-                        let delta = u - shadow.desired_acceleration(&true_inputs);
-                        deltas[i] = delta;
-                        if in_window {
-                            self.delta[i].record(delta);
-                        }
+                        deltas[i] = u - shadow.desired_acceleration(&true_inputs);
                     }
                     u
                 }
                 other => other.desired_acceleration(&inputs),
             };
+            let raw = ControllerFailure::check(i, now, raw)?;
             *command = vehicles::powertrain::bound_command(
                 raw,
                 s.speed,
@@ -869,9 +816,7 @@ impl PlatoonSimulation {
                 radar.is_some(),
             );
         }
-        for (state, &command) in self.states.iter_mut().zip(commands.iter()) {
-            *state = self.lag.advance(state, command, dt_s);
-        }
+        Ok(want_delta)
     }
 
     fn find_collision(&self, at: SimTime) -> Option<Collision> {
@@ -901,15 +846,16 @@ struct Progress {
     beacon_interval: SimDuration,
     end_rule: EndRule,
     window: MetricWindow,
+    delta: DeltaMeters,
     trace: Option<Trace>,
     collision: Option<Collision>,
+    failure: Option<ControllerFailure>,
     /// Time of the last event run.
     now: SimTime,
     /// Time of the last sample (or of the collision).
     end_time: SimTime,
     steps: u64,
     // scratch rows, reused at every sample / tick
-    accelerations: Vec<f64>,
     gaps: Vec<f64>,
     commands: Vec<f64>,
     deltas: Vec<f64>,
@@ -919,11 +865,18 @@ struct Progress {
     finished: bool,
 }
 
-/// Schedules a kernel event. The kernels (this one and the ring's) only schedule at or
-/// after the current instant, by construction; a violation is a bug, caught in debug
-/// builds and otherwise dropped rather than panicking.
-pub(crate) fn schedule_on<E>(queue: &mut EventQueue<E>, time: SimTime, phase: Phase, event: E) {
-    if let Err(e) = queue.schedule(time, phase, event) {
-        debug_assert!(false, "kernel scheduled into the past: {e}");
+impl Kernel for PlatoonSimulation {
+    type Own = LeaderMode;
+
+    fn queue(&mut self) -> &mut EventQueue<Event> {
+        &mut self.queue
+    }
+
+    fn is_finished(&self) -> bool {
+        self.progress.as_ref().is_none_or(|p| p.finished)
+    }
+
+    fn dispatch(&mut self, now: SimTime, event: Event) {
+        PlatoonSimulation::dispatch(self, now, event);
     }
 }

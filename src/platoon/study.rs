@@ -6,7 +6,6 @@ use std::sync::Arc;
 
 use vehicles::{Configuration, Controller, ControllerKind};
 
-use crate::error::SetupError;
 pub use crate::error::StudyError;
 use crate::metrics::{config_metrics, Baselines, ConfigMetrics, RunSummary};
 use crate::par::prelude::*;
@@ -87,7 +86,7 @@ fn simulate(
     setup: &PlatoonSetup,
     config: &Configuration,
     laws: Option<&UserLaws>,
-) -> Result<RunSummary, SetupError> {
+) -> Result<RunSummary, StudyError> {
     let mut sim = PlatoonSimulation::new(setup, config)?;
     if let Some(laws) = laws {
         for i in 1..config.len() {
@@ -96,7 +95,14 @@ fn simulate(
             }
         }
     }
-    Ok(sim.run().summary)
+    let outcome = sim.run();
+    match outcome.failure {
+        Some(failure) => Err(StudyError::Controller {
+            config: config.to_string(),
+            failure,
+        }),
+        None => Ok(outcome.summary),
+    }
 }
 
 /// The baseline runs of one (set-up, N), computed once, ready to score any number of
@@ -155,7 +161,7 @@ impl Scorer {
         let runs: Vec<RunSummary> = required
             .par_iter()
             .map(|c| simulate(setup, c, laws.as_ref()))
-            .collect::<Result<_, SetupError>>()?;
+            .collect::<Result<_, StudyError>>()?;
         let baselines = Baselines::from_runs(&runs).ok_or(StudyError::MissingBaseline('A', n))?;
         Ok(Self {
             setup: setup.clone(),

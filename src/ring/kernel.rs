@@ -1,15 +1,15 @@
 //! One ring run on the discrete-event kernel (SPEC §2, §6, §7).
 //!
 //! # Event flow
-//! A [`sim_core::EventQueue`] of the closed [`Event`] enum; at equal time, by phase:
+//! A [`sim_core::EventQueue`] of the kernel layer's closed [`Event`] enum
+//! ([`crate::kernel`]); at equal time, by phase:
 //!
 //! | phase | event | what it does |
 //! |---|---|---|
-//! | 0 | `Sample` | every 0.5 s in the measurement window: each vehicle's speed → volatility |
 //! | 1 | `BeaconSend(j)` | platoon member j broadcasts its state to the members that listen |
 //! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver |
-//! | 3 | `LaneChange(i)` | lane-change decision of non-platoon vehicle i (MOBIL: every 0.5 s, own phase) |
-//! | 4 | `ControlTick` | radar pass (collision check), every law on the start-of-step state, bounds, lag, integration, detectors → t + dt |
+//! | 3 | `Own(i)` | lane-change decision of non-platoon vehicle i (MOBIL: every 0.5 s, own phase) |
+//! | 4 | `ControlTick` | radar pass (collision check), observers (detectors, speed samples, trace) on the start-of-step state, every law, bounds, lag, integration → t + dt |
 //!
 //! # State
 //! Struct-of-arrays indexed by vehicle; each lane keeps its vehicles as a `Vec` sorted by
@@ -19,13 +19,11 @@
 //! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
 //! one sweep per lane per step.
 
-use crate::output::trace::TraceSink;
-use crate::platoon::schedule_on;
-use net_models::{Beacon, BeaconRouter, ChannelModel, Fate, LinkCounters, Role};
+use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
+use crate::metrics::ring::{LoopDetectors, SpeedSamples};
+use net_models::{Beacon, BeaconSlot, LinkCounters};
 use sim_core::rand::RngExt as _;
-use sim_core::{
-    EventQueue, FieldError, Phase, RngStreams, SimDuration, SimRng, SimTime, VehicleId,
-};
+use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimTime, VehicleId};
 use vehicles::powertrain::{bound_command, integrate_ballistic};
 use vehicles::{
     Acc, BuiltinController, ControlInputs, Controller, ControllerKind, EgoState, Eidm,
@@ -39,14 +37,7 @@ use super::population::{self, Population};
 use super::RingSetup;
 use crate::error::SetupError;
 
-const PHASE_SAMPLE: Phase = Phase(0);
-const PHASE_BEACON_SEND: Phase = Phase(1);
-const PHASE_BEACON_DELIVERY: Phase = Phase(2);
-const PHASE_LANE_CHANGE: Phase = Phase(3);
-const PHASE_CONTROL_TICK: Phase = Phase(4);
-
-/// Number of loop detectors (N, E, S, W), equally spaced from ring position 0.
-pub const DETECTORS: usize = 4;
+pub use crate::metrics::ring::DETECTORS;
 
 /// The law a ring vehicle runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -68,25 +59,9 @@ impl VehicleKind {
     }
 }
 
-/// The closed set of things that happen in a ring run.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Event {
-    /// Sample every vehicle's speed (measurement window only).
-    Sample,
-    /// A platoon member broadcasts a beacon.
-    BeaconSend(VehicleId),
-    /// A delayed beacon arrives.
-    BeaconDelivery {
-        /// Receiving vehicle.
-        receiver: VehicleId,
-        /// The beacon.
-        beacon: Beacon,
-    },
-    /// A non-platoon vehicle decides on a lane change.
-    LaneChange(VehicleId),
-    /// All vehicles advance one step.
-    ControlTick,
-}
+/// The closed set of things that happen in a ring run: the kernel layer's events, whose
+/// own event ([`kernel::Event::Own`]) is a non-platoon vehicle evaluating a lane change.
+pub type Event = kernel::Event<VehicleId>;
 
 /// A collision: the run stopped at `time_s`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -181,6 +156,9 @@ pub struct RingOutcome {
     pub vehicle_updates: u64,
     /// Simulated end \[s\].
     pub end_time_s: f64,
+    /// Set if a law returned a non-finite acceleration: the run stopped after that
+    /// control tick, and, as for a collision, it has no throughput and no mean speed.
+    pub failure: Option<ControllerFailure>,
 }
 
 impl RingOutcome {
@@ -226,23 +204,6 @@ pub struct AutomatedVehicle {
     pub desired_speed: f64,
 }
 
-/// Running mean and M2 (Welford).
-#[derive(Debug, Clone, Copy, Default)]
-struct Welford {
-    count: u64,
-    mean: f64,
-    m2: f64,
-}
-
-impl Welford {
-    fn push(&mut self, x: f64) {
-        self.count += 1;
-        let d = x - self.mean;
-        self.mean += d / self.count as f64;
-        self.m2 += d * (x - self.mean);
-    }
-}
-
 /// A ring run ready to go (or part-way through, see [`RingSimulation::run_until`]).
 pub struct RingSimulation {
     setup: RingSetup,
@@ -277,39 +238,28 @@ pub struct RingSimulation {
     lane_change_steps: u64,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
-    // beacons (platoon members only, by slot)
-    slot_of: Vec<u32>,
-    slot_vehicle: Vec<u32>,
-    /// Who listens to whom and each member's inbox (endpoint = slot).
-    router: BeaconRouter,
-    sequence: Vec<u64>,
-    beacons: LinkCounters,
-    channel: Box<dyn ChannelModel + Send>,
-    channel_rng: SimRng,
+    /// Beacons among the platoon members: who listens to whom, inboxes, channel,
+    /// counters.
+    beacons: Beacons,
     lag: FirstOrderLag,
     queue: EventQueue<Event>,
     dt: SimDuration,
     end: SimTime,
-    warmup: SimTime,
-    detector_interval_ns: u64,
     // measurement
-    detector_counts: Vec<Vec<u32>>,
-    speed_stats: Vec<Welford>,
+    detectors: LoopDetectors,
+    speeds: SpeedSamples,
+    failure: Option<ControllerFailure>,
     lane_changes: LaneChangeStats,
     collision: Option<RingCollision>,
     steps: u64,
     vehicle_updates: u64,
     now: SimTime,
     finished: bool,
-    /// Streams every step out (see [`RingSimulation::set_trace_sink`]).
-    trace: Option<RingTrace>,
-}
-
-/// A trace sink and its scratch rows (allocated only once a sink is set).
-struct RingTrace {
-    sink: Box<dyn TraceSink + Send>,
-    states: Vec<VehicleState>,
-    gaps: Vec<f64>,
+    /// The user's observers (see [`RingSimulation::add_observer`]).
+    observers: Vec<Box<dyn Observer + Send>>,
+    /// Scratch rows of the observers' view (start-of-step state and gaps).
+    view_states: Vec<VehicleState>,
+    view_gaps: Vec<f64>,
 }
 
 fn duration(field: &'static str, s: f64) -> Result<SimDuration, SetupError> {
@@ -341,7 +291,6 @@ impl RingSimulation {
         let n = vehicles.len();
         let l = setup.length_m;
         let dt = duration("dt_s", setup.dt_s)?;
-        let dt_ns = dt.as_nanos();
         let warmup = SimTime::ZERO + duration("warmup_s", setup.warmup_s)?;
         let end = warmup + duration("measure_s", setup.measure_s)?;
         let steps_of = |s: f64| ((s / setup.dt_s).round() as u64).max(1);
@@ -368,8 +317,7 @@ impl RingSimulation {
                 ))),
             });
         }
-        let mut slot_of = vec![u32::MAX; n];
-        let mut slot_vehicle = Vec::new();
+        let mut beaconing = Vec::new();
         // (member, predecessor, egoLeader, follower)
         let mut member_egos: Vec<[Option<usize>; 4]> = Vec::new();
         for (k, (config, members)) in platoons.iter().enumerate() {
@@ -383,8 +331,7 @@ impl RingSimulation {
                     &setup.controllers,
                     vehicles[m].desired_speed,
                 )));
-                slot_of[m] = slot_vehicle.len() as u32;
-                slot_vehicle.push(m as u32);
+                beaconing.push(m);
                 member_egos.push([
                     Some(m),
                     (idx > 0).then(|| members[idx - 1]),
@@ -412,23 +359,19 @@ impl RingSimulation {
                 drivers[i] = Driver::Automated(law);
             }
         }
-        let slots = slot_vehicle.len();
-        let mut router = BeaconRouter::new(slots);
+        let mut beacons = Beacons::new(
+            n,
+            beaconing.iter().copied(),
+            setup.channel.build()?,
+            &streams,
+        );
         for &[m, pred, leader, follower] in &member_egos {
             let Some(m) = m else { continue };
             let needs = match &drivers[m] {
                 Driver::Automated(c) => c.data_needs(),
                 Driver::Human(_) => continue,
             };
-            for (wanted, source, role) in [
-                (needs.predecessor_beacon, pred, Role::Predecessor),
-                (needs.leader_beacon, leader, Role::Leader),
-                (needs.follower_beacon, follower, Role::Follower),
-            ] {
-                if let (true, Some(j)) = (wanted, source) {
-                    router.subscribe(slot_of[j] as usize, slot_of[m] as usize, role);
-                }
-            }
+            beacons.subscribe_needs(m, needs, [pred, leader, follower]);
         }
 
         let pos: Vec<f64> = vehicles.iter().map(|v| v.odometer.rem_euclid(l)).collect();
@@ -439,10 +382,6 @@ impl RingSimulation {
         for ord in &mut lanes {
             ord.sort_by(|&a, &b| pos[a as usize].total_cmp(&pos[b as usize]).then(a.cmp(&b)));
         }
-        let n_intervals = {
-            let iv = steps_of(setup.detector_interval_s) * dt_ns;
-            (end.as_nanos() - warmup.as_nanos()).div_ceil(iv) as usize
-        };
         let has_human = kind.contains(&VehicleKind::Human);
         let mut lane_change = setup.lane_change.model();
         lane_change.start(n);
@@ -473,41 +412,34 @@ impl RingSimulation {
             lane_change_steps: lane_change_period.unwrap_or(1),
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
-            slot_of,
-            slot_vehicle,
-            router,
-            sequence: vec![0; slots],
-            beacons: LinkCounters::default(),
-            channel: setup.channel.build()?,
-            channel_rng: streams.stream("channel"),
+            beacons,
             lag: FirstOrderLag::new(&setup.powertrain, setup.dt_s)?,
             queue: EventQueue::with_capacity(2 * n + 8),
             dt,
             end,
-            warmup,
-            detector_interval_ns: steps_of(setup.detector_interval_s) * dt_ns,
-            detector_counts: vec![vec![0; n_intervals]; DETECTORS],
-            speed_stats: vec![Welford::default(); n],
+            detectors: LoopDetectors::new(l, warmup, end, dt * steps_of(setup.detector_interval_s)),
+            speeds: SpeedSamples::new(n, warmup, end, dt * steps_of(setup.sample_period_s)),
+            failure: None,
             lane_changes: LaneChangeStats::default(),
             collision: None,
             steps: 0,
             vehicle_updates: 0,
             now: SimTime::ZERO,
             finished: false,
-            trace: None,
+            observers: Vec::new(),
+            view_states: Vec::with_capacity(n),
+            view_gaps: vec![f64::NAN; n],
             setup: setup.clone(),
         };
 
         // first events
         let beacon_steps = steps_of(setup.beacon_interval_s);
-        for s in 0..slots {
-            let j = sim.slot_vehicle[s] as usize;
+        for &j in &beaconing {
             let o: u64 = streams
                 .substream("beacon-phase", j as u64)
                 .random_range(1..=beacon_steps);
             sim.schedule(
                 SimTime::ZERO + dt * (beacon_steps + 1 + o),
-                PHASE_BEACON_SEND,
                 Event::BeaconSend(VehicleId::from_index(j)),
             );
         }
@@ -517,59 +449,57 @@ impl RingSimulation {
                     let o: u64 = streams
                         .substream("lane-change-phase", i as u64)
                         .random_range(1..=lc_steps);
-                    sim.schedule(
-                        SimTime::ZERO + dt * o,
-                        PHASE_LANE_CHANGE,
-                        Event::LaneChange(VehicleId::from_index(i)),
-                    );
+                    sim.schedule(SimTime::ZERO + dt * o, Event::Own(VehicleId::from_index(i)));
                 }
             }
         }
-        let sample = dt * steps_of(setup.sample_period_s);
-        sim.schedule(warmup + sample, PHASE_SAMPLE, Event::Sample);
-        sim.schedule(SimTime::ZERO, PHASE_CONTROL_TICK, Event::ControlTick);
+        sim.schedule(SimTime::ZERO, Event::ControlTick);
         Ok(sim)
     }
 
-    fn schedule(&mut self, time: SimTime, phase: Phase, event: Event) {
-        schedule_on(&mut self.queue, time, phase, event);
+    fn schedule(&mut self, time: SimTime, event: Event) {
+        kernel::schedule(&mut self.queue, time, event);
     }
 
-    /// Streams the state of every vehicle at every control step (`t = 0, dt, …`, up
-    /// to the end or the collision step) to `sink` (e.g. a [`crate::output::trace::TraceFile`]):
-    /// lane, ring position `x` in `[0, L)`, speed, realised acceleration, stored command
-    /// `u` (for EIDM drivers the applied acceleration) and the bumper gap to the leader in
-    /// the lane (empty when alone in it), on the start-of-step state. Nothing else changes.
-    pub fn set_trace_sink(&mut self, sink: Box<dyn TraceSink + Send>) {
-        let n = self.pos.len();
-        self.trace = Some(RingTrace {
-            sink,
-            states: Vec::with_capacity(n),
-            gaps: vec![f64::NAN; n],
-        });
+    /// Adds an observer of the run (see [`crate::kernel::Observer`]): at every control
+    /// step (`t = 0, dt, …`, up to the end or the collision step) it sees the
+    /// start-of-step state, with lane, ring position `x` in `[0, L)`, speed, realised
+    /// acceleration, stored command `u` (for EIDM drivers the applied acceleration) and
+    /// the bumper gap to the leader in the lane (NaN when alone in it), then the commands
+    /// of the step, and the end of the run; e.g. a [`crate::output::trace::TraceFile`].
+    /// Observers only read: nothing else changes.
+    pub fn add_observer(&mut self, observer: Box<dyn Observer + Send>) {
+        self.observers.push(observer);
     }
 
-    /// Hands the start-of-step state (gaps fresh from the radar pass) to the trace sink.
-    fn emit_trace(&mut self, now: SimTime) {
-        let Some(tr) = self.trace.as_mut() else {
-            return;
-        };
-        tr.states.clear();
-        tr.states.extend((0..self.pos.len()).map(|i| VehicleState {
-            position: self.pos[i],
-            speed: self.speed[i],
-            acceleration: self.accel[i],
-            command: self.command[i],
-        }));
-        for (i, g) in tr.gaps.iter_mut().enumerate() {
+    /// Fills the observers' view with the start-of-step state (gaps fresh from the radar
+    /// pass).
+    fn fill_view(&mut self) {
+        self.view_states.clear();
+        self.view_states
+            .extend((0..self.pos.len()).map(|i| VehicleState {
+                position: self.pos[i],
+                speed: self.speed[i],
+                acceleration: self.accel[i],
+                command: self.command[i],
+            }));
+        for (i, g) in self.view_gaps.iter_mut().enumerate() {
             *g = if self.lanes[self.lane[i]].len() < 2 {
                 f64::NAN
             } else {
                 self.gap[i]
             };
         }
-        tr.sink
-            .sample(now.as_secs_f64(), &tr.states, &tr.gaps, &self.lane);
+    }
+
+    /// Ends the run at `now` and tells the observers.
+    fn end_run(&mut self, now: SimTime) {
+        self.finished = true;
+        self.observers.on_finish(&Finish {
+            time: now,
+            collided: self.collision.is_some(),
+            failure: self.failure,
+        });
     }
 
     /// Number of vehicles.
@@ -660,16 +590,7 @@ impl RingSimulation {
 
     /// Runs every event up to and including `t_s` \[s\] (or to the end / a collision).
     pub fn run_until(&mut self, t_s: f64) {
-        // a NaN or negative horizon counts as 0 (`max` drops NaN); one beyond the
-        // representable range as the end of time
-        let horizon = SimTime::from_secs_f64(t_s.max(0.0)).unwrap_or(SimTime::MAX);
-        while !self.finished {
-            let Some(item) = self.queue.pop_at_or_before(horizon) else {
-                break;
-            };
-            self.now = item.time;
-            self.dispatch(item.time, item.event);
-        }
+        kernel::run_until(self, t_s);
     }
 
     /// Runs to the end of the measurement window (or the first collision).
@@ -679,49 +600,63 @@ impl RingSimulation {
     }
 
     fn dispatch(&mut self, now: SimTime, event: Event) {
+        self.now = now;
         match event {
-            Event::Sample => {
-                for (w, &v) in self.speed_stats.iter_mut().zip(&self.speed) {
-                    w.push(v);
-                }
-                let next = now
-                    + self.dt
-                        * ((self.setup.sample_period_s / self.setup.dt_s).round() as u64).max(1);
-                if next <= self.end {
-                    self.schedule(next, PHASE_SAMPLE, Event::Sample);
-                }
-            }
+            // the ring samples at its control ticks (observers); it schedules no Sample
+            Event::Sample => {}
             Event::BeaconSend(sender) => {
                 self.send_beacon(sender.index(), now);
                 let k = ((self.setup.beacon_interval_s / self.setup.dt_s).round() as u64).max(1);
-                self.schedule(
-                    now + self.dt * k,
-                    PHASE_BEACON_SEND,
-                    Event::BeaconSend(sender),
-                );
+                self.schedule(now + self.dt * k, Event::BeaconSend(sender));
             }
-            Event::BeaconDelivery { receiver, beacon } => self.deliver(receiver.index(), beacon),
-            Event::LaneChange(v) => {
+            Event::BeaconDelivery { receiver, beacon } => {
+                self.beacons.deliver(receiver.index(), beacon);
+            }
+            Event::Own(v) => {
                 self.evaluate_lane_change(v.index(), now);
                 let k = self.lane_change_steps;
-                self.schedule(now + self.dt * k, PHASE_LANE_CHANGE, Event::LaneChange(v));
+                self.schedule(now + self.dt * k, Event::Own(v));
             }
             Event::ControlTick => {
                 let hit = self.radar_pass(now);
-                if self.trace.is_some() {
-                    self.emit_trace(now);
-                }
+                self.fill_view();
+                let view = StepView {
+                    time: now,
+                    states: &self.view_states,
+                    gaps: &self.view_gaps,
+                    lanes: &self.lane,
+                };
+                self.detectors.on_sample(&view);
+                self.speeds.on_sample(&view);
+                self.observers.on_sample(&view);
                 if let Some(c) = hit {
                     self.collision = Some(c);
-                    self.finished = true;
+                    self.end_run(now);
                     return;
                 }
                 if now >= self.end {
-                    self.finished = true;
+                    self.end_run(now);
                     return;
                 }
                 self.control_tick(now);
-                self.schedule(now + self.dt, PHASE_CONTROL_TICK, Event::ControlTick);
+                if !self.observers.is_empty() {
+                    let view = StepView {
+                        time: now,
+                        states: &self.view_states,
+                        gaps: &self.view_gaps,
+                        lanes: &self.lane,
+                    };
+                    let tick = Tick {
+                        commands: &self.command,
+                        delta: None,
+                    };
+                    self.observers.on_tick(&view, &tick);
+                }
+                if self.failure.is_some() {
+                    self.end_run(now);
+                    return;
+                }
+                self.schedule(now + self.dt, Event::ControlTick);
             }
         }
     }
@@ -807,12 +742,14 @@ impl RingSimulation {
         let range = self.setup.radar_range_m;
         let max_accel = self.setup.powertrain.max_accel;
         let l = self.length;
-        let quarter = l / DETECTORS as f64;
-        let step_end = (now + self.dt).as_nanos();
-        let interval =
-            (step_end > self.warmup.as_nanos() && step_end <= self.end.as_nanos()).then(|| {
-                ((step_end - self.warmup.as_nanos() - 1) / self.detector_interval_ns) as usize
-            });
+        let mut failure = None;
+        // a non-finite law output: the first one is reported, the step goes on with 0
+        let mut finite = |i: usize, a: f64| {
+            ControllerFailure::check(i, now, a).unwrap_or_else(|f| {
+                failure.get_or_insert(f);
+                0.0
+            })
+        };
         // Jacobi: every law reads the start-of-step state (odometer, speed, gaps), then
         // each vehicle is moved; nobody reads a moved neighbour within the step.
         for i in 0..n {
@@ -850,19 +787,18 @@ impl RingSimulation {
                         ),
                         _ => None,
                     };
-                    let a = e.desired_acceleration_advised(&inputs, advice);
-                    let a = if a.is_finite() { a } else { 0.0 };
+                    let a = finite(i, e.desired_acceleration_advised(&inputs, advice));
                     let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
                     (x, v1, realised, a)
                 }
                 Driver::Automated(c) => automated_step(
                     &mut **c,
-                    &self.router,
-                    self.slot_of[i],
+                    self.platoon[i].is_some().then(|| self.beacons.inbox(i)),
                     &self.lag,
                     (time_s, dt_s, max_accel),
                     ego,
                     radar,
+                    |raw| finite(i, raw),
                 ),
             };
             let old = self.pos[i];
@@ -871,15 +807,6 @@ impl RingSimulation {
                 p -= l;
                 self.wrapped.push(i as u32);
                 self.just_wrapped[i] = true;
-            }
-            if let Some(k) = interval {
-                let q_old = ((old / quarter) as usize).min(DETECTORS - 1);
-                let q_new = ((p / quarter) as usize).min(DETECTORS - 1);
-                if q_old != q_new {
-                    let series = &mut self.detector_counts[q_new];
-                    let last = series.len() - 1;
-                    series[k.min(last)] += 1;
-                }
             }
             self.pos[i] = p;
             self.odo[i] = odo;
@@ -911,10 +838,12 @@ impl RingSimulation {
         }
         self.steps += 1;
         self.vehicle_updates += n as u64;
+        if failure.is_some() {
+            self.failure = failure;
+        }
     }
 
     fn send_beacon(&mut self, j: usize, now: SimTime) {
-        let s = self.slot_of[j] as usize;
         let (platoon, index) = self.platoon[j].unwrap_or((0, 0));
         let beacon = Beacon {
             sender: VehicleId::from_index(j),
@@ -930,48 +859,16 @@ impl RingSimulation {
             length: self.len[j],
             platoon,
             platoon_index: index,
-            sequence: self.sequence[s],
+            sequence: self.beacons.sequence(j),
         };
-        self.sequence[s] += 1;
-        self.beacons.sent += 1;
-        let (odo, slot_vehicle) = (&self.odo, &self.slot_vehicle);
-        let (counters, queue) = (&mut self.beacons, &mut self.queue);
-        self.router.broadcast(
-            s,
-            &beacon,
-            &mut *self.channel,
-            &mut self.channel_rng,
-            |r| {
-                let receiver = slot_vehicle[r] as usize;
-                (
-                    VehicleId::from_index(receiver),
-                    (odo[j] - odo[receiver]).abs(),
-                )
-            },
-            |r, fate| match fate {
-                Fate::Delivered => counters.received += 1,
-                Fate::Dropped => counters.lost += 1,
-                Fate::InFlight(delay) => schedule_on(
-                    queue,
-                    now + delay,
-                    PHASE_BEACON_DELIVERY,
-                    Event::BeaconDelivery {
-                        receiver: VehicleId::from_index(slot_vehicle[r] as usize),
-                        beacon,
-                    },
-                ),
-            },
+        let odo = &self.odo;
+        self.beacons.send(
+            j,
+            beacon,
+            now,
+            |receiver| (odo[j] - odo[receiver]).abs(),
+            &mut self.queue,
         );
-    }
-
-    fn deliver(&mut self, receiver: usize, beacon: Beacon) {
-        let sender = self.slot_of[beacon.sender.index()] as usize;
-        if self
-            .router
-            .deliver(sender, self.slot_of[receiver] as usize, beacon)
-        {
-            self.beacons.received += 1;
-        }
     }
 
     /// Radar target of `rear` if `front` (≠ rear) is within range.
@@ -1127,41 +1024,14 @@ impl RingSimulation {
     /// Reduces the run to its outcome.
     pub fn finish(self) -> RingOutcome {
         let measured_s = self.setup.measure_s;
-        let collided = self.collision.is_some();
-        let iv_s = self.detector_interval_ns as f64 * 1e-9;
-        let total_ns = self.end.as_nanos() - self.warmup.as_nanos();
-        let detector_flows: Vec<Vec<f64>> = self
-            .detector_counts
-            .iter()
-            .map(|series| {
-                series
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &c)| {
-                        // the last interval may be shorter than 15 s
-                        let len_ns = (total_ns - k as u64 * self.detector_interval_ns)
-                            .min(self.detector_interval_ns);
-                        let _ = iv_s;
-                        c as f64 * 3600.0 / (len_ns as f64 * 1e-9)
-                    })
-                    .collect()
-            })
-            .collect();
+        // a collided or failed run has no throughput and no mean speed
+        let collided = self.collision.is_some() || self.failure.is_some();
+        let detector_flows = self.detectors.flows();
         // each detector's flow over the window = its count / window; road = mean of four
-        let throughput = (!collided).then(|| {
-            let per_detector: Vec<f64> = self
-                .detector_counts
-                .iter()
-                .map(|s| s.iter().map(|&c| c as f64).sum::<f64>() * 3600.0 / measured_s)
-                .collect();
-            per_detector.iter().sum::<f64>() / per_detector.len() as f64
-        });
+        let throughput = (!collided).then(|| self.detectors.throughput_vph(measured_s));
         let vehicles: Vec<VehicleRecord> = (0..self.pos.len())
             .map(|i| {
-                let w = self.speed_stats[i];
-                let mean = if w.count > 0 { w.mean } else { f64::NAN };
-                let volatility = (w.count >= 3 && mean.abs() > 0.1)
-                    .then(|| (w.m2 / w.count as f64).max(0.0).sqrt() / mean.abs());
+                let (mean, volatility) = self.speeds.mean_and_volatility(i);
                 VehicleRecord {
                     id: VehicleId::from_index(i),
                     kind: self.kind[i],
@@ -1190,10 +1060,11 @@ impl RingSimulation {
             vehicles,
             collision: self.collision,
             lane_changes: self.lane_changes,
-            beacons: self.beacons,
+            beacons: self.beacons.total(),
             steps: self.steps,
             vehicle_updates: self.vehicle_updates,
             end_time_s: self.now.as_secs_f64(),
+            failure: self.failure,
         }
     }
 }
@@ -1210,28 +1081,28 @@ impl CarFollowing for RingSimulation {
 }
 
 /// One step of an automated vehicle: its law on the start-of-step inputs (beacons from
-/// its inbox if it is a platoon member, `slot` ≠ `u32::MAX`), the bounds on u, the
-/// first-order lag and the ballistic update. (position, speed, acceleration, command).
+/// its `inbox` if it is a platoon member), `finite` on the law's output (see
+/// [`ControllerFailure`]), the bounds on u, the first-order lag and the ballistic update.
+/// (position, speed, acceleration, command).
 fn automated_step<C: Controller + ?Sized>(
     law: &mut C,
-    router: &BeaconRouter,
-    slot: u32,
+    inbox: Option<&[BeaconSlot; 3]>,
     lag: &FirstOrderLag,
     (time_s, dt_s, max_accel): (f64, f64, f64),
     ego: EgoState,
     radar: Option<RadarTarget>,
+    finite: impl FnOnce(f64) -> f64,
 ) -> (f64, f64, f64, f64) {
-    let slots = (slot != u32::MAX).then(|| router.inbox(slot as usize));
     let inputs = ControlInputs {
         time_s,
         dt_s,
         ego,
         radar,
-        predecessor: slots.and_then(|s| s[0].latest()),
-        leader: slots.and_then(|s| s[1].latest()),
-        follower: slots.and_then(|s| s[2].latest()),
+        predecessor: inbox.and_then(|s| s[0].latest()),
+        leader: inbox.and_then(|s| s[1].latest()),
+        follower: inbox.and_then(|s| s[2].latest()),
     };
-    let raw = law.desired_acceleration(&inputs);
+    let raw = finite(law.desired_acceleration(&inputs));
     let u = bound_command(raw, ego.speed, dt_s, max_accel, radar.is_some());
     let s = lag.advance(&state_of(&ego), u, dt_s);
     (s.position, s.speed, s.acceleration, s.command)
@@ -1243,5 +1114,21 @@ fn state_of(ego: &EgoState) -> VehicleState {
         speed: ego.speed,
         acceleration: ego.acceleration,
         command: ego.command,
+    }
+}
+
+impl Kernel for RingSimulation {
+    type Own = VehicleId;
+
+    fn queue(&mut self) -> &mut EventQueue<Event> {
+        &mut self.queue
+    }
+
+    fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    fn dispatch(&mut self, now: SimTime, event: Event) {
+        RingSimulation::dispatch(self, now, event);
     }
 }

@@ -9,6 +9,7 @@ mod determinism;
 mod experiments_analysis;
 mod experiments_registry;
 mod golden;
+mod kernel;
 mod physics;
 mod ring;
 mod sweep;
