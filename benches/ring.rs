@@ -1,4 +1,4 @@
-//! Ring throughput (SPEC §7): vehicle-updates per second (one vehicle advanced one control
+//! Ring throughput (docs/model.md, *Ring road*): vehicle-updates per second (one vehicle advanced one control
 //! step = one element), lane-change evaluations and beacons included.
 //!
 //! - `acc_d180`: all-ACC, D = 180 (1800 vehicles), moving start, 10 s at dt = 0.01 s.

@@ -1,4 +1,4 @@
-//! Lossy communication (issue 4): how the {P, L, G} N = 8 platoons degrade when beacons
+//! Lossy communication: how the {P, L, G} N = 8 platoons degrade when beacons
 //! are lost.
 //!
 //! 1. Runs the study-style exhaustive N = 8 campaign over {P, L, G} (2 187 configurations)
@@ -46,7 +46,7 @@ use mixplat::cli::thread_pool;
 use mixplat::experiments::{run_printing, BeaconLossParams};
 
 #[derive(Parser)]
-#[command(about = "Platoons under beacon loss: Bernoulli 0..0.7 and Gilbert-Elliott (issue 4)")]
+#[command(about = "Platoons under beacon loss: Bernoulli 0..0.7 and Gilbert-Elliott")]
 struct Cli {
     /// Output folder.
     #[arg(long, default_value = "results/beacon_loss")]

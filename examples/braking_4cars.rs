@@ -9,7 +9,7 @@ use mixplat::cli::{run_single_platoon_example, SinglePlatoonArgs};
 use mixplat::ScenarioKind;
 
 #[derive(Parser)]
-#[command(about = "Single-platoon braking experiment (SPEC §5)")]
+#[command(about = "Single-platoon braking experiment (docs/model.md, *Single-platoon scenarios*)")]
 struct Cli {
     #[command(flatten)]
     args: SinglePlatoonArgs,

@@ -1,5 +1,5 @@
 //! Exhaustive worst-case search over every N = 16 configuration over {P, L, G}
-//! (3^15 = 14 348 907), which the study could only sample (issue 7).
+//! (3^15 = 14 348 907), which the study could only sample.
 //!
 //! 1. **Screen** every configuration with the analytic model ([`mixplat::analysis::Screen`]:
 //!    exact discrete linearisation, perfect communication, steady state of the sinusoidal

@@ -1,4 +1,4 @@
-//! The full ring campaign (SPEC §7): 10 densities × (eidm, acc, 4 follower mixes × 3 N
+//! The full ring campaign (docs/model.md, *Ring road*): 10 densities × (eidm, acc, 4 follower mixes × 3 N
 //! × 3 R) = 380 experiments × 10 seeds, or any subset by the shared flags; parallel,
 //! deterministic, resumable (rerun the same command), shardable (`--shard K/M`, then
 //! `--merge DIR1,DIR2,…`). Writes `runs.csv` and `volatility.csv` into `--out`

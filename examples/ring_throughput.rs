@@ -1,4 +1,4 @@
-//! Ring throughput against density (SPEC §7): for (N, R) = (4, 0.25), (8, 0.5),
+//! Ring throughput against density (docs/model.md, *Ring road*): for (N, R) = (4, 0.25), (8, 0.5),
 //! (16, 0.75), every composition, the free-flow line and a red mark where a run collided.
 //! Writes `runs.csv`, `volatility.csv` and `figure_throughput.svg` into `--out`
 //! (default `results/ring_throughput/`), resumably.
@@ -7,8 +7,8 @@
 //! cargo run --release --example ring_throughput
 //! cargo run --release --example ring_throughput -- --seeds 1..10 --dt 0.01
 //! ```
-//! Defaults: the ten densities of SPEC §7, one seed, 300 s + 600 s at dt = 0.05 s (the
-//! SPEC step 0.01 s with `--dt 0.01`). With `--n`/`--r` the panels are their cross
+//! Defaults: the ten densities of docs/model.md, *Ring road*, one seed, 300 s + 600 s at dt = 0.05 s (the
+//! the study's step 0.01 s with `--dt 0.01`). With `--n`/`--r` the panels are their cross
 //! product.
 
 use anyhow::{ensure, Context as _};

@@ -1,4 +1,4 @@
-//! Speed volatility on the ring (SPEC §7): N = 8 (R = 0.5), D = 60 and 120, every
+//! Speed volatility on the ring (docs/model.md, *Ring road*): N = 8 (R = 0.5), D = 60 and 120, every
 //! composition. Writes `runs.csv`, `volatility.csv` and `figure_volatility.svg` (box plots,
 //! one panel per density) into `--out` (default `results/ring_volatility/`).
 //!

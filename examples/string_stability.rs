@@ -1,5 +1,5 @@
 //! Linearised analysis of the study's example topologies and the homogeneous platoons
-//! (issue 7): closed-loop eigenvalues, string-stability ratios |a_i/a_(i−1)| over
+//!: closed-loop eigenvalues, string-stability ratios |a_i/a_(i−1)| over
 //! frequency with the worst one, and the predicted steady-state acceleration and gap
 //! amplitudes of the sinusoidal scenario next to the perfect-communication simulation.
 //! Writes one SVG per configuration of |a_i/a_0| against frequency, one curve per

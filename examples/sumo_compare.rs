@@ -1,4 +1,5 @@
-//! Side-by-side agreement check with SUMO's own CC model (`shared/peer-sumo/platoon.py`).
+//! Side-by-side agreement check with SUMO's own CC model, through the reference SUMO
+//! harness `platoon.py` (a libsumo script, not part of this repository).
 //!
 //! Give it the JSON summary that `platoon.py sweep -n 4 --settle 5 [--comm plexe
 //! --beacon-offsets …] --json FILE` wrote; it runs the same configurations in mixplat with

@@ -1,4 +1,4 @@
-//! Connectivity matrices of SPEC §4: prints C and C′ of `-LLLL`, `-PPPP`, `-PLPP`,
+//! Connectivity matrices of docs/model.md, *Configurations, egoLeader and topology*: prints C and C′ of `-LLLL`, `-PPPP`, `-PLPP`,
 //! `-PGGP` and C′ of the two leaderless examples `GGGGG`, `GGPPPL`, each with whether it
 //! is lower-triangular (no vehicle uses data from behind), and writes each as CSV into
 //! `results/topologies/` (`C_<config>.csv`, `Cprime_<config>.csv`).
@@ -14,7 +14,9 @@ use mixplat::vehicles::connectivity::{connectivity, extended_connectivity, Conne
 use mixplat::vehicles::{Configuration, ControllerKind};
 
 #[derive(Parser)]
-#[command(about = "Connectivity matrices C and C' of mixed platoons (SPEC §4)")]
+#[command(
+    about = "Connectivity matrices C and C' of mixed platoons (docs/model.md, *Configurations, egoLeader and topology*)"
+)]
 struct Cli {
     /// Output folder for the CSV files.
     #[arg(long, default_value = "results/topologies")]

@@ -1,4 +1,4 @@
-//! The study's single-platoon campaigns (SPEC §5): both scenarios, N = 4 and 8 exhaustive
+//! The study's single-platoon campaigns (docs/model.md, *Single-platoon scenarios*): both scenarios, N = 4 and 8 exhaustive
 //! over {P, L, G}, N = 16 with 1000 seeded random configurations; then the same restricted
 //! to {P, L} (the {P, L} configurations of N = 4 and 8 are a subset of the {P, L, G} ones
 //! and are not rerun). For each (scenario, N, alphabet) prints and writes the

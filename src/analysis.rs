@@ -1,9 +1,9 @@
 //! Linearised closed-loop model of a mixed platoon: internal stability, frequency
-//! response, string stability and a microsecond "screen" of configurations (issue 7).
+//! response, string stability and a microsecond "screen" of configurations.
 //!
 //! # The model
 //! About cruising at v* every vehicle's law is linearised in the deviations from the
-//! configuration's steady state (SPEC §3): ACC's `min(u_cc, u_acc)` is its ACC branch
+//! configuration's steady state (docs/model.md, *Control laws*): ACC's `min(u_cc, u_acc)` is its ACC branch
 //! (u_cc sits at its +1.5 m/s² cap because the followers' set point is v* + 20 km/h),
 //! GSBL is in Cruise mode with the nominal r (the override never fires at small
 //! amplitude), communicated values are fresh (the *perfect-communication* limit, in which
@@ -33,7 +33,7 @@
 //! # Sparsity
 //! The controller-coupling block of A (the gains of each law, [`LinearModel::gains`]) uses
 //! only states owned by vehicles that the law reads: row i touches the states of vehicle j
-//! only if C′\[i\]\[j\] = 1 (SPEC §4, [`vehicles::connectivity::extended_connectivity`]).
+//! only if C′\[i\]\[j\] = 1 (docs/model.md, *Configurations, egoLeader and topology*, [`vehicles::connectivity::extended_connectivity`]).
 //! [`LinearModel::new`] checks this (gap g_j belongs to V_j, the radar measurement of V_j):
 //! exactly in the discrete model, where a received u~ is the sender's stored-command
 //! state; in the continuous model on the laws' direct dependencies
@@ -101,9 +101,9 @@ pub struct ModelParams {
     pub dt_s: f64,
     /// Actuation lag τ \[s\]. Default 0.5.
     pub lag_s: f64,
-    /// Control-law parameters (defaults: SPEC §3).
+    /// Control-law parameters (defaults: docs/model.md, *Control laws*).
     pub controllers: ControllerParams,
-    /// egoLeader election (SPEC §4). Default true.
+    /// egoLeader election (docs/model.md, *Configurations, egoLeader and topology*). Default true.
     pub election: bool,
 }
 
@@ -159,7 +159,7 @@ pub struct Law {
     pub virtual_leader: bool,
 }
 
-/// egoLeaders of `kinds` (SPEC §4) into `out`.
+/// egoLeaders of `kinds` (docs/model.md, *Configurations, egoLeader and topology*) into `out`.
 fn ego_leaders_into(kinds: &[ControllerKind], election: bool, out: &mut [Option<usize>]) {
     for i in 0..kinds.len() {
         out[i] = if i == 0 {
@@ -704,7 +704,7 @@ pub fn frequency_grid(lo: f64, hi: f64, points: usize) -> Vec<f64> {
 }
 
 /// The sinusoidal scenario's input of a set-up: (V0's command amplitude A·ω \[m/s²\],
-/// ω \[rad/s\]); SPEC §5 defaults (A = 10 km/h, 0.1 Hz) for a braking set-up.
+/// ω \[rad/s\]); docs/model.md, *Single-platoon scenarios* defaults (A = 10 km/h, 0.1 Hz) for a braking set-up.
 pub fn sinusoid_input(setup: &PlatoonSetup) -> (f64, f64) {
     let (amp_kmh, f) = match &setup.scenario {
         Scenario::Sinusoidal(p) => (p.amplitude_kmh, p.frequency_hz),
@@ -738,7 +738,7 @@ impl LinearModel {
     }
 }
 
-/// Steady-state gaps of a configuration at speed `v` \[m/s\] (SPEC §5: ACC, PLOEG, PATH
+/// Steady-state gaps of a configuration at speed `v` \[m/s\] (docs/model.md, *Single-platoon scenarios*: ACC, PLOEG, PATH
 /// their own; GSBL that of its follower, `d` if last), V0 first (0).
 pub fn equilibrium_gaps(kinds: &[ControllerKind], p: &ControllerParams, v: f64) -> Vec<f64> {
     let mut gaps = vec![0.0; kinds.len()];

@@ -266,7 +266,7 @@ pub enum ConfigFileError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct OutputSpec {
-    /// `configs.csv` and `vehicles.csv` (SPEC §8). Default true.
+    /// `configs.csv` and `vehicles.csv` (docs/model.md, *Outputs*). Default true.
     pub csv: bool,
     /// The study's figure `figure_<scenario>_n<N>.svg`. Default true.
     pub svg: bool,

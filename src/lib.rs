@@ -4,7 +4,7 @@
 //! cruise control (ACC, PLOEG, PATH, GSBL), simulated with SUMO/Plexe's discretisation.
 //!
 //! A tour:
-//! - [`PlatoonSetup`] describes a single-platoon experiment (SPEC §5): the manoeuvre
+//! - [`PlatoonSetup`] describes a single-platoon experiment (docs/model.md, *Single-platoon scenarios*): the manoeuvre
 //!   (sinusoidal or braking), speeds, dt, controller parameters, communication.
 //! - [`PlatoonSimulation`] runs one configuration (`-PLP`…) on the discrete-event kernel
 //!   of `sim-core`, with beacons from `net-models` and the laws of `vehicles`: whole
@@ -16,7 +16,7 @@
 //!   prints the table and writes `configs.csv`, `vehicles.csv` and the SVG figure
 //!   atomically.
 //! - [`campaign`] runs large campaigns (many (scenario, N) groups, or ring grids) in
-//!   resumable, shardable chunks; [`ring`] is the multi-lane ring road (SPEC §7).
+//!   resumable, shardable chunks; [`ring`] is the multi-lane ring road (docs/model.md, *Ring road*).
 //! - [`experiments`] and [`analysis`] hold the reference study's other experiments
 //!   (egoLeader, beacon loss, string stability, the exhaustive N = 16 screen) behind
 //!   validated parameter structs; [`config_file`] reads every kind from TOML for the

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 use sim_core::{SimDuration, SimTime, VehicleId};
 
-/// One cooperative-awareness message, as broadcast by a vehicle (SPEC §6).
+/// One cooperative-awareness message, as broadcast by a vehicle (docs/model.md, *Communication*).
 ///
 /// It carries the sender's state at the send instant, i.e. after the previous step's
 /// integration. All quantities are SI.
@@ -21,7 +21,7 @@ pub struct Beacon {
     pub acceleration: f64,
     /// Stored controller output `u` after SUMO's bounds [m/s²].
     pub command: f64,
-    /// Letter of the sender's controller (SPEC §1: `-`, `A`, `L`, `P`, `G`; `H` for humans).
+    /// Letter of the sender's controller (docs/model.md, *Conventions and units*: `-`, `A`, `L`, `P`, `G`; `H` for humans).
     pub controller: char,
     /// Vehicle length \[m\].
     pub length: f64,
@@ -100,7 +100,7 @@ pub struct LinkCounters {
     pub lost: u64,
 }
 
-/// Mean and maximum age of the beacon data a vehicle uses (SPEC §6 "data age").
+/// Mean and maximum age of the beacon data a vehicle uses (docs/model.md, *Communication* "data age").
 ///
 /// Sampled at every control tick, once per distinct sender whose beacon the vehicle
 /// holds: age = now − send time of the held beacon. Ticks before a sender's first

@@ -35,7 +35,7 @@ pub trait ChannelModel {
     fn transmit(&mut self, link: &Link, beacon: &Beacon, rng: &mut SimRng) -> Delivery;
 }
 
-/// Every beacon is delivered after a fixed delay (default: zero, SPEC §6 "ideal").
+/// Every beacon is delivered after a fixed delay (default: zero, docs/model.md, *Communication* "ideal").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct IdealChannel {
     /// Constant delivery delay (default 0).

@@ -136,7 +136,7 @@ impl DelaySpec {
 }
 
 /// A beacon channel as plain data, for scenario files: a loss model and a delay model.
-/// The default (no loss, zero delay) is the ideal channel of SPEC §6 and draws no random
+/// The default (no loss, zero delay) is the ideal channel of docs/model.md, *Communication* and draws no random
 /// numbers.
 ///
 /// ```

@@ -19,7 +19,7 @@ fn duration(field: &'static str, s: f64) -> Result<SimDuration, FieldError> {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ConstantDelayParams {
-    /// Send-to-reception delay \[s\], finite and >= 0. Default 0 (the ideal channel, SPEC §6).
+    /// Send-to-reception delay \[s\], finite and >= 0. Default 0 (the ideal channel, docs/model.md, *Communication*).
     pub delay_s: f64,
 }
 

@@ -3,7 +3,7 @@
 //! Cooperative controllers never read another vehicle's ground truth: they read the
 //! latest [`Beacon`] that reached them. This crate holds
 //!
-//! - [`Beacon`]: what a vehicle broadcasts (SPEC §6: sender, send time, position, speed,
+//! - [`Beacon`]: what a vehicle broadcasts (docs/model.md, *Communication*: sender, send time, position, speed,
 //!   actual acceleration, stored controller output `u`, controller letter, length,
 //!   platoon id and index, sequence number);
 //! - [`ChannelModel`]: a seeded, stateful model that decides, for one beacon on one

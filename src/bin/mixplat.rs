@@ -51,7 +51,7 @@ macro_rules! put {
                   from TOML files.\n\n\
                   An experiment file (`kind = \"sinusoidal\"` or `\"braking\"`) describes one \
                   single-platoon study: the configurations (`configs = [\"-PLP\", …]` or `n` \
-                  and `alphabet`), every set-up parameter (defaults from the SPEC) and the \
+                  and `alphabet`), every set-up parameter (defaults in docs/model.md) and the \
                   outputs. A campaign file (`kind = \"campaign\"`) describes a parameter grid \
                   run on the resumable, shardable sweep engine. A ring file (`kind = \"ring\"`: \
                   one ring-road run; `kind = \"ring_campaign\"`: densities × compositions × \
@@ -84,7 +84,7 @@ enum Command {
     Sweep(SweepArgs),
     /// Merge the output folders of a sharded campaign into one.
     Merge(MergeArgs),
-    /// Print the connectivity matrices C and C′ of a configuration (SPEC §4).
+    /// Print the connectivity matrices C and C′ of a configuration (docs/model.md, *Configurations, egoLeader and topology*).
     Topology(TopologyArgs),
     /// Check files without running anything (syntax, keys, types, ranges, sizes).
     Validate(ValidateArgs),

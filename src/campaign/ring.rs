@@ -1,4 +1,4 @@
-//! Ring campaigns (SPEC §7: 380 experiments × 10 seeds, or any subset), on the chunk
+//! Ring campaigns (docs/model.md, *Ring road*: 380 experiments × 10 seeds, or any subset), on the chunk
 //! engine the sweeps run on: [`SweepOptions`] (shard `K/M`, time-boxing, progress bar),
 //! [`Shard`](crate::campaign::sweep::Shard) ownership of chunks,
 //! [`output::write_atomic`](crate::output::write_atomic) for every file.
@@ -43,8 +43,8 @@ use crate::ring::{Composition, Followers, RingSetup, RingSimulation};
 /// Every composition label, in the figures' order.
 pub const COMPOSITION_LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
 
-/// The ten densities of SPEC §7 [veh/km].
-pub const SPEC_DENSITIES: [f64; 10] = [
+/// The ten densities of docs/model.md, *Ring road* [veh/km].
+pub const STUDY_DENSITIES: [f64; 10] = [
     10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
 ];
 

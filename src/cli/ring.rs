@@ -9,7 +9,7 @@ use clap::{Args, CommandFactory as _, FromArgMatches as _, Parser};
 use sim_core::FieldError;
 
 use crate::campaign::ring::{
-    self as campaign, RingCampaign, RingJob, COMPOSITION_LABELS, SPEC_DENSITIES,
+    self as campaign, RingCampaign, RingJob, COMPOSITION_LABELS, STUDY_DENSITIES,
 };
 use crate::campaign::sweep::{Shard, SweepOptions};
 use crate::error::SetupError;
@@ -121,11 +121,11 @@ pub struct RingDefaults {
 }
 
 impl RingDefaults {
-    /// SPEC §7's grid: its ten densities, every composition, N ∈ {4, 8, 16} and
+    /// docs/model.md, *Ring road*'s grid: its ten densities, every composition, N ∈ {4, 8, 16} and
     /// R ∈ {0.25, 0.5, 0.75}, with these seeds and base set-up.
     pub fn spec(seeds: Vec<u64>, base: RingSetup) -> Self {
         Self {
-            densities: SPEC_DENSITIES.to_vec(),
+            densities: STUDY_DENSITIES.to_vec(),
             compositions: COMPOSITION_LABELS.map(String::from).to_vec(),
             n: vec![4, 8, 16],
             r: vec![0.25, 0.5, 0.75],

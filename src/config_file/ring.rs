@@ -1,4 +1,4 @@
-//! Ring-road files (SPEC §7): `kind = "ring"` (one run) and `kind = "ring_campaign"` (a
+//! Ring-road files (docs/model.md, *Ring road*): `kind = "ring"` (one run) and `kind = "ring_campaign"` (a
 //! grid of densities × compositions × (N, R) × seeds on the ring campaign engine,
 //! [`crate::campaign::ring`], chunked, resumable and shardable).
 //!
@@ -112,7 +112,7 @@ impl Default for RingOutputSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RingGrid {
-    /// Densities D [veh/km]. Default the ten of SPEC §7 (10, 20, 40, …, 180).
+    /// Densities D [veh/km]. Default the ten of docs/model.md, *Ring road* (10, 20, 40, …, 180).
     pub densities: Vec<f64>,
     /// Composition labels (`eidm`, `acc`, `P`, `L`, `G`, `mix`). Default all six.
     pub compositions: Vec<String>,

@@ -1,4 +1,4 @@
-//! Lossy communication (issue 4): how the {P, L, G} platoons degrade when beacons are
+//! Lossy communication: how the {P, L, G} platoons degrade when beacons are
 //! lost: the `beacon_loss` example and `kind = "beacon_loss"` files.
 //!
 //! 1. Runs the study-style exhaustive campaign of N ([`BeaconLossParams::n`], default 8)

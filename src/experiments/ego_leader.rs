@@ -1,5 +1,5 @@
 //! Distances of V3 and V4 in `-PLPP`, sinusoidal scenario (period 10 s), with and without
-//! the egoLeader election (SPEC §4, §5): the `ego_leader` example and
+//! the egoLeader election (docs/model.md, *Configurations, egoLeader and topology*, *Single-platoon scenarios*): the `ego_leader` example and
 //! `kind = "ego_leader"` files.
 //!
 //! With the election, the PATH cars V3 and V4 take the PLOEG car V2 (the nearest vehicle

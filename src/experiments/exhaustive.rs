@@ -1,6 +1,6 @@
 //! Exhaustive worst-case search over every configuration of N vehicles over a follower
 //! alphabet (by default N = 16 over {P, L, G}: 3^15 = 14 348 907), which the study could
-//! only sample (issue 7).
+//! only sample.
 //!
 //! 1. **Screen** every configuration with the analytic model ([`Screen`]: exact discrete
 //!    linearisation, perfect communication, steady state of the sinusoidal scenario):

@@ -1,4 +1,4 @@
-//! The string-stability report of a list of configurations (issue 7): closed-loop
+//! The string-stability report of a list of configurations: closed-loop
 //! eigenvalues, string-stability ratios |a_i/a_(i−1)| over frequency with the worst one,
 //! and the predicted steady-state acceleration and gap amplitudes of the sinusoidal
 //! scenario next to the perfect-communication simulation. Writes one SVG per

@@ -1,4 +1,4 @@
-//! The study's metrics (SPEC §5): comfort Δa, safety Δd, efficiency η.
+//! The study's metrics (docs/model.md, *Single-platoon scenarios*): comfort Δa, safety Δd, efficiency η.
 //!
 //! A run is first reduced to a [`RunSummary`] (per-vehicle peaks and minimum gap over the
 //! metric window, the largest total platoon length); metrics of a configuration compare
@@ -7,7 +7,7 @@
 //!
 //! Each run also carries, per vehicle, what the beacon channel did to it
 //! ([`CommSummary`]: beacons lost, largest data age, GSBL's communication disturbance δ_i
-//! as RMS and max |δ_i|, SPEC §3 and §6); [`config_metrics`] passes it through to
+//! as RMS and max |δ_i|, docs/model.md, *Control laws* and *Communication*); [`config_metrics`] passes it through to
 //! [`VehicleMetrics::comm`] and so to the last four columns of `vehicles.csv`.
 
 pub mod ring;
@@ -47,7 +47,7 @@ pub struct VehicleSummary {
     pub min_gap: f64,
 }
 
-/// Statistics of the GSBL communication disturbance δ_i of one vehicle (SPEC §3): at every
+/// Statistics of the GSBL communication disturbance δ_i of one vehicle (docs/model.md, *Control laws*): at every
 /// control tick of the metric window, δ_i = u(received data) − u(true current state).
 ///
 /// With no sample (a vehicle that is not a built-in GSBL controller, for which δ is not
@@ -105,7 +105,7 @@ impl DeltaMeter {
     }
 }
 
-/// What the beacon channel did to one vehicle in one run (SPEC §6), as reported in the
+/// What the beacon channel did to one vehicle in one run (docs/model.md, *Communication*), as reported in the
 /// last four columns of `vehicles.csv`.
 ///
 /// All zeros (the [`Default`]) for a vehicle that uses no beacons; the δ fields are 0 for
@@ -238,7 +238,7 @@ impl Baselines {
     }
 }
 
-/// Computes the metrics of `run` against `baselines` (SPEC §5).
+/// Computes the metrics of `run` against `baselines` (docs/model.md, *Single-platoon scenarios*).
 ///
 /// Ties in the argmin go to the vehicle nearest the front.
 pub fn config_metrics(

@@ -1,4 +1,4 @@
-//! One single-platoon run on the discrete-event kernel (SPEC §2, §5, §6).
+//! One single-platoon run on the discrete-event kernel (docs/model.md, *Vehicle dynamics*, *Single-platoon scenarios*, *Communication*).
 //!
 //! # Event flow
 //! The run is driven by a [`sim_core::EventQueue`] holding the kernel layer's closed
@@ -12,7 +12,7 @@
 //! | 3 | `Own(mode)` | V0's instruction changes (braking start, CC set-point update) |
 //! | 4 | `ControlTick` | every controller on the start-of-step state, then bounds, lag, integration → t + dt |
 //!
-//! So a beacon sent at t is used by the control tick at t (SPEC §6), and every vehicle is
+//! So a beacon sent at t is used by the control tick at t (docs/model.md, *Communication*), and every vehicle is
 //! updated from the same start-of-step state (Jacobi, like SUMO's planMove/executeMove).
 //!
 //! # Channel randomness
@@ -23,13 +23,13 @@
 //! which beacons the other links lose (common random numbers across configurations).
 //! The ideal channel draws nothing.
 //!
-//! # GSBL's communication disturbance δ_i (SPEC §3)
+//! # GSBL's communication disturbance δ_i (docs/model.md, *Control laws*)
 //! At every control tick, for every vehicle running the built-in GSBL law, the kernel
 //! computes u on the received beacons (the value applied) and, on a clone of the
 //! controller taken before that call (so the real controller's override state is not
 //! disturbed), u on the *true* inputs: beacons synthesised from the neighbours' current
 //! states, stamped now (age 0). δ_i = u(received) − u(true), both the law's raw output
-//! before SUMO's bounds (§2 item 1); with the optional synthetic disturbance
+//! before SUMO's bounds (*Vehicle dynamics*); with the optional synthetic disturbance
 //! ([`vehicles::GsblParams::synthetic_delta_max`]) the applied u, and so δ_i, includes
 //! the synthetic draw. δ_i is summarised over the control ticks of the metric window
 //! ([`RunOutcome::delta`]) and, with `record_trace`, kept per step ([`Trace::delta`]).
@@ -746,7 +746,7 @@ impl PlatoonSimulation {
             let j = self.truth_senders[k];
             self.truth[j] = self.beacon_of(j, now);
         }
-        // Jacobi: every law reads the start-of-step state; commands are bounded (SPEC §2
+        // Jacobi: every law reads the start-of-step state; commands are bounded (docs/model.md, *Vehicle dynamics*
         // item 1) with the same state, and only then is anybody moved.
         for (i, command) in commands.iter_mut().enumerate().take(n) {
             let s = &self.states[i];

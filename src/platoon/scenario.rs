@@ -1,4 +1,4 @@
-//! Single-platoon experiment descriptions (SPEC §5, §6): the scenario, the platoon set-up
+//! Single-platoon experiment descriptions (docs/model.md, *Single-platoon scenarios*, *Communication*): the scenario, the platoon set-up
 //! and the communication settings. Plain data with validated defaults.
 
 use std::fmt;
@@ -151,7 +151,7 @@ impl Scenario {
     }
 }
 
-/// Communication preset (SPEC §6).
+/// Communication preset (docs/model.md, *Communication*).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CommMode {
@@ -222,11 +222,11 @@ pub struct PlatoonSetup {
     pub powertrain: PowertrainParams,
     /// Control-law parameters.
     pub controllers: ControllerParams,
-    /// egoLeader election (SPEC §4); `false`: everyone uses V0. Default true.
+    /// egoLeader election (docs/model.md, *Configurations, egoLeader and topology*); `false`: everyone uses V0. Default true.
     pub election: bool,
     /// Beacon timing.
     pub comm: CommSettings,
-    /// Beacon channel (loss and delay models, SPEC §6). Default: ideal (no loss, zero
+    /// Beacon channel (loss and delay models, docs/model.md, *Communication*). Default: ideal (no loss, zero
     /// delay), which draws no random numbers.
     pub channel: ChannelSpec,
     /// Master seed (beacon phases unless `comm.offsets` is given). Default 1.

@@ -1,4 +1,4 @@
-//! One ring run on the discrete-event kernel (SPEC §2, §6, §7).
+//! One ring run on the discrete-event kernel (docs/model.md, *Vehicle dynamics*, *Communication*, *Ring road*).
 //!
 //! # Event flow
 //! A [`sim_core::EventQueue`] of the kernel layer's closed [`Event`] enum

@@ -1,4 +1,4 @@
-//! The ring highway (SPEC §7): a closed multi-lane ring with human drivers (EIDM), ACC
+//! The ring highway (docs/model.md, *Ring road*): a closed multi-lane ring with human drivers (EIDM), ACC
 //! vehicles and CACC platoons, MOBIL lane changes, loop detectors and per-vehicle speed
 //! volatility.
 //!
@@ -33,12 +33,12 @@
 //! # Ok::<(), mixplat::SetupError>(())
 //! ```
 //!
-//! # Choices where SPEC §7 is silent
+//! # Choices where docs/model.md, *Ring road* is silent
 //! - **EIDM motion**: SUMO's EIDM has no actuator lag. [`vehicles::Eidm`] already returns
 //!   the acceleration SUMO would realise in the step (its own bounds: speed in
 //!   `[v − b_emergency·dt, v + a·dt]`, ≥ 0, jerk limit); the ring applies it directly with
 //!   the ballistic update (`powertrain::integrate_ballistic`, speed never negative). ACC
-//!   and platoon vehicles go through SPEC §2 (bounds on u, first-order lag, ballistic).
+//!   and platoon vehicles go through docs/model.md, *Vehicle dynamics* (bounds on u, first-order lag, ballistic).
 //! - **Platoons are closed formations**: a lane change is refused if it would put the
 //!   vehicle between two members of one platoon (its new follower would be a platoon
 //!   member other than V0).
@@ -130,7 +130,7 @@ impl Followers {
     }
 }
 
-/// The traffic of a ring run (SPEC §7).
+/// The traffic of a ring run (docs/model.md, *Ring road*).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Composition {
     /// Every vehicle is a human driver (EIDM).
@@ -213,7 +213,7 @@ impl FromStr for Start {
     }
 }
 
-/// Everything one ring run needs (SPEC §7). Plain data; [`Default`] is the study's ring.
+/// Everything one ring run needs (docs/model.md, *Ring road*). Plain data; [`Default`] is the study's ring.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RingSetup {
@@ -238,7 +238,7 @@ pub struct RingSetup {
     pub warmup_s: f64,
     /// Measurement window \[s\]. Default 600.
     pub measure_s: f64,
-    /// Control and integration step \[s\]. Default 0.01 (SPEC §1).
+    /// Control and integration step \[s\]. Default 0.01 (docs/model.md, *Conventions and units*).
     pub dt_s: f64,
     /// Radar range \[m\]. Default 250.
     pub radar_range_m: f64,
@@ -254,13 +254,13 @@ pub struct RingSetup {
     pub lane_change: LaneChangeSpec,
     /// Human-driver parameters (length 5 m). Default SUMO's EIDM.
     pub eidm: EidmParams,
-    /// Automated controllers' parameters (ACC, PLOEG, PATH, GSBL). Default SPEC §3.
+    /// Automated controllers' parameters (ACC, PLOEG, PATH, GSBL). Default docs/model.md, *Control laws*.
     pub controllers: ControllerParams,
-    /// Powertrain of automated vehicles. Default SPEC §2 (τ 0.5 s, 2.5 / 9 m/s²).
+    /// Powertrain of automated vehicles. Default docs/model.md, *Vehicle dynamics* (τ 0.5 s, 2.5 / 9 m/s²).
     pub powertrain: PowertrainParams,
     /// Length of automated vehicles \[m\]. Default 4.
     pub automated_length_m: f64,
-    /// egoLeader election inside platoons (SPEC §4). Default true.
+    /// egoLeader election inside platoons (docs/model.md, *Configurations, egoLeader and topology*). Default true.
     pub election: bool,
     /// Beacon channel of platoon members. Default ideal.
     pub channel: ChannelSpec,
@@ -422,7 +422,7 @@ impl RingSetup {
         (self.channel.validate()).map_err(|e| e.under("channel"))
     }
 
-    /// Free-flow reference of SPEC §7 for desired speeds `desired` [m/s]:
+    /// Free-flow reference of docs/model.md, *Ring road* for desired speeds `desired` [m/s]:
     /// D × mean desired speed [veh/h].
     pub fn free_flow_vph(&self, desired: &[f64]) -> f64 {
         if desired.is_empty() {

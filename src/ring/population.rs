@@ -1,4 +1,4 @@
-//! Who is on the ring and where they start (SPEC §7).
+//! Who is on the ring and where they start (docs/model.md, *Ring road*).
 //!
 //! - **Count**: `round(D·L/1000)` vehicles.
 //! - **Desired speeds**: class `k mod 3` (100, 115, 130 km/h by default) plus a uniform

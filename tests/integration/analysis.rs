@@ -1,4 +1,4 @@
-//! The linearised platoon model (issue 7) against the perfect-communication simulation,
+//! The linearised platoon model against the perfect-communication simulation,
 //! and the known facts it must recover.
 
 use mixplat::analysis::{

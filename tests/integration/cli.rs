@@ -1,4 +1,4 @@
-//! The `mixplat` command line and its TOML files (issue 6): the shipped scenarios load,
+//! The `mixplat` command line and its TOML files: the shipped scenarios load,
 //! `mixplat run` reproduces the examples byte for byte, errors are friendly, and 2,000
 //! seeded random mutations of valid files never panic.
 
@@ -741,7 +741,7 @@ fn help_is_complete_for_every_subcommand() {
 #[test]
 fn topology_prints_c_and_c_prime() {
     let text = mixplat_ok(&["topology", "-GGPP"]);
-    // SPEC §4 test vector of `-GGPP`
+    // docs/model.md, *Configurations, egoLeader and topology* test vector of `-GGPP`
     assert!(
         text.contains("rows: 10000 / 11100 / 11110 / 00110 / 00111"),
         "{text}"

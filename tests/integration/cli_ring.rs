@@ -1,4 +1,4 @@
-//! Ring files through `mixplat` (issue 6): the shipped ring scenarios are the ring
+//! Ring files through `mixplat`: the shipped ring scenarios are the ring
 //! examples' job lists, the tiny one reproduces the example engine's files byte for byte,
 //! errors are clean, and the commands dispatch, guard their folders and merge.
 

@@ -102,7 +102,7 @@ fn no_homogeneous_braking_run_collides() {
     }
 }
 
-/// A braking V0 broadcasts −8 while moving, then creeps at ≤ 1 mm/s (SPEC §2 item 1).
+/// A braking V0 broadcasts −8 while moving, then creeps at ≤ 1 mm/s (docs/model.md, *Bounds on the command*).
 #[test]
 fn braking_leader_stops_and_creeps() {
     let mut setup = PlatoonSetup::new(ScenarioKind::Braking);

@@ -1,4 +1,4 @@
-//! The ring highway (SPEC §7): lane order, conservation, lane-change safety, ACC free flow
+//! The ring highway (docs/model.md, *Ring road*): lane order, conservation, lane-change safety, ACC free flow
 //! and capacity, determinism and resumable campaigns. Tiny rings and short horizons.
 
 use std::fs;

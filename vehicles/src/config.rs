@@ -1,4 +1,4 @@
-//! Controller letters, configuration strings (`-PLG…`) and the egoLeader election (SPEC §1, §4).
+//! Controller letters, configuration strings (`-PLG…`) and the egoLeader election (docs/model.md, *Conventions and units*, *Configurations, egoLeader and topology*).
 
 use std::fmt;
 use std::str::FromStr;
@@ -143,7 +143,7 @@ pub enum ConfigError {
     },
 }
 
-/// A platoon configuration: one controller per vehicle, V0 first (SPEC §1).
+/// A platoon configuration: one controller per vehicle, V0 first (docs/model.md, *Conventions and units*).
 ///
 /// ```
 /// use vehicles::{Configuration, ControllerKind};
@@ -206,7 +206,7 @@ impl Configuration {
         &self.kinds
     }
 
-    /// The egoLeader of every vehicle (SPEC §4): the nearest vehicle ahead whose
+    /// The egoLeader of every vehicle (docs/model.md, *Configurations, egoLeader and topology*): the nearest vehicle ahead whose
     /// controller differs, `j = max{j < i : CTR_j ≠ CTR_i}`; `None` where there is none.
     /// With `election = false` every vehicle behind V0 uses V0 (the study's "without
     /// election" comparison).

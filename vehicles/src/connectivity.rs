@@ -1,4 +1,4 @@
-//! Connectivity matrices C and C′ of a platoon configuration (SPEC §4).
+//! Connectivity matrices C and C′ of a platoon configuration (docs/model.md, *Configurations, egoLeader and topology*).
 //!
 //! Row i of C marks the vehicles whose data V_i uses, itself included. The rows are not
 //! written per letter here: they come from what each built-in controller says it reads
@@ -105,7 +105,7 @@ pub struct ConnectivityMatrix {
     matrix: DMatrix<u8>,
 }
 
-/// C (N×N, 0/1): row i marks the vehicles whose data V_i uses, itself included (SPEC §4).
+/// C (N×N, 0/1): row i marks the vehicles whose data V_i uses, itself included (docs/model.md, *Configurations, egoLeader and topology*).
 ///
 /// ```
 /// use vehicles::connectivity::connectivity;
@@ -119,7 +119,7 @@ pub fn connectivity(config: &Configuration, election: bool) -> ConnectivityMatri
 }
 
 /// C′ (N×(N+1), 0/1): C with an extra first column for a virtual leader (external
-/// reference), set for vehicles that need an egoLeader and have none (SPEC §4).
+/// reference), set for vehicles that need an egoLeader and have none (docs/model.md, *Configurations, egoLeader and topology*).
 ///
 /// ```
 /// use vehicles::connectivity::extended_connectivity;

@@ -42,7 +42,7 @@ pub struct ControlInputs<'a> {
     pub radar: Option<RadarTarget>,
     /// Latest beacon of the predecessor V(i−1), if the controller listens to it.
     pub predecessor: Option<&'a Beacon>,
-    /// Latest beacon of the egoLeader (SPEC §4), if the controller listens to it.
+    /// Latest beacon of the egoLeader (docs/model.md, *Configurations, egoLeader and topology*), if the controller listens to it.
     pub leader: Option<&'a Beacon>,
     /// Latest beacon of the follower V(i+1), if the controller listens to it.
     pub follower: Option<&'a Beacon>,
@@ -55,7 +55,7 @@ impl ControlInputs<'_> {
     }
 }
 
-/// Which data a controller uses (SPEC §4 connectivity): the simulator delivers only these
+/// Which data a controller uses (docs/model.md, *Configurations, egoLeader and topology* connectivity): the simulator delivers only these
 /// beacons to it, and the connectivity matrix is built from them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DataNeeds {

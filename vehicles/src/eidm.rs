@@ -1,7 +1,7 @@
 //! Human drivers: the Extended Intelligent Driver Model (EIDM) of Salles, Kaufmann and
 //! Reuss (2020), "Extending the Intelligent Driver Model in SUMO and Verifying the Drive Off
 //! Trajectories with Aerial Measurements", as implemented in SUMO
-//! `src/microsim/cfmodels/MSCFModel_EIDM.cpp` (read at commit `01653d3`; SPEC §3).
+//! `src/microsim/cfmodels/MSCFModel_EIDM.cpp` (read at commit `01653d3`; docs/model.md, *Control laws*).
 //!
 //! [`Eidm`] is a [`Controller`] (letter `H`, radar only) that returns, once per step, the
 //! acceleration a SUMO EIDM vehicle would realise in that step. It is stateful (reaction
@@ -160,7 +160,7 @@ const CRITICALITY_WEIGHT: f64 = 2.75;
 /// A radar gap further than this from the prediction means a new target [m].
 const TARGET_SWITCH_TOLERANCE: f64 = 1.0;
 
-/// EIDM parameters (defaults: SUMO's, SPEC §3).
+/// EIDM parameters (defaults: SUMO's, docs/model.md, *Control laws*).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EidmParams {
@@ -211,7 +211,7 @@ pub struct EidmParams {
 
 impl Default for EidmParams {
     fn default() -> Self {
-        // SUMO MSCFModel_EIDM constructor defaults and SUMO's passenger vType (SPEC §3)
+        // SUMO MSCFModel_EIDM constructor defaults and SUMO's passenger vType (docs/model.md, *Control laws*)
         Self {
             accel: 2.6,
             decel: 4.5,

@@ -3,7 +3,7 @@
 //! A guided tour:
 //!
 //! - [`Configuration`] parses the study's configuration strings (`-PLP`: V0 independent,
-//!   then PATH, PLOEG, PATH) and elects each vehicle's egoLeader (SPEC §4).
+//!   then PATH, PLOEG, PATH) and elects each vehicle's egoLeader (docs/model.md, *Configurations, egoLeader and topology*).
 //! - [`powertrain`] turns a controller output into motion exactly as SUMO does: bounds on
 //!   `u`, the first-order lag, the ballistic update. It is separate from every law.
 //! - [`Controller`] is the trait every law implements: a desired acceleration from

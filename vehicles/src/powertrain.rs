@@ -1,4 +1,4 @@
-//! Actuation and integration, separate from every control law (SPEC §2).
+//! Actuation and integration, separate from every control law (docs/model.md, *Vehicle dynamics*).
 //!
 //! One step of a vehicle, from the start-of-step state, is
 //! 1. [`bound_command`]: SUMO's bounds on the controller output `u` (its speed planning:
@@ -62,7 +62,7 @@ impl PowertrainParams {
     }
 }
 
-/// SUMO's bounds on a controller output (SPEC §2 item 1).
+/// SUMO's bounds on a controller output (docs/model.md, *Bounds on the command*).
 ///
 /// `u ← min(u, a_max)`, `u ← max(u, −v/dt)`, and without a radar target
 /// `u ← max(u, (0.001 − v)/dt)`. A NaN command is treated as 0 (coast) so that a faulty

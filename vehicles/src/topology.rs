@@ -1,4 +1,4 @@
-//! Configuration generators (SPEC §4): every configuration over an alphabet (lazily), a
+//! Configuration generators (docs/model.md, *Configurations, egoLeader and topology*): every configuration over an alphabet (lazily), a
 //! seeded uniform random sample of distinct ones, the homogeneous ones.
 
 use std::collections::BTreeSet;

@@ -1,6 +1,6 @@
 //! MOBIL lane changing (Kesting, Treiber, Helbing 2007, "General lane-changing model
 //! MOBIL for car-following models", Transp. Res. Rec. 1999), asymmetric (keep-right,
-//! European) form, SPEC §7.
+//! European) form, docs/model.md, *Ring road*.
 //!
 //! Notation of the paper: `c` the deciding vehicle, `o` its old follower, `n` its new
 //! follower in the target lane; `a` accelerations now, `ã` after the change, each from the
@@ -38,7 +38,7 @@ use vehicles::RadarTarget;
 pub use super::Direction;
 use super::{Decision, LaneChangeModel, Schedule, Situation};
 
-/// MOBIL parameters (defaults SPEC §7).
+/// MOBIL parameters (defaults docs/model.md, *Ring road*).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MobilParams {

@@ -18,11 +18,11 @@ pub struct Role {
     pub has_predecessor: bool,
     /// A platoon member behind (V(i+1)).
     pub has_follower: bool,
-    /// An egoLeader (SPEC §4).
+    /// An egoLeader (docs/model.md, *Configurations, egoLeader and topology*).
     pub has_leader: bool,
 }
 
-/// Parameters of every built-in law (defaults from SPEC §3).
+/// Parameters of every built-in law (defaults from docs/model.md, *Control laws*).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControllerParams {

@@ -1,6 +1,6 @@
 //! GSBL bidirectional CACC (Giordano, Segata, Blanchini, Lo Cigno, "The joint network /
 //! control design of platooning algorithms can enforce guaranteed safety constraints",
-//! Ad Hoc Networks 2019), with the mixed-platoon override heuristic of SPEC §3.
+//! Ad Hoc Networks 2019), with the mixed-platoon override heuristic of docs/model.md, *Control laws*.
 //!
 //! With bumper-to-bumper gaps g_i (to the predecessor) and g_{i+1} (of the follower):
 //! `u_i = k(g_i − d) − k(g_{i+1} − d) − h(v_i − v_{i−1}) − h(v_i − v_{i+1}) − r(v_i − v_r)`,
@@ -45,7 +45,7 @@ pub struct GsblParams {
     /// Closing speed v_i − v_{i−1} above which a close gap triggers the override [m/s].
     /// Default 0.1.
     pub closing_speed: f64,
-    /// Bound δ̄ of an optional synthetic disturbance added to u [m/s²] (SPEC §3: "an
+    /// Bound δ̄ of an optional synthetic disturbance added to u [m/s²] (docs/model.md, *Control laws*: "an
     /// optional bounded synthetic δ (|δ| ≤ δ̄, seeded)" for robustness studies). When
     /// positive, the single-platoon kernel adds a fresh uniform draw from [−δ̄, δ̄] to every
     /// GSBL vehicle's output at every control step, from the vehicle's own random

@@ -17,7 +17,7 @@ pub enum LeaderMode {
     },
     /// A fixed acceleration command [m/s²] (still bounded and lagged like any command).
     FixedAcceleration(f64),
-    /// `u(t) = amplitude·ω·cos(ω(t − start))` from `start_s` on, 0 before (SPEC §5).
+    /// `u(t) = amplitude·ω·cos(ω(t − start))` from `start_s` on, 0 before (docs/model.md, *Single-platoon scenarios*).
     Sinusoid {
         /// Start of the oscillation \[s\].
         start_s: f64,
