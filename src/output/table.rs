@@ -143,7 +143,13 @@ pub fn format_runs_table(rows: &[RunRow]) -> String {
             opt(r.throughput_vph.map(|x| format!("{x:.0}"))),
             r.free_flow_vph,
             opt(r.mean_speed_kmh.map(|x| format!("{x:.1}"))),
-            if r.collided { "  COLLIDED" } else { "" }
+            if r.collided {
+                "  COLLIDED"
+            } else if r.failed {
+                "  FAILED (non-finite law output)"
+            } else {
+                ""
+            }
         );
     }
     out

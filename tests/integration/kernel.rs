@@ -125,3 +125,96 @@ fn ring_observers_see_every_control_step() {
     assert_eq!(seen.finish.len(), 1);
     assert_eq!(seen.finish[0].time.as_secs_f64(), 3.0);
 }
+
+/// A user law on the ring returning NaN from t = 2 s on: the outcome names the vehicle
+/// and the tick, the run stops after that tick with no throughput and no mean speed
+/// (the same ring with the law never failing has both), and its `runs.csv` row reads
+/// `failed` where a clean run reads `false`.
+#[test]
+fn a_non_finite_law_output_on_the_ring_is_a_failure_without_throughput() {
+    use mixplat::output::ring::{runs_lines, RunRow};
+
+    let setup = RingSetup {
+        length_m: 600.0,
+        density_per_km: 20.0,
+        composition: Composition::Acc,
+        warmup_s: 1.0,
+        measure_s: 2.0,
+        dt_s: 0.1,
+        ..RingSetup::default()
+    };
+    let run = |from_s: f64| {
+        let mut sim = RingSimulation::with_controllers(&setup, |v| {
+            (v.id.index() == 3).then(|| {
+                Box::new(FailsAt {
+                    from_s,
+                    bad: f64::NAN,
+                }) as Box<dyn Controller + Send>
+            })
+        })
+        .unwrap();
+        let probe = Probe::default();
+        sim.add_observer(Box::new(probe.clone()));
+        (sim.run(), probe)
+    };
+    let (clean, _) = run(f64::INFINITY);
+    assert!(clean.failure.is_none() && clean.collision.is_none());
+    assert!(clean.throughput_vph.is_some() && clean.mean_speed_kmh.is_some());
+
+    let (out, probe) = run(2.0);
+    let f = out.failure.expect("the run failed");
+    assert_eq!(f.vehicle.index(), 3);
+    assert!(f.value.is_nan());
+    // ticks are at k · 0.1 s: the first at or after 2 s is the 21st (k = 20)
+    assert!((f.time_s - 2.0).abs() < 1e-9, "{}", f.time_s);
+    assert!(f.to_string().contains("V3"), "{f}");
+    assert!(out.collision.is_none());
+    assert_eq!(out.throughput_vph, None);
+    assert_eq!(out.mean_speed_kmh, None);
+    // the run stops after the failing tick (k = 0..=20 moved), before the end at 3 s
+    assert_eq!(out.steps, 21);
+    assert!(out.end_time_s < setup.warmup_s + setup.measure_s);
+    let seen = probe.0.lock().unwrap();
+    assert_eq!(seen.finish.len(), 1);
+    let g = seen.finish[0].failure.expect("the observers hear of it");
+    assert_eq!(g.vehicle, f.vehicle);
+    assert!(!seen.finish[0].collided);
+
+    let rows: Vec<RunRow> = [&clean, &out]
+        .iter()
+        .map(|o| RunRow::new(&setup.composition, setup.density_per_km, setup.seed, o))
+        .collect();
+    let lines = runs_lines(&rows).unwrap();
+    let cells: Vec<Vec<&str>> = lines.lines().map(|l| l.split(',').collect()).collect();
+    // composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh
+    assert_eq!(cells[0][7], "false");
+    assert!(!cells[0][5].is_empty());
+    assert_eq!((cells[1][5], cells[1][7], cells[1][8]), ("", "failed", ""));
+}
+
+/// A study whose user law returns NaN has no metrics: it returns
+/// `StudyError::Controller` naming the configuration and the vehicle.
+#[test]
+fn a_non_finite_law_output_in_a_study_is_a_study_error() {
+    use mixplat::platoon::study::{run_study_with_laws, StudyError, UserLaws};
+
+    let setup = PlatoonSetup::new(ScenarioKind::Braking);
+    let laws = UserLaws::new(|_, i| {
+        (i == 2).then(|| {
+            Box::new(FailsAt {
+                from_s: 2.0,
+                bad: f64::NAN,
+            }) as Box<dyn Controller + Send>
+        })
+    });
+    let err = run_study_with_laws(&setup, &["-AAA".parse().unwrap()], &laws).unwrap_err();
+    match &err {
+        StudyError::Controller { config, failure } => {
+            assert_eq!(config, "-AAA");
+            assert_eq!(failure.vehicle.index(), 2);
+            assert_eq!(failure.time_s, 2.0);
+        }
+        other => panic!("not a controller failure: {other:?}"),
+    }
+    assert!(err.to_string().contains("-AAA"), "{err}");
+}

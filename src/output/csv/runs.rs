@@ -3,9 +3,14 @@
 //! Header exactly
 //! `composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh`.
 //! Optional values (n and r of eidm/acc, throughput and mean speed of a collided run,
-//! collision time of a clean run) are empty cells, never NaN.
+//! collision time of a clean run) are empty cells, never NaN. `collided` is `false`,
+//! `true`, or `failed` for a run a law stopped by returning a non-finite acceleration
+//! (like a collided run it has no throughput and no mean speed; its collision time is
+//! empty).
 
-use crate::output::csv::{num_column, opt_column, opt_num_column, text_column, Column, Schema};
+use crate::output::csv::{
+    num_column, opt_column, opt_num_column, parse_cell, text_column, Cell, Column, Schema,
+};
 use crate::output::OutputError;
 use crate::ring::{Composition, RingOutcome};
 
@@ -31,6 +36,9 @@ pub struct RunRow {
     pub free_flow_vph: f64,
     /// The run collided.
     pub collided: bool,
+    /// A law returned a non-finite acceleration and the run stopped
+    /// ([`RingOutcome::failure`]); written as `failed` in the `collided` column.
+    pub failed: bool,
     /// Collision instant \[s\].
     pub collision_time_s: Option<f64>,
     /// Mean speed [km/h] (`None`: collided).
@@ -50,6 +58,7 @@ impl RunRow {
             throughput_vph: o.throughput_vph,
             free_flow_vph: o.free_flow_vph,
             collided: o.collision.is_some(),
+            failed: o.failure.is_some(),
             collision_time_s: o.collision.map(|c| c.time_s),
             mean_speed_kmh: o.mean_speed_kmh,
         }
@@ -87,10 +96,28 @@ pub const COLUMNS: &[Column<RunRow>] = &[
     text_column!("seed", seed),
     opt_num_column!("throughput_vph", throughput_vph),
     num_column!("free_flow_vph", free_flow_vph),
-    text_column!("collided", collided),
+    Column::new("collided", collided_cell, parse_collided),
     opt_num_column!("collision_time_s", collision_time_s),
     opt_num_column!("mean_speed_kmh", mean_speed_kmh),
 ];
+
+/// The `collided` cell: `failed` for a failed run, else whether it collided.
+fn collided_cell(r: &RunRow) -> Cell {
+    Cell::Text(if r.failed {
+        "failed".to_owned()
+    } else {
+        r.collided.to_string()
+    })
+}
+
+/// Reads a `collided` cell back (see [`collided_cell`]).
+fn parse_collided(r: &mut RunRow, s: &str) -> Result<(), String> {
+    (r.collided, r.failed) = match s {
+        "failed" => (false, true),
+        _ => (parse_cell(s)?, false),
+    };
+    Ok(())
+}
 
 /// The schema of `runs.csv` (rows named by their key in errors).
 pub const SCHEMA: Schema<RunRow> = Schema::new(FILE, COLUMNS, RunRow::key);
@@ -139,6 +166,28 @@ mod tests {
         let text = format!("{}\n{}", SCHEMA.header(), lines.replace(",60,", ",,"));
         let err = parse_runs(&text).unwrap_err().to_string();
         assert!(err.contains("line 3") && err.contains("`density`"), "{err}");
+    }
+
+    #[test]
+    fn a_failed_run_reads_failed_not_clean_and_round_trips() {
+        let failed = RunRow {
+            throughput_vph: None,
+            mean_speed_kmh: None,
+            failed: true,
+            ..rows()[0].clone()
+        };
+        let text = format!(
+            "{}\n{}",
+            SCHEMA.header(),
+            runs_lines(std::slice::from_ref(&failed)).unwrap()
+        );
+        assert!(text.ends_with("\nacc,,,20,3,,2301,failed,,\n"), "{text}");
+        assert_eq!(parse_runs(&text).unwrap(), vec![failed]);
+        let bad = text.replace(",failed,", ",maybe,");
+        assert!(parse_runs(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("`collided`"));
     }
 
     #[test]
