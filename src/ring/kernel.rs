@@ -181,9 +181,11 @@ impl RingOutcome {
 /// A vehicle's law with its state.
 enum Driver {
     Human(Box<Eidm>),
-    /// An ACC vehicle or a platoon member: a built-in law ([`BuiltinController`]) or a
-    /// user's (the dynamic call costs nothing measurable against enum dispatch in the
-    /// `ring` bench).
+    /// An ACC vehicle or a platoon member running a built-in law, held inline and called
+    /// without dynamic dispatch (the boxed call cost the all-ACC ring about a third of its
+    /// speed, see BENCHMARKS.md).
+    Builtin(BuiltinController),
+    /// An ACC vehicle or a platoon member running a user's law.
     Automated(Box<dyn Controller + Send>),
 }
 
@@ -309,12 +311,12 @@ impl RingSimulation {
                     },
                     streams.substream("eidm", i as u64),
                 )?)),
-                _ => Driver::Automated(Box::new(BuiltinController::for_kind(
+                _ => Driver::Builtin(BuiltinController::for_kind(
                     ControllerKind::Acc,
                     ControllerRole::default(),
                     &setup.controllers,
                     v.desired_speed,
-                ))),
+                )),
             });
         }
         let mut beaconing = Vec::new();
@@ -325,12 +327,12 @@ impl RingSimulation {
             let egos = config.ego_leaders(setup.election);
             for (idx, &m) in members.iter().enumerate() {
                 platoon[m] = Some((k as u32, idx as u32));
-                drivers[m] = Driver::Automated(Box::new(BuiltinController::for_kind(
+                drivers[m] = Driver::Builtin(BuiltinController::for_kind(
                     config.kind(idx),
                     roles[idx],
                     &setup.controllers,
                     vehicles[m].desired_speed,
-                )));
+                ));
                 beaconing.push(m);
                 member_egos.push([
                     Some(m),
@@ -368,6 +370,7 @@ impl RingSimulation {
         for &[m, pred, leader, follower] in &member_egos {
             let Some(m) = m else { continue };
             let needs = match &drivers[m] {
+                Driver::Builtin(c) => c.data_needs(),
                 Driver::Automated(c) => c.data_needs(),
                 Driver::Human(_) => continue,
             };
@@ -791,6 +794,15 @@ impl RingSimulation {
                     let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
                     (x, v1, realised, a)
                 }
+                Driver::Builtin(c) => automated_step(
+                    c,
+                    self.platoon[i].is_some().then(|| self.beacons.inbox(i)),
+                    &self.lag,
+                    (time_s, dt_s, max_accel),
+                    ego,
+                    radar,
+                    |raw| finite(i, raw),
+                ),
                 Driver::Automated(c) => automated_step(
                     &mut **c,
                     self.platoon[i].is_some().then(|| self.beacons.inbox(i)),
@@ -853,6 +865,7 @@ impl RingSimulation {
             acceleration: self.accel[j],
             command: self.command[j],
             controller: match &self.drivers[j] {
+                Driver::Builtin(c) => c.letter(),
                 Driver::Automated(c) => c.letter(),
                 Driver::Human(_) => self.kind[j].letter(),
             },
@@ -886,7 +899,7 @@ impl RingSimulation {
     fn mobil_accel(&self, j: usize, v: f64, target: Option<RadarTarget>) -> f64 {
         match &self.drivers[j] {
             Driver::Human(e) => e.lane_change_acceleration(v, target),
-            Driver::Automated(_) => {
+            Driver::Builtin(_) | Driver::Automated(_) => {
                 let inputs = ControlInputs {
                     time_s: self.now.as_secs_f64(),
                     dt_s: self.setup.dt_s,
