@@ -78,7 +78,8 @@ use toml::Spanned;
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
-use crate::campaign::sweep::{Sweep, SweepError, SweepGroup, DEFAULT_CHUNK_SIZE};
+use crate::campaign::sweep::{Sweep, SweepGroup, DEFAULT_CHUNK_SIZE};
+use crate::campaign::CampaignError;
 use crate::campaign::MAX_CAMPAIGN_JOBS;
 use crate::error::SetupError;
 use crate::experiments::worst_cases;
@@ -97,8 +98,8 @@ pub mod ring;
 pub use experiments::{named_to_toml, NamedExperiment};
 
 pub use ring::{
-    ring_to_toml, run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunError,
-    RingRunOutcome, MAX_RING_JOBS, MAX_RING_VEHICLES,
+    ring_to_toml, run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunOutcome,
+    MAX_RING_JOBS, MAX_RING_VEHICLES,
 };
 
 /// Most configurations one experiment may run (larger sets belong in a campaign with
@@ -258,7 +259,7 @@ pub enum ConfigFileError {
         at: Location,
         /// The sweep engine's error.
         #[source]
-        source: Box<SweepError>,
+        source: Box<CampaignError>,
     },
 }
 
@@ -497,12 +498,12 @@ impl ScenarioFile {
     }
 
     /// The job list `mixplat sweep` runs: a campaign's sweep, or an experiment as a
-    /// one-group sweep. A ring file has no single-platoon sweep ([`SweepError::Empty`]);
+    /// one-group sweep. A ring file has no single-platoon sweep ([`CampaignError::Empty`]);
     /// it runs with [`run_ring`]; neither has a [`NamedExperiment`] (it runs with its
     /// experiment's `run_…` function).
-    pub fn into_sweep(self) -> Result<Sweep, SweepError> {
+    pub fn into_sweep(self) -> Result<Sweep, CampaignError> {
         match self {
-            Self::Ring(_) | Self::Named(_) => Err(SweepError::Empty),
+            Self::Ring(_) | Self::Named(_) => Err(CampaignError::Empty),
             Self::Campaign(c) => Ok(c.sweep),
             Self::Experiment(e) => Sweep::new(
                 vec![SweepGroup::new(e.setup, e.configs)],

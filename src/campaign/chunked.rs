@@ -9,17 +9,16 @@
 //! rows found or computed, from which the campaign assembles its final files.
 //!
 //! Merging shard folders is [`ShardSet`]'s: each folder given once, every manifest
-//! recording the same job list, every chunk intact in exactly one folder. It reports a
-//! [`MergeFailure`]: a [`MergeError`] (public, shared by both campaigns' errors), an I/O
-//! failure or the campaign's own error.
+//! recording the same job list, every chunk intact in exactly one folder. Every failure is
+//! a [`CampaignError`], the one error of both campaign kinds.
 
 use std::fs;
 use std::ops::{AddAssign, Range};
 use std::path::{Path, PathBuf};
 
 use crate::campaign::progress::{progress_bar, ProgressBar};
-use crate::campaign::{Shard, SweepOptions};
-use crate::output::{write_atomic, OutputError};
+use crate::campaign::{CampaignError, CampaignKind, Shard, SweepOptions};
+use crate::output::write_atomic;
 use crate::par::prelude::*;
 
 /// Folder of the chunk files inside an output folder.
@@ -70,12 +69,10 @@ pub(crate) trait ChunkedJob: Sync {
     type Rows: Send;
     /// What [`ChunkedJob::prepare`] builds for the chunks to compute.
     type Context: Sync;
-    /// The campaign's error.
-    type Error: From<OutputError> + Send;
     /// What the progress bar counts (`jobs`, `chunks`).
     const PROGRESS_UNIT: &'static str;
-    /// What a merge of its folders is, for [`MergeError`]'s messages.
-    const MERGE_KIND: MergeKind;
+    /// Which kind of campaign it is, for [`CampaignError`]'s messages.
+    const KIND: CampaignKind;
 
     /// Number of chunks.
     fn chunk_count(&self) -> usize;
@@ -86,15 +83,13 @@ pub(crate) trait ChunkedJob: Sync {
     /// The hash of the job list, as the manifest records it.
     fn jobs_hash(&self) -> String;
     /// The hash recorded in `dir`'s manifest, `None` if there is no manifest to check.
-    fn recorded_hash(&self, dir: &Path) -> Result<Option<String>, Self::Error>;
+    fn recorded_hash(&self, dir: &Path) -> Result<Option<String>, CampaignError>;
     /// The manifest's text.
-    fn manifest_text(&self, dir: &Path) -> Result<String, Self::Error>;
-    /// The error for a folder holding another job list.
-    fn different_jobs(&self, dir: &Path, found: String) -> Self::Error;
+    fn manifest_text(&self, dir: &Path) -> Result<String, CampaignError>;
     /// Chunk `chunk` as found in `dir`.
     fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Self::Rows>;
     /// Builds what computing `pending` needs, with the work that took.
-    fn prepare(&self, pending: &[usize]) -> Result<(Self::Context, Counters), Self::Error>;
+    fn prepare(&self, pending: &[usize]) -> Result<(Self::Context, Counters), CampaignError>;
     /// The shards the `missing` chunks belong to, when the input folders `dirs` tell;
     /// none by default.
     fn missing_shards(&self, dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
@@ -110,7 +105,7 @@ pub(crate) trait ChunkedJob: Sync {
         dir: &Path,
         chunk: usize,
         bar: &ProgressBar,
-    ) -> Result<ComputedChunk<Self::Rows>, Self::Error>;
+    ) -> Result<ComputedChunk<Self::Rows>, CampaignError>;
 }
 
 /// What [`run_chunks`] found and did.
@@ -160,10 +155,15 @@ pub(crate) fn remove_stale_temporaries(dir: &Path) {
 
 /// Checks `dir`'s manifest against `job` (an error if it records another job list) or
 /// writes it if there is none.
-pub(crate) fn claim_folder<J: ChunkedJob>(job: &J, dir: &Path) -> Result<(), J::Error> {
+pub(crate) fn claim_folder<J: ChunkedJob>(job: &J, dir: &Path) -> Result<(), CampaignError> {
     let expected = job.jobs_hash();
     match job.recorded_hash(dir)? {
-        Some(found) if found != expected => Err(job.different_jobs(dir, found)),
+        Some(found) if found != expected => Err(CampaignError::DifferentJobs {
+            kind: J::KIND,
+            dir: dir.to_path_buf(),
+            found,
+            expected,
+        }),
         Some(_) => Ok(()),
         None => {
             let text = job.manifest_text(dir)?;
@@ -182,7 +182,7 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
     job: &J,
     dir: &Path,
     options: &SweepOptions,
-) -> Result<ChunkRun<J::Rows>, J::Error> {
+) -> Result<ChunkRun<J::Rows>, CampaignError> {
     claim_folder(job, dir)?;
     if options.shard.is_none() {
         remove_stale_temporaries(dir);
@@ -210,7 +210,7 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
     );
     let result = pending
         .par_iter()
-        .map(|&c| -> Result<(usize, J::Rows, Counters), J::Error> {
+        .map(|&c| -> Result<(usize, J::Rows, Counters), CampaignError> {
             let chunk = job.compute_chunk(&context, dir, c, &bar)?;
             for (path, bytes) in &chunk.files {
                 write_atomic(path, bytes)?;
@@ -233,191 +233,6 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
     })
 }
 
-/// Which kind of campaign a merge is of; it names the chunk files and the manifest in
-/// [`MergeError`]'s messages.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum MergeKind {
-    /// A sweep ([`crate::campaign::sweep`]): chunks `chunk-NNNNNN`, manifest `sweep.json`.
-    Sweep,
-    /// A ring campaign ([`crate::campaign::ring`]): chunks `ring-NNNNNN`, manifest
-    /// `ring.json`.
-    RingCampaign,
-}
-
-impl MergeKind {
-    /// The stem of the chunk files (`chunk`, `ring`), before the six-digit chunk index.
-    pub fn chunk_stem(self) -> &'static str {
-        match self {
-            Self::Sweep => "chunk",
-            Self::RingCampaign => "ring",
-        }
-    }
-}
-
-/// Why shard folders do not merge, for sweeps ([`crate::campaign::sweep::merge`]) and ring campaigns
-/// ([`crate::campaign::ring::merge`]) alike.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum MergeError {
-    /// No input folders.
-    #[error("merge needs at least one input folder")]
-    NoInputs,
-    /// This folder (as given) is given twice.
-    #[error("input folder `{0}` given twice")]
-    DuplicateFolder(PathBuf),
-    /// An input folder has no manifest.
-    #[error("{}", no_manifest_message(*kind, path))]
-    NoManifest {
-        /// What is merged.
-        kind: MergeKind,
-        /// The manifest that does not exist.
-        path: PathBuf,
-    },
-    /// An input folder's manifest records another job list.
-    #[error("{}", mismatch_message(*kind, first, dir, found, expected))]
-    Mismatch {
-        /// What is merged.
-        kind: MergeKind,
-        /// The first input folder (a sweep's manifest there defines the sweep merged).
-        first: PathBuf,
-        /// The folder holding another job list.
-        dir: PathBuf,
-        /// The hash its manifest records.
-        found: String,
-        /// The hash of the job list being merged.
-        expected: String,
-    },
-    /// A chunk is intact in two input folders.
-    #[error(
-        "{}-{chunk:06} (jobs {}..{}) is present in both `{first}` and `{second}`: \
-         was a shard given twice?", kind.chunk_stem(), jobs.start, jobs.end
-    )]
-    DuplicateChunk {
-        /// What is merged.
-        kind: MergeKind,
-        /// The chunk index.
-        chunk: usize,
-        /// Its jobs.
-        jobs: Range<usize>,
-        /// The first folder holding it.
-        first: PathBuf,
-        /// The next one.
-        second: PathBuf,
-    },
-    /// A chunk file does not match its jobs.
-    #[error("corrupt chunk `{path}`: {reason} (rerun that shard to recompute it)")]
-    CorruptChunk {
-        /// The chunk file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
-    /// Chunks no input folder holds.
-    #[error(
-        "{} of {total} chunks missing from every input folder: {}{}",
-        missing.len(), list_chunks(*kind, missing), shards_hint(missing_shards)
-    )]
-    MissingChunks {
-        /// What is merged.
-        kind: MergeKind,
-        /// Their indices, ascending.
-        missing: Vec<usize>,
-        /// Number of chunks of the job list.
-        total: usize,
-        /// The shards they belong to, ascending, when the input folders tell (a sweep's
-        /// `shard-K-of-M.done` markers agreeing on M); empty otherwise.
-        missing_shards: Vec<Shard>,
-    },
-}
-
-fn no_manifest_message(kind: MergeKind, path: &Path) -> String {
-    let path = path.display();
-    match kind {
-        MergeKind::Sweep => {
-            format!("cannot read `{path}`: no sweep manifest (not a sweep output folder?)")
-        }
-        MergeKind::RingCampaign => format!(
-            "cannot access `{path}`: no ring campaign manifest (not a ring campaign folder?)"
-        ),
-    }
-}
-
-fn mismatch_message(
-    kind: MergeKind,
-    first: &Path,
-    dir: &Path,
-    found: &str,
-    expected: &str,
-) -> String {
-    let (first, dir) = (first.display(), dir.display());
-    match kind {
-        MergeKind::Sweep => format!(
-            "`{first}` and `{dir}` hold different sweeps (job hashes {expected} and {found})"
-        ),
-        MergeKind::RingCampaign => format!(
-            "`{dir}` holds another ring campaign (hash {found}, the campaign merged is {expected})"
-        ),
-    }
-}
-
-/// The first five of `chunks` as file stems, then how many more.
-fn list_chunks(kind: MergeKind, chunks: &[usize]) -> String {
-    let stem = kind.chunk_stem();
-    let mut s: Vec<String> = chunks
-        .iter()
-        .take(5)
-        .map(|c| format!("{stem}-{c:06}"))
-        .collect();
-    if chunks.len() > 5 {
-        s.push(format!("… ({} more)", chunks.len() - 5));
-    }
-    s.join(", ")
-}
-
-/// ` (shard K/M, … missing or unfinished)`, nothing without shards.
-fn shards_hint(shards: &[Shard]) -> String {
-    if shards.is_empty() {
-        return String::new();
-    }
-    let names: Vec<String> = shards.iter().map(Shard::to_string).collect();
-    format!(" (shard {} missing or unfinished)", names.join(", "))
-}
-
-/// Why shard folders do not merge, as [`ShardSet`] reports it. `E` is the campaign's
-/// error, for what its [`ChunkedJob`] methods report.
-#[derive(Debug)]
-pub(crate) enum MergeFailure<E> {
-    /// The folders do not merge.
-    Merge(MergeError),
-    /// Reading a file or folder failed.
-    Io {
-        /// The file or folder.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-    /// The campaign's own error (a manifest that does not parse, a write that failed).
-    Job(E),
-}
-
-impl<E> From<MergeError> for MergeFailure<E> {
-    fn from(e: MergeError) -> Self {
-        Self::Merge(e)
-    }
-}
-
-impl<E: From<MergeError>> MergeFailure<E> {
-    /// The campaign's error: its [`MergeError`] variant, `io` for I/O failures, or its own.
-    pub fn into_error(self, io: impl FnOnce(PathBuf, std::io::Error) -> E) -> E {
-        match self {
-            Self::Merge(e) => e.into(),
-            Self::Io { path, source } => io(path, source),
-            Self::Job(e) => e,
-        }
-    }
-}
-
 /// A chunk found by [`ShardSet::chunks`]: the index of the input folder holding it, and
 /// its rows.
 pub(crate) type Held<R> = (usize, R);
@@ -431,18 +246,15 @@ pub(crate) struct ShardSet<'a> {
 impl<'a> ShardSet<'a> {
     /// The folders `dirs`; errors if there are none, one does not exist or one is given
     /// twice (under any spelling).
-    pub fn open<E>(dirs: &'a [PathBuf]) -> Result<Self, MergeFailure<E>> {
+    pub fn open(dirs: &'a [PathBuf]) -> Result<Self, CampaignError> {
         if dirs.is_empty() {
-            return Err(MergeError::NoInputs.into());
+            return Err(CampaignError::NoInputs);
         }
         let mut canonical = Vec::with_capacity(dirs.len());
         for d in dirs {
-            let c = fs::canonicalize(d).map_err(|source| MergeFailure::Io {
-                path: d.clone(),
-                source,
-            })?;
+            let c = fs::canonicalize(d).map_err(CampaignError::io(d))?;
             if canonical.contains(&c) {
-                return Err(MergeError::DuplicateFolder(d.clone()).into());
+                return Err(CampaignError::DuplicateFolder(d.clone()));
             }
             canonical.push(c);
         }
@@ -450,26 +262,24 @@ impl<'a> ShardSet<'a> {
     }
 
     /// Checks that every folder's manifest records `job`'s job list.
-    pub fn check_jobs<J: ChunkedJob>(&self, job: &J) -> Result<(), MergeFailure<J::Error>> {
+    pub fn check_jobs<J: ChunkedJob>(&self, job: &J) -> Result<(), CampaignError> {
         let expected = job.jobs_hash();
         for d in self.dirs {
-            match job.recorded_hash(d).map_err(MergeFailure::Job)? {
+            match job.recorded_hash(d)? {
                 None => {
-                    return Err(MergeError::NoManifest {
-                        kind: J::MERGE_KIND,
+                    return Err(CampaignError::NoManifest {
+                        kind: J::KIND,
                         path: job.manifest_path(d),
-                    }
-                    .into())
+                    })
                 }
                 Some(found) if found != expected => {
-                    return Err(MergeError::Mismatch {
-                        kind: J::MERGE_KIND,
+                    return Err(CampaignError::Mismatch {
+                        kind: J::KIND,
                         first: self.dirs[0].clone(),
                         dir: d.clone(),
                         found,
                         expected,
-                    }
-                    .into())
+                    })
                 }
                 Some(_) => {}
             }
@@ -480,10 +290,7 @@ impl<'a> ShardSet<'a> {
     /// Every chunk of `job`, in order, each intact in exactly one folder. Errors on the
     /// first chunk (in chunk order) that is corrupt or held twice, else on the missing
     /// chunks.
-    pub fn chunks<J: ChunkedJob>(
-        &self,
-        job: &J,
-    ) -> Result<Vec<Held<J::Rows>>, MergeFailure<J::Error>> {
+    pub fn chunks<J: ChunkedJob>(&self, job: &J) -> Result<Vec<Held<J::Rows>>, CampaignError> {
         let total = job.chunk_count();
         let found: Vec<_> = (0..total)
             .into_par_iter()
@@ -500,13 +307,12 @@ impl<'a> ShardSet<'a> {
         if missing.is_empty() {
             Ok(chunks)
         } else {
-            Err(MergeError::MissingChunks {
-                kind: J::MERGE_KIND,
+            Err(CampaignError::MissingChunks {
+                kind: J::KIND,
                 missing_shards: job.missing_shards(self.dirs, &missing),
                 missing,
                 total,
-            }
-            .into())
+            })
         }
     }
 
@@ -515,24 +321,23 @@ impl<'a> ShardSet<'a> {
         &self,
         job: &J,
         c: usize,
-    ) -> Result<Option<Held<J::Rows>>, MergeFailure<J::Error>> {
+    ) -> Result<Option<Held<J::Rows>>, CampaignError> {
         let mut holder: Option<Held<J::Rows>> = None;
         for (k, d) in self.dirs.iter().enumerate() {
             match job.read_chunk(d, c) {
                 ChunkState::Missing => {}
                 ChunkState::Corrupt(path, reason) => {
-                    return Err(MergeError::CorruptChunk { path, reason }.into())
+                    return Err(CampaignError::CorruptChunk { path, reason })
                 }
                 ChunkState::Valid(rows) => {
                     if let Some((j, _)) = holder {
-                        return Err(MergeError::DuplicateChunk {
-                            kind: J::MERGE_KIND,
+                        return Err(CampaignError::DuplicateChunk {
+                            kind: J::KIND,
                             chunk: c,
                             jobs: job.chunk_jobs(c),
                             first: self.dirs[j].clone(),
                             second: d.clone(),
-                        }
-                        .into());
+                        });
                     }
                     holder = Some((k, rows));
                 }
@@ -543,24 +348,20 @@ impl<'a> ShardSet<'a> {
 
     /// Copies the files (`files(dir, chunk)`, in write order) of every chunk of `held`
     /// into `out` (which must exist), but for those `out` itself holds.
-    pub fn copy_chunks<R, E: From<OutputError>>(
+    pub fn copy_chunks<R>(
         &self,
         held: &[Held<R>],
         out: &Path,
         files: impl Fn(&Path, usize) -> Vec<PathBuf>,
-    ) -> Result<(), MergeFailure<E>> {
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| MergeFailure::Io { path, source }
-        };
-        let out_canonical = fs::canonicalize(out).map_err(io(out))?;
+    ) -> Result<(), CampaignError> {
+        let out_canonical = fs::canonicalize(out).map_err(CampaignError::io(out))?;
         for (c, &(k, _)) in held.iter().enumerate() {
             if self.canonical[k] == out_canonical {
                 continue;
             }
             for (from, to) in files(&self.dirs[k], c).into_iter().zip(files(out, c)) {
-                let bytes = fs::read(&from).map_err(io(&from))?;
-                write_atomic(&to, &bytes).map_err(|e| MergeFailure::Job(e.into()))?;
+                let bytes = fs::read(&from).map_err(CampaignError::io(&from))?;
+                write_atomic(&to, &bytes)?;
             }
         }
         Ok(())

@@ -13,6 +13,7 @@
 pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
 
 pub(crate) mod chunked;
+mod error;
 mod progress;
 pub mod ring;
 pub mod sweep;
@@ -21,6 +22,8 @@ use std::fmt;
 use std::str::FromStr;
 
 use sim_core::FieldError;
+
+pub use error::{CampaignError, CampaignKind};
 
 /// One part of a sharded campaign (sweep or ring): shard `index` (1-based) of `count`.
 ///

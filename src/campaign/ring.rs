@@ -28,15 +28,14 @@ use serde::{Deserialize, Serialize};
 use sim_core::FieldError;
 
 use crate::campaign::chunked::{
-    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
-    ShardSet, CHUNKS_DIR,
+    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, ShardSet,
+    CHUNKS_DIR,
 };
 use crate::campaign::progress::ProgressBar;
-use crate::campaign::sweep::{MergeError, MergeKind, SweepOptions};
+use crate::campaign::{CampaignError, CampaignKind, SweepOptions};
 use crate::error::SetupError;
 use crate::output::csv::runs::RunRow;
 use crate::output::csv::{runs, volatility};
-use crate::output::OutputError;
 use crate::par::prelude::*;
 use crate::ring::{Composition, Followers, RingSetup, RingSimulation};
 
@@ -144,52 +143,6 @@ pub struct RingCampaign {
     pub volatility: bool,
 }
 
-/// Why a campaign could not run or merge.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum CampaignError {
-    /// A job's set-up is invalid (nothing ran).
-    #[error("job {job} ({key}): {source}")]
-    Setup {
-        /// Job index.
-        job: usize,
-        /// Its key cells.
-        key: String,
-        /// The reason.
-        #[source]
-        source: SetupError,
-    },
-    /// `chunk_size` is 0.
-    #[error("chunk_size must be >= 1")]
-    ChunkSize,
-    /// The folder holds another campaign.
-    #[error("`{dir}` holds another ring campaign (hash {found}, expected {expected}); use another --out")]
-    DifferentJobs {
-        /// The folder.
-        dir: PathBuf,
-        /// Hash found.
-        found: String,
-        /// Hash of this campaign.
-        expected: String,
-    },
-    /// A file could not be read or created.
-    #[error("cannot access `{path}`: {source}")]
-    Io {
-        /// The path.
-        path: PathBuf,
-        /// The error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// Writing an output failed.
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// Merge: the shard folders do not merge (a folder given twice or holding another
-    /// campaign, a chunk held twice or corrupt, chunks missing…).
-    #[error(transparent)]
-    Merge(#[from] MergeError),
-}
-
 /// What a campaign run did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CampaignOutcome {
@@ -212,13 +165,6 @@ struct Manifest {
     jobs_hash: String,
     base: RingSetup,
     jobs: Vec<String>,
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CampaignError + '_ {
-    move |source| CampaignError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
 }
 
 impl RingCampaign {
@@ -257,7 +203,7 @@ impl RingCampaign {
 
     fn validate(&self) -> Result<(), CampaignError> {
         if self.chunk_size == 0 {
-            return Err(CampaignError::ChunkSize);
+            return Err(CampaignError::ZeroChunkSize);
         }
         for (j, job) in self.jobs.iter().enumerate() {
             job.setup(&self.base)
@@ -352,9 +298,8 @@ fn check_volatility_chunk(path: &Path) -> Result<(), String> {
 impl ChunkedJob for RingCampaign {
     type Rows = Vec<RunRow>;
     type Context = ();
-    type Error = CampaignError;
     const PROGRESS_UNIT: &'static str = "chunks";
-    const MERGE_KIND: MergeKind = MergeKind::RingCampaign;
+    const KIND: CampaignKind = CampaignKind::RingCampaign;
 
     fn chunk_count(&self) -> usize {
         RingCampaign::chunk_count(self)
@@ -391,14 +336,6 @@ impl ChunkedJob for RingCampaign {
             jobs: self.keys(),
         };
         Ok(serde_json::to_string_pretty(&m).unwrap_or_default())
-    }
-
-    fn different_jobs(&self, dir: &Path, found: String) -> CampaignError {
-        CampaignError::DifferentJobs {
-            dir: dir.to_path_buf(),
-            found,
-            expected: self.hash(),
-        }
     }
 
     fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Vec<RunRow>> {
@@ -474,7 +411,7 @@ pub fn run_campaign(
     options: &SweepOptions,
 ) -> Result<CampaignOutcome, CampaignError> {
     campaign.validate()?;
-    fs::create_dir_all(dir.join(CHUNKS_DIR)).map_err(io(dir))?;
+    fs::create_dir_all(dir.join(CHUNKS_DIR)).map_err(CampaignError::io(dir))?;
     let run = chunked::run_chunks(campaign, dir, options)?;
     let mut outcome = CampaignOutcome {
         chunks_total: campaign.chunk_count(),
@@ -507,17 +444,12 @@ fn write_final(
         let mut vol = format!("{}\n", volatility::SCHEMA.header());
         for (c, &(k, _)) in chunks.iter().enumerate() {
             let (_, vp) = chunk_paths(&dirs[k], c);
-            let text = fs::read_to_string(&vp).map_err(io(&vp))?;
+            let text = fs::read_to_string(&vp).map_err(CampaignError::io(&vp))?;
             vol.extend(text.lines().skip(1).map(|l| format!("{l}\n")));
         }
         files.push((volatility::FILE, vol));
     }
     Ok(crate::output::write_files(out, files)?)
-}
-
-/// The campaign error for a merge that failed.
-fn merge_error(failure: MergeFailure<CampaignError>) -> CampaignError {
-    failure.into_error(|path, source| CampaignError::Io { path, source })
 }
 
 /// Assembles the final files of a sharded campaign from the shard folders into `out`,
@@ -533,10 +465,10 @@ pub fn merge(
     dirs: &[PathBuf],
     out: &Path,
 ) -> Result<Vec<PathBuf>, CampaignError> {
-    let set = ShardSet::open(dirs).map_err(merge_error)?;
-    set.check_jobs(campaign).map_err(merge_error)?;
-    let chunks = set.chunks(campaign).map_err(merge_error)?;
-    fs::create_dir_all(out).map_err(io(out))?;
+    let set = ShardSet::open(dirs)?;
+    set.check_jobs(campaign)?;
+    let chunks = set.chunks(campaign)?;
+    fs::create_dir_all(out).map_err(CampaignError::io(out))?;
     chunked::claim_folder(campaign, out)?;
     // the volatility file first, as a run writes them: a runs file never exists alone
     set.copy_chunks(&chunks, out, |dir, c| {
@@ -546,8 +478,7 @@ pub fn merge(
         } else {
             vec![runs]
         }
-    })
-    .map_err(merge_error)?;
+    })?;
     write_final(campaign, dirs, &chunks, out)
 }
 

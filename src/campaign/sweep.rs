@@ -23,7 +23,7 @@
 //!   bytes with the expected configurations (a corrupt or partial chunk is recomputed).
 //!   Temporary files a killed run left behind are removed by the next unsharded run.
 //!   A rerun with a *different* job list into the same folder is an error
-//!   ([`SweepError::DifferentJobs`]), never a silent mix.
+//!   ([`CampaignError::DifferentJobs`]), never a silent mix.
 //! - **Shardable**: with [`SweepOptions::shard`] = `K/M` (1-based K, see [`Shard`]) a run
 //!   computes only the chunks c with `c mod M = K − 1`; [`merge`] combines the shard
 //!   folders (or one folder the shards shared), checks that no chunk is missing or
@@ -56,11 +56,11 @@ use serde::{Deserialize, Serialize};
 use vehicles::Configuration;
 
 use crate::campaign::chunked::{
-    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, MergeFailure,
-    ShardSet, CHUNKS_DIR,
+    self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, ShardSet,
+    CHUNKS_DIR,
 };
-pub use crate::campaign::chunked::{MergeError, MergeKind};
 use crate::campaign::progress::ProgressBar;
+use crate::campaign::{CampaignError, CampaignKind};
 pub use crate::campaign::{Shard, SweepOptions};
 use crate::metrics::ConfigMetrics;
 use crate::output::csv::vehicles::VehicleRow;
@@ -77,68 +77,6 @@ pub const DEFAULT_CHUNK_SIZE: usize = 64;
 const MANIFEST_FORMAT: &str = "mixplat-sweep/1";
 /// Name of the manifest.
 const MANIFEST_FILE: &str = "sweep.json";
-
-/// Why a sweep or a merge failed.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum SweepError {
-    /// A run could not be set up or scored (bad set-up, mixed N in a group…).
-    #[error(transparent)]
-    Study(#[from] StudyError),
-    /// Writing an output failed (including a NaN that must not be written).
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// Reading a file or folder failed.
-    #[error("cannot read `{path}`: {source}")]
-    Io {
-        /// The file or folder.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A sweep without jobs.
-    #[error("a sweep needs at least one job")]
-    Empty,
-    /// A group without configurations.
-    #[error("sweep group {0} has no configurations")]
-    EmptyGroup(usize),
-    /// `chunk_size` must be at least 1.
-    #[error("chunk size must be at least 1")]
-    ZeroChunkSize,
-    /// The output folder holds a sweep of another job list.
-    #[error(
-        "`{dir}` holds results of a different job list (hash {found}, this sweep is {expected}); \
-         use another output folder or delete it"
-    )]
-    DifferentJobs {
-        /// The output folder.
-        dir: PathBuf,
-        /// Hash recorded in its manifest.
-        found: String,
-        /// Hash of the sweep being run.
-        expected: String,
-    },
-    /// A manifest that cannot be parsed.
-    #[error("corrupt sweep manifest `{path}`: {message}")]
-    CorruptManifest {
-        /// The manifest.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-    /// Merge: the shard folders do not merge (a folder given twice or holding another
-    /// sweep, a chunk held twice or corrupt, chunks missing…).
-    #[error(transparent)]
-    Merge(#[from] MergeError),
-}
-
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
-    move |source| SweepError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
 
 /// Configurations of one N run under one set-up (one baseline set).
 #[derive(Debug, Clone, PartialEq)]
@@ -201,19 +139,19 @@ pub struct Sweep {
 impl Sweep {
     /// Validates the groups (non-empty, one N per group, valid set-ups) and cuts the
     /// concatenated job list into chunks of `chunk_size` jobs.
-    pub fn new(groups: Vec<SweepGroup>, chunk_size: usize) -> Result<Self, SweepError> {
+    pub fn new(groups: Vec<SweepGroup>, chunk_size: usize) -> Result<Self, CampaignError> {
         if chunk_size == 0 {
-            return Err(SweepError::ZeroChunkSize);
+            return Err(CampaignError::ZeroChunkSize);
         }
         if groups.is_empty() {
-            return Err(SweepError::Empty);
+            return Err(CampaignError::Empty);
         }
         let mut starts = Vec::with_capacity(groups.len() + 1);
         let mut total = 0;
         for (g, group) in groups.iter().enumerate() {
             let n = group.n();
             if n == 0 {
-                return Err(SweepError::EmptyGroup(g));
+                return Err(CampaignError::EmptyGroup(g));
             }
             if let Some(c) = group.configs.iter().find(|c| c.len() != n) {
                 return Err(StudyError::MixedLengths(c.to_string(), c.len(), n).into());
@@ -286,8 +224,8 @@ impl Sweep {
     }
 
     /// Rebuilds the sweep a manifest describes.
-    fn from_manifest(path: &Path, m: Manifest) -> Result<Self, SweepError> {
-        let corrupt = |message: String| SweepError::CorruptManifest {
+    fn from_manifest(path: &Path, m: Manifest) -> Result<Self, CampaignError> {
+        let corrupt = |message: String| CampaignError::CorruptManifest {
             path: path.to_path_buf(),
             message,
         };
@@ -487,14 +425,14 @@ fn read_chunk(sweep: &Sweep, dir: &Path, chunk: usize) -> ChunkState<Vec<ConfigM
 }
 
 /// Reads `DIR/sweep.json` if present.
-fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> {
+fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, CampaignError> {
     let path = dir.join(MANIFEST_FILE);
     let text = match fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(io_err(&path)(e)),
+        Err(e) => return Err(CampaignError::io(&path)(e)),
     };
-    let m: Manifest = serde_json::from_str(&text).map_err(|e| SweepError::CorruptManifest {
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| CampaignError::CorruptManifest {
         path: path.clone(),
         message: e.to_string(),
     })?;
@@ -502,7 +440,7 @@ fn read_manifest(dir: &Path) -> Result<Option<(PathBuf, Manifest)>, SweepError> 
 }
 
 /// Writes `configs.csv` and `vehicles.csv` of all rows into `dir`.
-fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, SweepError> {
+fn write_final(dir: &Path, rows: &[ConfigMetrics]) -> Result<Vec<PathBuf>, CampaignError> {
     let configs = output::configs_csv(rows)?;
     let vehicles = output::vehicles_csv(rows)?;
     Ok(output::write_files(
@@ -524,9 +462,8 @@ pub(crate) struct Scorers {
 impl ChunkedJob for Sweep {
     type Rows = Vec<ConfigMetrics>;
     type Context = Scorers;
-    type Error = SweepError;
     const PROGRESS_UNIT: &'static str = "jobs";
-    const MERGE_KIND: MergeKind = MergeKind::Sweep;
+    const KIND: CampaignKind = CampaignKind::Sweep;
 
     fn chunk_count(&self) -> usize {
         Sweep::chunk_count(self)
@@ -544,13 +481,13 @@ impl ChunkedJob for Sweep {
         self.hash.clone()
     }
 
-    fn recorded_hash(&self, dir: &Path) -> Result<Option<String>, SweepError> {
+    fn recorded_hash(&self, dir: &Path) -> Result<Option<String>, CampaignError> {
         Ok(read_manifest(dir)?.map(|(_, m)| m.jobs_hash))
     }
 
-    fn manifest_text(&self, dir: &Path) -> Result<String, SweepError> {
+    fn manifest_text(&self, dir: &Path) -> Result<String, CampaignError> {
         let mut text = serde_json::to_string_pretty(&self.manifest()).map_err(|e| {
-            SweepError::CorruptManifest {
+            CampaignError::CorruptManifest {
                 path: dir.join(MANIFEST_FILE),
                 message: e.to_string(),
             }
@@ -559,20 +496,12 @@ impl ChunkedJob for Sweep {
         Ok(text)
     }
 
-    fn different_jobs(&self, dir: &Path, found: String) -> SweepError {
-        SweepError::DifferentJobs {
-            dir: dir.to_path_buf(),
-            found,
-            expected: self.hash.clone(),
-        }
-    }
-
     fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Vec<ConfigMetrics>> {
         read_chunk(self, dir, chunk)
     }
 
     /// Baselines of every group a pending chunk touches, each once.
-    fn prepare(&self, pending: &[usize]) -> Result<(Scorers, Counters), SweepError> {
+    fn prepare(&self, pending: &[usize]) -> Result<(Scorers, Counters), CampaignError> {
         let mut needed = BTreeSet::new();
         for &c in pending {
             for job in self.chunk_jobs(c) {
@@ -616,7 +545,7 @@ impl ChunkedJob for Sweep {
         dir: &Path,
         chunk: usize,
         bar: &ProgressBar,
-    ) -> Result<ComputedChunk<Vec<ConfigMetrics>>, SweepError> {
+    ) -> Result<ComputedChunk<Vec<ConfigMetrics>>, CampaignError> {
         let scored: Vec<(ConfigMetrics, Counters)> = self
             .chunk_jobs(chunk)
             .into_par_iter()
@@ -663,8 +592,8 @@ pub fn run_sweep(
     sweep: &Sweep,
     dir: &Path,
     options: &SweepOptions,
-) -> Result<SweepOutcome, SweepError> {
-    fs::create_dir_all(dir).map_err(io_err(dir))?;
+) -> Result<SweepOutcome, CampaignError> {
+    fs::create_dir_all(dir).map_err(CampaignError::io(dir))?;
     let run = chunked::run_chunks(sweep, dir, options)?;
     let total = sweep.chunk_count();
     let mut rows = run.rows;
@@ -720,11 +649,6 @@ fn shard_markers(dir: &Path) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// The sweep error for a merge that failed.
-fn merge_error(failure: MergeFailure<SweepError>) -> SweepError {
-    failure.into_error(|path, source| SweepError::Io { path, source })
-}
-
 /// The shards of the `missing` chunks when the `shard-K-of-M.done` markers in `dirs`
 /// agree on M, else none.
 fn missing_shards(dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
@@ -750,24 +674,23 @@ fn missing_shards(dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
 ///
 /// Errors name the duplicate folder or chunk, the corrupt chunk file, or the missing
 /// chunks (and, when the shards left `shard-K-of-M.done` markers, the missing shards).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
-    let set = ShardSet::open(dirs).map_err(merge_error)?;
-    let (path, manifest) = read_manifest(&dirs[0])?.ok_or_else(|| MergeError::NoManifest {
-        kind: MergeKind::Sweep,
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, CampaignError> {
+    let set = ShardSet::open(dirs)?;
+    let (path, manifest) = read_manifest(&dirs[0])?.ok_or_else(|| CampaignError::NoManifest {
+        kind: CampaignKind::Sweep,
         path: dirs[0].join(MANIFEST_FILE),
     })?;
     let sweep = Sweep::from_manifest(&path, manifest)?;
     let total = sweep.chunk_count();
-    set.check_jobs(&sweep).map_err(merge_error)?;
-    let chunks = set.chunks(&sweep).map_err(merge_error)?;
-    fs::create_dir_all(out).map_err(io_err(out))?;
+    set.check_jobs(&sweep)?;
+    let chunks = set.chunks(&sweep)?;
+    fs::create_dir_all(out).map_err(CampaignError::io(out))?;
     chunked::claim_folder(&sweep, out)?;
     // vehicles first: a configs chunk never exists without its vehicles
     set.copy_chunks(&chunks, out, |dir, c| {
         let (configs, vehicles) = chunk_paths(dir, c);
         vec![vehicles, configs]
-    })
-    .map_err(merge_error)?;
+    })?;
     let rows: Vec<ConfigMetrics> = chunks.into_iter().flat_map(|(_, r)| r).collect();
     let files = write_final(out, &rows)?;
     Ok(SweepOutcome {

@@ -44,13 +44,12 @@ use super::{
     entry, file_header, position_of, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN,
 };
 use crate::campaign::ring::{
-    jobs, jobs_for_pairs, run_campaign, CampaignError, CampaignOutcome, RingCampaign, RingJob,
-    DEFAULT_RING_CHUNK,
+    jobs, jobs_for_pairs, run_campaign, CampaignOutcome, RingCampaign, RingJob, DEFAULT_RING_CHUNK,
 };
 use crate::campaign::sweep::SweepOptions;
+use crate::campaign::CampaignError;
 use crate::error::SetupError;
 use crate::output::ring as ring_output;
-use crate::output::OutputError;
 use crate::ring::{Composition, RingSetup, RingSimulation};
 
 /// Most vehicles one ring run may hold (`round(density_per_km · length_m / 1000)`).
@@ -200,29 +199,6 @@ impl RingFile {
     }
 }
 
-/// Why [`run_ring`] failed.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum RingRunError {
-    /// The campaign engine failed.
-    #[error(transparent)]
-    Campaign(#[from] CampaignError),
-    /// Writing the figure or the trace failed.
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// The traced run could not be set up.
-    #[error("the traced ring run: {0}")]
-    Trace(#[source] SetupError),
-    /// `volatility.csv` could not be read back for the figure.
-    #[error("cannot read `{path}` for the figure: {message}")]
-    Volatility {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
-}
-
 /// What [`run_ring`] did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RingRunOutcome {
@@ -241,7 +217,7 @@ pub fn run_ring(
     file: &RingFile,
     out: &Path,
     options: &SweepOptions,
-) -> Result<RingRunOutcome, RingRunError> {
+) -> Result<RingRunOutcome, CampaignError> {
     let campaign = run_campaign(&file.campaign, out, options)?;
     let mut files = campaign.files.clone();
     if let Some(rows) = &campaign.rows {
@@ -255,15 +231,16 @@ pub fn run_ring(
             RingFigure::Volatility => {
                 let path = out.join("volatility.csv");
                 let text =
-                    std::fs::read_to_string(&path).map_err(|e| RingRunError::Volatility {
+                    std::fs::read_to_string(&path).map_err(|e| CampaignError::Volatility {
                         path: path.clone(),
                         message: e.to_string(),
                     })?;
-                let vol =
-                    ring_output::parse_volatility(&text).map_err(|e| RingRunError::Volatility {
+                let vol = ring_output::parse_volatility(&text).map_err(|e| {
+                    CampaignError::Volatility {
                         path,
                         message: e.to_string(),
-                    })?;
+                    }
+                })?;
                 let svg = out.join("figure_volatility.svg");
                 ring_output::write_volatility_svg(&svg, &vol)?;
                 files.push(svg);
@@ -277,10 +254,10 @@ pub fn run_ring(
 }
 
 /// Re-runs the single job of `file` with a [`crate::output::trace::TraceFile`] on `trace.csv`.
-fn write_trace(file: &RingFile, out: &Path) -> Result<PathBuf, RingRunError> {
+fn write_trace(file: &RingFile, out: &Path) -> Result<PathBuf, CampaignError> {
     let path = out.join("trace.csv");
     let setup = file.campaign.jobs[0].setup(&file.campaign.base);
-    let mut sim = RingSimulation::new(&setup).map_err(RingRunError::Trace)?;
+    let mut sim = RingSimulation::new(&setup).map_err(CampaignError::Trace)?;
     let trace = crate::output::trace::TraceFile::create(&path)?;
     sim.add_observer(Box::new(trace.clone()));
     drop(sim.run());

@@ -9,7 +9,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use sim_core::FieldError;
 
-use crate::campaign::sweep::SweepError;
+use crate::campaign::CampaignError;
 use crate::error::SetupError;
 use crate::output::OutputError;
 use crate::platoon::study::StudyError;
@@ -99,7 +99,7 @@ pub enum ExperimentError {
     Check(String),
     /// A campaign on the sweep engine failed.
     #[error(transparent)]
-    Sweep(#[from] SweepError),
+    Campaign(#[from] CampaignError),
     /// The exhaustive screen: a configuration of the local search could not be built.
     #[error("invalid `alphabet`: {0}")]
     Alphabet(vehicles::ConfigError),

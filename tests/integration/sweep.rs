@@ -5,10 +5,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use mixplat::campaign::ring::{self as campaign, jobs, run_campaign, CampaignError, RingCampaign};
-use mixplat::campaign::sweep::{
-    merge, run_sweep, MergeError, Shard, Sweep, SweepError, SweepGroup, SweepOptions,
-};
+use mixplat::campaign::ring::{self as campaign, jobs, run_campaign, RingCampaign};
+use mixplat::campaign::sweep::{merge, run_sweep, Shard, Sweep, SweepGroup, SweepOptions};
+use mixplat::campaign::CampaignError;
 use mixplat::output::{configs_csv, vehicles_csv};
 use mixplat::platoon::study::run_study;
 use mixplat::ring::RingSetup;
@@ -128,7 +127,10 @@ fn an_interrupted_sweep_resumes_to_the_same_files() {
     )
     .unwrap();
     let err = run_sweep(&other, dir.path(), &quiet()).unwrap_err();
-    assert!(matches!(err, SweepError::DifferentJobs { .. }), "{err:?}");
+    assert!(
+        matches!(err, CampaignError::DifferentJobs { .. }),
+        "{err:?}"
+    );
     assert!(err.to_string().contains("different job list"), "{err}");
     // nothing temporary is left behind
     for entry in fs::read_dir(dir.path().join("chunks")).unwrap() {
@@ -159,9 +161,7 @@ fn merged_shards_equal_the_unsharded_run() {
     let out = TempDir::new("sweep", "merged");
     let err = merge(&[s1.path().to_path_buf()], out.path()).unwrap_err();
     let msg = err.to_string();
-    assert!(
-        matches!(err, SweepError::Merge(MergeError::MissingChunks { ref missing, .. }) if missing == &[1, 3])
-    );
+    assert!(matches!(err, CampaignError::MissingChunks { ref missing, .. } if missing == &[1, 3]));
     assert!(
         msg.contains("chunk-000001") && msg.contains("chunk-000003") && msg.contains("shard 2/2"),
         "{msg}"
@@ -172,10 +172,7 @@ fn merged_shards_equal_the_unsharded_run() {
         out.path(),
     )
     .unwrap_err();
-    assert!(
-        matches!(err, SweepError::Merge(MergeError::DuplicateFolder(_))),
-        "{err:?}"
-    );
+    assert!(matches!(err, CampaignError::DuplicateFolder(_)), "{err:?}");
     run_sweep(&sweep(), s3.path(), &shard(1)).unwrap();
     let err = merge(
         &[s1.path().into(), s2.path().into(), s3.path().into()],
@@ -184,10 +181,7 @@ fn merged_shards_equal_the_unsharded_run() {
     .unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(
-            err,
-            SweepError::Merge(MergeError::DuplicateChunk { chunk: 0, .. })
-        ),
+        matches!(err, CampaignError::DuplicateChunk { chunk: 0, .. }),
         "{err:?}"
     );
     assert!(
@@ -229,10 +223,13 @@ fn shard_strings_are_checked() {
         let err = bad.parse::<Shard>().unwrap_err().to_string();
         assert!(err.contains(needle) && err.contains(bad), "{bad}: {err}");
     }
-    assert!(matches!(Sweep::new(Vec::new(), 4), Err(SweepError::Empty)));
+    assert!(matches!(
+        Sweep::new(Vec::new(), 4),
+        Err(CampaignError::Empty)
+    ));
     assert!(matches!(
         Sweep::new(vec![SweepGroup::new(PlatoonSetup::default(), vec![])], 4),
-        Err(SweepError::EmptyGroup(0))
+        Err(CampaignError::EmptyGroup(0))
     ));
 }
 
@@ -265,10 +262,7 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     let dirs: Vec<PathBuf> = vec![a.path().into(), b.path().into()];
     let err = merge(&dirs, out.path()).unwrap_err();
     let msg = err.to_string();
-    assert!(
-        matches!(err, SweepError::Merge(MergeError::Mismatch { .. })),
-        "{err:?}"
-    );
+    assert!(matches!(err, CampaignError::Mismatch { .. }), "{err:?}");
     assert!(
         msg.contains("different sweeps")
             && msg.contains(&a.path().display().to_string())
@@ -286,7 +280,7 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     let dirs: Vec<PathBuf> = vec![a.path().into(), c.path().into()];
     let err = merge(&dirs, out.path()).unwrap_err();
     assert!(
-        matches!(&err, SweepError::Merge(MergeError::CorruptChunk { path, .. }) if path == &torn),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &torn),
         "{err:?}"
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
@@ -299,7 +293,7 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     let err = merge(&dirs, out.path()).unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(&err, SweepError::Merge(MergeError::CorruptChunk { .. })),
+        matches!(&err, CampaignError::CorruptChunk { .. }),
         "{err:?}"
     );
     assert!(
@@ -311,13 +305,13 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     fs::remove_file(c.path().join("sweep.json")).unwrap();
     let err = merge(&dirs, out.path()).unwrap_err();
     assert!(
-        matches!(&err, SweepError::Merge(MergeError::NoManifest { path, .. }) if path == &c.path().join("sweep.json")),
+        matches!(&err, CampaignError::NoManifest { path, .. } if path == &c.path().join("sweep.json")),
         "{err:?}"
     );
     assert!(err.to_string().contains("no sweep manifest"), "{err}");
     assert!(matches!(
         merge(&[], out.path()),
-        Err(SweepError::Merge(MergeError::NoInputs))
+        Err(CampaignError::NoInputs)
     ));
     assert!(!out.path().join("configs.csv").exists());
 
@@ -365,22 +359,16 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     // a missing shard: its chunks are named
     let err = merge(&[&a]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::Merge(MergeError::MissingChunks { missing, .. }) if missing == &[1]),
+        matches!(&err, CampaignError::MissingChunks { missing, .. } if missing == &[1]),
         "{err:?}"
     );
     // the same folder twice, or the same shard in two folders
     let err = merge(&[&a, &b, &a]).unwrap_err();
-    assert!(
-        matches!(err, CampaignError::Merge(MergeError::DuplicateFolder(_))),
-        "{err:?}"
-    );
+    assert!(matches!(err, CampaignError::DuplicateFolder(_)), "{err:?}");
     let err = merge(&[&a, &b, &again]).unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(
-            err,
-            CampaignError::Merge(MergeError::DuplicateChunk { chunk: 0, .. })
-        ),
+        matches!(err, CampaignError::DuplicateChunk { chunk: 0, .. }),
         "{err:?}"
     );
     assert!(
@@ -392,17 +380,14 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     let err = merge(&[&a, &other]).unwrap_err();
     let msg = err.to_string();
     assert!(
-        matches!(&err, CampaignError::Merge(MergeError::Mismatch { dir, .. }) if dir == other.path()),
+        matches!(&err, CampaignError::Mismatch { dir, .. } if dir == other.path()),
         "{err:?}"
     );
     assert!(
         msg.contains("another ring campaign") && msg.contains(&other.path().display().to_string()),
         "{msg}"
     );
-    assert!(matches!(
-        merge(&[]),
-        Err(CampaignError::Merge(MergeError::NoInputs))
-    ));
+    assert!(matches!(merge(&[]), Err(CampaignError::NoInputs)));
     assert!(!out.path().join("runs.csv").exists());
 
     // both shards: the unsharded bytes
@@ -444,13 +429,13 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     fs::remove_file(&runs).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &runs),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
         "{err:?}"
     );
     fs::write(&runs, &text[..text.len() - 3]).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &runs),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
         "{err:?}"
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
@@ -459,7 +444,7 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     fs::write(&runs, text.replacen(",seed,", ",seeds,", 1)).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &runs),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
         "{err:?}"
     );
     assert!(err.to_string().contains("`seeds`"), "{err}");
@@ -469,7 +454,7 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     fs::write(&volatility, vtext.replacen(",kind,", ",type,", 1)).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::Merge(MergeError::CorruptChunk { path, .. }) if path == &volatility),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &volatility),
         "{err:?}"
     );
     assert!(err.to_string().contains("`type`"), "{err}");
