@@ -21,7 +21,7 @@
 
 use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
 use crate::metrics::ring::{LoopDetectors, SpeedSamples};
-use net_models::{Beacon, BeaconSlot, LinkCounters};
+use net_models::{Beacon, BeaconSlot, ChannelModel, LinkCounters};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimTime, VehicleId};
 use vehicles::powertrain::{bound_command, integrate_ballistic};
@@ -473,6 +473,14 @@ impl RingSimulation {
     /// Observers only read: nothing else changes.
     pub fn add_observer(&mut self, observer: Box<dyn Observer + Send>) {
         self.observers.push(observer);
+    }
+
+    /// Uses another beacon channel model for the platoon members' beacons from now on
+    /// (default: the one built from `setup.channel`, ideal unless configured), e.g. a
+    /// user's [`ChannelModel`]. It draws from the run's per-link `"channel"` random
+    /// streams, as the built-in models do.
+    pub fn set_channel(&mut self, channel: Box<dyn ChannelModel + Send>) {
+        self.beacons.set_channel(channel);
     }
 
     /// Fills the observers' view with the start-of-step state (gaps fresh from the radar

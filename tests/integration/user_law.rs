@@ -1,10 +1,12 @@
 //! Adding a law without editing a crate file: a user's constant-time-gap law, defined
 //! here, runs as the followers of a platoon study (configurations, baselines, metrics)
-//! and as platoon members and single ACC vehicles on the ring.
+//! and as platoon members and single ACC vehicles on the ring; a user's channel model
+//! carries the ring's beacons.
 
+use mixplat::net_models::{Beacon, ChannelModel, Delivery, Link};
 use mixplat::platoon::study::{run_study, run_study_with_laws, UserLaws};
 use mixplat::ring::{Composition, Followers, LaneChangeSpec, RingSetup, RingSimulation, Start};
-use mixplat::sim_core::VehicleId;
+use mixplat::sim_core::{SimDuration, SimRng, VehicleId};
 use mixplat::{PlatoonSetup, ScenarioKind};
 use vehicles::{ControlInputs, Controller, ControllerKind, DataNeeds, EquilibriumGap};
 
@@ -203,4 +205,50 @@ fn built_in_laws_through_the_ring_s_law_seam_change_nothing() {
     .unwrap()
     .run();
     assert_eq!(plain, boxed);
+}
+
+/// A user's channel that loses every beacon addressed to one receiver.
+struct DeafReceiver(usize);
+
+impl ChannelModel for DeafReceiver {
+    fn transmit(&mut self, link: &Link, _beacon: &Beacon, _rng: &mut SimRng) -> Delivery {
+        if link.receiver.index() == self.0 {
+            Delivery::Dropped
+        } else {
+            Delivery::Delivered {
+                delay: SimDuration::ZERO,
+            }
+        }
+    }
+}
+
+#[test]
+fn a_user_channel_runs_on_the_ring() {
+    let setup = RingSetup {
+        measure_s: 20.0,
+        ..ring_setup()
+    };
+    let ideal = RingSimulation::new(&setup).unwrap().run();
+    // with the ideal channel every beacon addressed to a member arrives
+    assert!(ideal.beacons.sent > 0);
+    assert_eq!(ideal.beacons.lost, 0);
+    // the second member of the first platoon hears nobody: its addressed beacons are
+    // all lost, everybody else's arrive
+    let mut sim = RingSimulation::new(&setup).unwrap();
+    let deaf = (0..sim.vehicle_count())
+        .map(VehicleId::from_index)
+        .find(|&v| sim.kind(v) == mixplat::ring::VehicleKind::Automated(ControllerKind::Path))
+        .unwrap();
+    sim.set_channel(Box::new(DeafReceiver(deaf.index())));
+    let o = sim.run();
+    assert_eq!(
+        o.beacons.sent, ideal.beacons.sent,
+        "sending does not depend on the channel"
+    );
+    assert!(o.beacons.lost > 0);
+    assert_eq!(
+        o.beacons.received + o.beacons.lost,
+        ideal.beacons.received,
+        "every addressed beacon is either received or lost"
+    );
 }
