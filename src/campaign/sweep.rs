@@ -68,7 +68,7 @@ use crate::output::csv::{self as schema};
 use crate::output::{self, OutputError};
 use crate::par::prelude::*;
 use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
-use crate::platoon::study::{follower_kinds, Scorer, StudyError};
+use crate::platoon::study::{follower_kinds, Scorer, StudyError, UserLaws};
 
 /// Jobs per chunk unless told otherwise.
 pub const DEFAULT_CHUNK_SIZE: usize = 64;
@@ -108,11 +108,25 @@ struct ManifestGroup {
     configs: Vec<String>,
 }
 
-/// What hashing covers: the chunking and every job.
+/// What hashing covers: the chunking, every job and the name of the user laws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct JobList {
     chunk_size: usize,
     groups: Vec<ManifestGroup>,
+    /// Absent for built-in laws only (so the hashes of such sweeps are as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    user_laws: Option<String>,
+}
+
+/// The user laws a sweep runs, if any. Sweeps compare equal by the laws' name (which the
+/// manifest records), not by the closures.
+#[derive(Debug, Clone, Default)]
+struct LawsOfSweep(Option<UserLaws>);
+
+impl PartialEq for LawsOfSweep {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
 }
 
 /// `sweep.json`.
@@ -134,6 +148,9 @@ pub struct Sweep {
     starts: Vec<usize>,
     chunk_size: usize,
     hash: String,
+    /// The name of the user laws (recorded in the manifest and hashed).
+    laws_name: Option<String>,
+    laws: LawsOfSweep,
 }
 
 impl Sweep {
@@ -161,17 +178,35 @@ impl Sweep {
             total += group.configs.len();
         }
         starts.push(total);
-        let jobs = JobList {
-            chunk_size,
-            groups: groups.iter().map(manifest_group).collect(),
-        };
-        let hash = hash_jobs(&jobs);
-        Ok(Self {
+        let mut sweep = Self {
             groups,
             starts,
             chunk_size,
-            hash,
-        })
+            hash: String::new(),
+            laws_name: None,
+            laws: LawsOfSweep::default(),
+        };
+        sweep.hash = hash_jobs(&sweep.job_list());
+        Ok(sweep)
+    }
+
+    /// The same sweep with every run (baselines included) on the user laws `laws` (as
+    /// [`crate::platoon::study::run_study_with_laws`]). `name` stands for the laws in the
+    /// manifest and its hash: a folder swept with other laws, or with the built-in ones,
+    /// is refused rather than mixed, so give a new name whenever the laws change.
+    pub fn with_laws(mut self, name: impl Into<String>, laws: UserLaws) -> Self {
+        self.laws_name = Some(name.into());
+        self.laws = LawsOfSweep(Some(laws));
+        self.hash = hash_jobs(&self.job_list());
+        self
+    }
+
+    fn job_list(&self) -> JobList {
+        JobList {
+            chunk_size: self.chunk_size,
+            groups: self.groups.iter().map(manifest_group).collect(),
+            user_laws: self.laws_name.clone(),
+        }
     }
 
     /// The groups, in order.
@@ -216,10 +251,7 @@ impl Sweep {
             jobs_hash: self.hash.clone(),
             job_count: self.job_count(),
             chunk_count: self.chunk_count(),
-            jobs: JobList {
-                chunk_size: self.chunk_size,
-                groups: self.groups.iter().map(manifest_group).collect(),
-            },
+            jobs: self.job_list(),
         }
     }
 
@@ -245,7 +277,10 @@ impl Sweep {
                 .map_err(|e| corrupt(e.to_string()))?;
             groups.push(SweepGroup::new(g.setup.clone(), configs));
         }
-        let sweep = Sweep::new(groups, m.jobs.chunk_size)?;
+        let mut sweep = Sweep::new(groups, m.jobs.chunk_size)?;
+        // a merge only copies chunks: the laws' name is enough to check the hash
+        sweep.laws_name = m.jobs.user_laws;
+        sweep.hash = hash_jobs(&sweep.job_list());
         if sweep.hash != m.jobs_hash {
             return Err(corrupt(format!(
                 "recorded hash {} does not match its job list ({})",
@@ -513,7 +548,12 @@ impl ChunkedJob for Sweep {
             .par_iter()
             .map(|&g| {
                 let group = &self.groups[g];
-                Scorer::new(&group.setup, group.n(), &follower_kinds(&group.configs))
+                Scorer::with_laws(
+                    &group.setup,
+                    group.n(),
+                    &follower_kinds(&group.configs),
+                    self.laws.0.clone(),
+                )
             })
             .collect::<Result<_, _>>()?;
         let mut of_group = vec![None; self.groups.len()];

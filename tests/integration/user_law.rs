@@ -1,14 +1,21 @@
 //! Adding a law without editing a crate file: a user's constant-time-gap law, defined
-//! here, runs as the followers of a platoon study (configurations, baselines, metrics)
+//! here, runs as the followers of a platoon study and of a sweep (configurations,
+//! baselines, metrics)
 //! and as platoon members and single ACC vehicles on the ring; a user's channel model
 //! carries the ring's beacons.
 
+use mixplat::campaign::sweep::{run_sweep, Sweep, SweepGroup};
+use mixplat::campaign::CampaignError;
 use mixplat::net_models::{Beacon, ChannelModel, Delivery, Link};
 use mixplat::platoon::study::{run_study, run_study_with_laws, UserLaws};
 use mixplat::ring::{Composition, Followers, LaneChangeSpec, RingSetup, RingSimulation, Start};
 use mixplat::sim_core::{SimDuration, SimRng, VehicleId};
 use mixplat::{PlatoonSetup, ScenarioKind};
-use vehicles::{ControlInputs, Controller, ControllerKind, DataNeeds, EquilibriumGap};
+use vehicles::{
+    Configuration, ControlInputs, Controller, ControllerKind, DataNeeds, EquilibriumGap,
+};
+
+use crate::common::{quiet, TempDir};
 
 /// Constant time gap on radar only, with a cruise control on the free road:
 /// `u = min(k_c (v_des − v), k_g (g − s₀ − h v) + k_v (v_p − v))`. Its equilibrium gap is
@@ -115,6 +122,33 @@ fn a_user_law_runs_in_a_platoon_study_at_its_own_equilibrium_gap() {
     assert!(star.vehicles[1..]
         .iter()
         .all(|v| v.min_gap > law.gap_at(v0 - amplitude) - 2.0));
+}
+
+#[test]
+fn a_user_law_runs_in_a_sweep_and_its_folder_refuses_the_built_in_laws() {
+    let setup = PlatoonSetup::new(ScenarioKind::Sinusoidal);
+    let configs: Vec<Configuration> = ["-PPP", "-PAP"]
+        .iter()
+        .map(|c| c.parse().unwrap())
+        .collect();
+    let study = run_study_with_laws(&setup, &configs, &laws()).unwrap();
+    let group = SweepGroup::new(setup.clone(), configs.clone());
+    let built_in = Sweep::new(vec![group], 1).unwrap();
+    let user = built_in.clone().with_laws("time-gap", laws());
+    assert_ne!(user.jobs_hash(), built_in.jobs_hash());
+    let dir = TempDir::new("user-law", "sweep");
+    let outcome = run_sweep(&user, dir.path(), &quiet()).unwrap();
+    // the sweep scores every configuration as the study does, on the user law
+    assert_eq!(outcome.rows.unwrap(), study.configs);
+    // the same folder with the built-in laws is another job list: refused, not mixed
+    let err = run_sweep(&built_in, dir.path(), &quiet()).unwrap_err();
+    assert!(
+        matches!(err, CampaignError::DifferentJobs { .. }),
+        "{err:?}"
+    );
+    // the laws' name is in the manifest, so a merge of the folder checks it
+    let merged = TempDir::new("user-law", "merged");
+    mixplat::campaign::sweep::merge(&[dir.path().to_path_buf()], merged.path()).unwrap();
 }
 
 /// One lane (no lane changes), platoons of 4 whose followers and heads run the user law
