@@ -55,8 +55,8 @@ use nalgebra::{Complex, DMatrix, DVector};
 use vehicles::connectivity::extended_connectivity;
 use vehicles::linear::{Dynamics, LinearContext, Linearise};
 use vehicles::{
-    BuiltinController, Configuration, Controller, ControllerKind, ControllerParams, EquilibriumGap,
-    Role,
+    elect_ego_leaders, BuiltinController, Configuration, Controller, ControllerKind,
+    ControllerParams, EquilibriumGap, Role,
 };
 
 use crate::platoon::scenario::{PlatoonSetup, Scenario, KMH};
@@ -159,19 +159,6 @@ pub struct Law {
     pub virtual_leader: bool,
 }
 
-/// egoLeaders of `kinds` (docs/model.md, *Configurations, egoLeader and topology*) into `out`.
-fn ego_leaders_into(kinds: &[ControllerKind], election: bool, out: &mut [Option<usize>]) {
-    for i in 0..kinds.len() {
-        out[i] = if i == 0 {
-            None
-        } else if election {
-            (0..i).rev().find(|&j| kinds[j] != kinds[i])
-        } else {
-            Some(0)
-        };
-    }
-}
-
 /// One law of each kind, built from the parameters: the source of every law's linear
 /// terms and equilibrium gap. (The set point and role they are built with do not enter
 /// either: the neighbours come from the [`LinearContext`].)
@@ -221,7 +208,7 @@ pub fn law_terms(config: &Configuration, params: &ModelParams) -> Vec<Law> {
     let kinds = config.kinds();
     let laws = KindLaws::new(&params.controllers);
     let mut leaders = vec![None; kinds.len()];
-    ego_leaders_into(kinds, params.election, &mut leaders);
+    elect_ego_leaders(kinds, params.election, &mut leaders);
     (0..kinds.len())
         .map(|i| {
             if i == 0 {
@@ -923,7 +910,7 @@ impl Screen {
         work.eq_gaps.resize(n, 0.0);
         work.gap_amp.resize(n, 0.0);
         work.accel_amp.resize(n, 0.0);
-        ego_leaders_into(kinds, self.params.election, &mut work.leaders);
+        elect_ego_leaders(kinds, self.params.election, &mut work.leaders);
         let a0 = C64::new(self.amplitude, 0.0) / self.ell;
         let (ell, zinv, cv, cg) = (self.ell, self.zinv, self.cv, self.cg);
         let dt = self.params.dt_s;

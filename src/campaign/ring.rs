@@ -39,9 +39,6 @@ use crate::output::csv::{runs, volatility};
 use crate::par::prelude::*;
 use crate::ring::{Composition, Followers, RingSetup, RingSimulation};
 
-/// Every composition label, in the figures' order.
-pub const COMPOSITION_LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
-
 /// The ten densities of docs/model.md, *Ring road* [veh/km].
 pub const STUDY_DENSITIES: [f64; 10] = [
     10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,

@@ -8,12 +8,10 @@ use std::path::PathBuf;
 use clap::{Args, CommandFactory as _, FromArgMatches as _, Parser};
 use sim_core::FieldError;
 
-use crate::campaign::ring::{
-    self as campaign, RingCampaign, RingJob, COMPOSITION_LABELS, STUDY_DENSITIES,
-};
+use crate::campaign::ring::{self as campaign, RingCampaign, RingJob, STUDY_DENSITIES};
 use crate::campaign::sweep::{Shard, SweepOptions};
 use crate::error::SetupError;
-use crate::ring::{RingSetup, Start};
+use crate::ring::{Composition, RingSetup, Start};
 
 /// Parses a seed list: `1..10` (inclusive) or `1,2,5`.
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
@@ -126,7 +124,7 @@ impl RingDefaults {
     pub fn spec(seeds: Vec<u64>, base: RingSetup) -> Self {
         Self {
             densities: STUDY_DENSITIES.to_vec(),
-            compositions: COMPOSITION_LABELS.map(String::from).to_vec(),
+            compositions: Composition::LABELS.map(String::from).to_vec(),
             n: vec![4, 8, 16],
             r: vec![0.25, 0.5, 0.75],
             seeds,

@@ -57,9 +57,6 @@ pub const MAX_RING_VEHICLES: usize = 100_000;
 /// Most runs one ring campaign may hold.
 pub const MAX_RING_JOBS: usize = 1_000_000;
 
-/// The composition labels, in `runs.csv` spelling.
-const LABELS: [&str; 6] = ["eidm", "acc", "P", "L", "G", "mix"];
-
 /// Keys of a `kind = "ring"` file that are not [`RingSetup`] fields (or replace one).
 pub(super) const RING_KEYS: [&str; 6] = ["kind", "name", "composition", "n", "r", "output"];
 /// Keys of a `kind = "ring_campaign"` file that are not [`RingSetup`] fields.
@@ -132,7 +129,7 @@ impl Default for RingGrid {
             densities: vec![
                 10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0,
             ],
-            compositions: LABELS.map(String::from).to_vec(),
+            compositions: Composition::LABELS.map(String::from).to_vec(),
             n: vec![4, 8, 16],
             r: vec![0.25, 0.5, 0.75],
             pairs: None,
@@ -356,7 +353,7 @@ impl<'a> Doc<'a> {
         index: Option<usize>,
         label: &str,
     ) -> Result<(), ConfigFileError> {
-        if LABELS.contains(&label) {
+        if Composition::LABELS.contains(&label) {
             return Ok(());
         }
         let at = self.at(match index {
@@ -370,8 +367,8 @@ impl<'a> Doc<'a> {
                 "unknown composition `{label}`: expected one of eidm, acc, P (PATH followers), \
                  L (PLOEG), G (GSBL), mix"
             ),
-            suggestion: super::nearest(label, LABELS).or_else(|| {
-                LABELS
+            suggestion: super::nearest(label, Composition::LABELS).or_else(|| {
+                Composition::LABELS
                     .iter()
                     .find(|l| l.eq_ignore_ascii_case(label))
                     .map(|l| (*l).to_owned())

@@ -166,6 +166,17 @@ impl Composition {
         }
     }
 
+    /// Every composition label, in the study's and the figures' order: `eidm`, `acc`,
+    /// then the platoon followers' ([`Followers::label`]).
+    pub const LABELS: [&'static str; 6] = [
+        "eidm",
+        "acc",
+        Followers::ALL[0].label(),
+        Followers::ALL[1].label(),
+        Followers::ALL[2].label(),
+        Followers::ALL[3].label(),
+    ];
+
     /// The composition named by a `runs.csv` label, with (N, R) for the platoon ones.
     pub fn from_label(label: &str, n: usize, r: f64) -> Option<Self> {
         match label {

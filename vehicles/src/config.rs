@@ -218,17 +218,25 @@ impl Configuration {
     /// assert_eq!(c.ego_leaders(false), vec![None, Some(0), Some(0), Some(0), Some(0)]);
     /// ```
     pub fn ego_leaders(&self, election: bool) -> Vec<Option<usize>> {
-        (0..self.len())
-            .map(|i| {
-                if election {
-                    (0..i).rev().find(|&j| self.kinds[j] != self.kinds[i])
-                } else if i == 0 {
-                    None
-                } else {
-                    Some(0)
-                }
-            })
-            .collect()
+        let mut leaders = vec![None; self.len()];
+        elect_ego_leaders(&self.kinds, election, &mut leaders);
+        leaders
+    }
+}
+
+/// [`Configuration::ego_leaders`] of the kinds `kinds` (V0 first) written into `out`
+/// (`out.len() == kinds.len()`), without allocating: the one egoLeader election, also
+/// used by the analysis's screens of millions of configurations.
+#[inline]
+pub fn elect_ego_leaders(kinds: &[ControllerKind], election: bool, out: &mut [Option<usize>]) {
+    for (i, slot) in out.iter_mut().enumerate().take(kinds.len()) {
+        *slot = if election {
+            (0..i).rev().find(|&j| kinds[j] != kinds[i])
+        } else if i == 0 {
+            None
+        } else {
+            Some(0)
+        };
     }
 }
 

@@ -47,7 +47,7 @@ pub mod linear;
 pub mod powertrain;
 pub mod topology;
 
-pub use config::{ConfigError, Configuration, ControllerKind};
+pub use config::{elect_ego_leaders, ConfigError, Configuration, ControllerKind};
 pub use controller::{ControlInputs, Controller, DataNeeds, EgoState, EquilibriumGap, RadarTarget};
 pub use controllers::{
     Acc, AccParams, BuiltinController, CcParams, ControllerParams, Gsbl, GsblMode, GsblParams,

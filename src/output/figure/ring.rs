@@ -2,7 +2,9 @@
 
 use plotters::prelude::*;
 
-use crate::campaign::ring::COMPOSITION_LABELS as COMPOSITIONS;
+use crate::ring::Composition;
+
+const COMPOSITIONS: [&str; 6] = Composition::LABELS;
 use crate::output::csv::runs::RunRow;
 use crate::output::csv::volatility::VolatilityRow;
 use crate::output::{write_atomic, OutputError, PALETTE};
