@@ -15,17 +15,17 @@
 //! - [`platoon::study`] runs a list of configurations with their baselines; [`output`]
 //!   prints the table and writes `configs.csv`, `vehicles.csv` and the SVG figure
 //!   atomically.
-//! - [`campaign`] runs large campaigns (many (scenario, N) groups, or ring grids) in
+//! - `campaign` (feature `files`) runs large campaigns (many (scenario, N) groups, or ring grids) in
 //!   resumable, shardable chunks; [`ring`] is the multi-lane ring road (docs/model.md, *Ring road*).
-//! - [`experiments`] and [`analysis`] hold the reference study's other experiments
+//! - `experiments` (features `files` and `plots`) and [`analysis`] hold the reference study's other experiments
 //!   (egoLeader, beacon loss, string stability, the exhaustive N = 16 screen) behind
-//!   validated parameter structs; [`config_file`] reads every kind from TOML for the
+//!   validated parameter structs; `config_file` (feature `cli`) reads every kind from TOML for the
 //!   `mixplat` command line.
 //!
 //! Cargo features: the simulator needs none. `parallel` spreads runs over a rayon pool
-//! (same results, same order, without it); `files` adds [`campaign`] and the CSV schemas
+//! (same results, same order, without it); `files` adds `campaign` and the CSV schemas
 //! and tables of [`output`]; `plots` adds the SVG figures; `files` and `plots` together add
-//! [`experiments`]; `cli` (the default) adds [`cli`], [`config_file`], progress bars and the
+//! `experiments`; `cli` (the default) adds `cli`, `config_file`, progress bars and the
 //! `mixplat` binary, and turns on the other three. The README's *Embedding the library*
 //! lists them.
 //!

@@ -1,12 +1,12 @@
 //! Outputs, one file per job, every file written atomically:
 //!
 //! - [`io`]: atomic writing ([`write_atomic`], [`write_files`]);
-//! - [`csv`] (feature `files`): one column list per CSV schema driving its header, writer
+//! - `csv` (feature `files`): one column list per CSV schema driving its header, writer
 //!   and reader (`configs.csv`, `vehicles.csv`, `worst_cases.csv`, the ring's `runs.csv`
 //!   and `volatility.csv`);
-//! - [`table`] (feature `files`): the readable tables; [`figure`] (feature `plots`): the
+//! - `table` (feature `files`): the readable tables; `figure` (feature `plots`): the
 //!   SVG figures;
-//! - [`ring`] (feature `files`; its figures with `plots`): the ring's outputs gathered;
+//! - `ring` (feature `files`; its figures with `plots`): the ring's outputs gathered;
 //!   [`trace`]: the per-step trace writer.
 //!
 //! CSV numbers use Rust's shortest round-trip formatting of `f64` (`.` decimals, no units);

@@ -106,7 +106,7 @@ fn simulate(
 }
 
 /// The baseline runs of one (set-up, N), computed once, ready to score any number of
-/// configurations of that N against (shared by [`run_study`] and [`crate::campaign::sweep`]).
+/// configurations of that N against (shared by [`run_study`] and `crate::campaign::sweep`).
 #[derive(Debug, Clone)]
 pub struct Scorer {
     setup: PlatoonSetup,

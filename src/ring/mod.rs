@@ -12,9 +12,9 @@
 //! - [`lane_change`] holds the lane-change decision behind
 //!   [`lane_change::LaneChangeModel`]: [`lane_change::mobil`] (Kesting, Treiber, Helbing
 //!   2007, asymmetric), chosen by [`RingSetup::lane_change`].
-//! - [`crate::campaign::ring`] runs lists of ring jobs in parallel, chunked, resumable and
-//!   shardable; [`crate::output::ring`] writes `runs.csv` / `volatility.csv` and the
-//!   figures; [`crate::cli::ring`] holds the examples' shared flags.
+//! - `campaign::ring` (feature `files`) runs lists of ring jobs in parallel, chunked,
+//!   resumable and shardable; `output::ring` writes `runs.csv` / `volatility.csv` and the
+//!   figures; `cli::ring` (feature `cli`) holds the examples' shared flags.
 //!
 //! ```
 //! use mixplat::ring::{Composition, RingSetup, RingSimulation};
