@@ -27,9 +27,10 @@ use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimTime, Vehicle
 use vehicles::powertrain::{bound_command, integrate_ballistic};
 use vehicles::{
     Acc, BuiltinController, ControlInputs, Controller, ControllerKind, EgoState, Eidm,
-    FirstOrderLag, RadarTarget, Role as ControllerRole, VehicleState,
+    EquilibriumGap, FirstOrderLag, RadarTarget, Role as ControllerRole, VehicleState,
 };
 
+use super::lane_change::lc2013::{self, FollowLimits};
 use super::lane_change::{
     CarFollowing, Decision, Direction, LaneChangeModel, Neighbour, Schedule, Situation, TargetLane,
 };
@@ -236,8 +237,15 @@ pub struct RingSimulation {
     /// The lane-change model (`None` only while it decides, see
     /// [`RingSimulation::evaluate_lane_change`]).
     lane_change: Option<Box<dyn LaneChangeModel + Send>>,
-    /// Its evaluation period in steps ([`Schedule::Periodic`]).
+    /// Its evaluation period in steps ([`Schedule::Periodic`] or [`Schedule::Sweep`]).
     lane_change_steps: u64,
+    /// The model evaluates every vehicle in one sweep after the motion update
+    /// ([`Schedule::Sweep`]).
+    lane_change_sweep: bool,
+    /// The model caps speeds ([`LaneChangeModel::speed_cap`]).
+    speed_caps: bool,
+    /// Scratch: the order of a sweep.
+    sweep_order: Vec<u32>,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
     /// Beacons among the platoon members: who listens to whom, inboxes, channel,
@@ -392,6 +400,10 @@ impl RingSimulation {
             Schedule::Periodic { period_s } if setup.lanes > 1 => Some(steps_of(period_s)),
             _ => None,
         };
+        let sweep_period = match lane_change.schedule() {
+            Schedule::Sweep { period_s } if setup.lanes > 1 => Some(steps_of(period_s)),
+            _ => None,
+        };
         let mut sim = Self {
             length: l,
             odo: vehicles.iter().map(|v| v.odometer).collect(),
@@ -411,8 +423,11 @@ impl RingSimulation {
             left_gap: vec![f64::INFINITY; n],
             left_speed: vec![0.0; n],
             no_passing_right: lane_change.advises() && setup.lanes > 1 && has_human,
+            speed_caps: lane_change.caps_speed() && setup.lanes > 1,
             lane_change: Some(lane_change),
-            lane_change_steps: lane_change_period.unwrap_or(1),
+            lane_change_steps: lane_change_period.or(sweep_period).unwrap_or(1),
+            lane_change_sweep: sweep_period.is_some(),
+            sweep_order: Vec::with_capacity(n),
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
             beacons,
@@ -659,6 +674,9 @@ impl RingSimulation {
                     self.end_run(now);
                     return;
                 }
+                if self.lane_change_sweep && self.steps % self.lane_change_steps == 0 {
+                    self.lane_change_sweep(now + self.dt);
+                }
                 self.schedule(now + self.dt, Event::ControlTick);
             }
         }
@@ -769,6 +787,11 @@ impl RingSimulation {
                 command: self.command[i],
                 length: self.len[i],
             };
+            // the lane-change model's speed cap: an upper bound on an automated command
+            let cap = match &self.lane_change {
+                Some(model) if self.speed_caps => model.speed_cap(VehicleId::from_index(i)),
+                _ => None,
+            };
             let (odo, speed, accel, command) = match &mut self.drivers[i] {
                 Driver::Human(e) => {
                     let inputs = ControlInputs {
@@ -780,17 +803,24 @@ impl RingSimulation {
                         leader: None,
                         follower: None,
                     };
-                    let advice = match &self.lane_change {
-                        Some(model) if self.no_passing_right => model.advice(
-                            v,
-                            (self.left_gap[i] <= range).then_some(RadarTarget {
-                                gap: self.left_gap[i],
-                                speed: self.left_speed[i],
-                            }),
-                        ),
-                        _ => None,
+                    let a = match &self.lane_change {
+                        Some(model) if self.speed_caps => {
+                            let cap = model.speed_cap(VehicleId::from_index(i));
+                            e.desired_acceleration_capped(&inputs, cap)
+                        }
+                        Some(model) if self.no_passing_right => {
+                            let advice = model.advice(
+                                v,
+                                (self.left_gap[i] <= range).then_some(RadarTarget {
+                                    gap: self.left_gap[i],
+                                    speed: self.left_speed[i],
+                                }),
+                            );
+                            e.desired_acceleration_advised(&inputs, advice)
+                        }
+                        _ => e.desired_acceleration_advised(&inputs, None),
                     };
-                    let a = finite(i, e.desired_acceleration_advised(&inputs, advice));
+                    let a = finite(i, a);
                     let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
                     (x, v1, realised, a)
                 }
@@ -801,7 +831,7 @@ impl RingSimulation {
                     (time_s, dt_s, max_accel),
                     ego,
                     radar,
-                    |raw| finite(i, raw),
+                    |raw| capped(finite(i, raw), cap, v, dt_s),
                 ),
                 Driver::Automated(c) => automated_step(
                     &mut **c,
@@ -810,7 +840,7 @@ impl RingSimulation {
                     (time_s, dt_s, max_accel),
                     ego,
                     radar,
-                    |raw| finite(i, raw),
+                    |raw| capped(finite(i, raw), cap, v, dt_s),
                 ),
             };
             let old = self.pos[i];
@@ -896,7 +926,7 @@ impl RingSimulation {
 
     /// The acceleration vehicle `j` would want at speed `v` behind `target` (lane-change
     /// evaluation, see [`CarFollowing`]).
-    fn mobil_accel(&self, j: usize, v: f64, target: Option<RadarTarget>) -> f64 {
+    fn lane_change_accel(&self, j: usize, v: f64, target: Option<RadarTarget>) -> f64 {
         match &self.drivers[j] {
             Driver::Human(e) => e.lane_change_acceleration(v, target),
             Driver::Builtin(_) | Driver::Automated(_) => {
@@ -924,8 +954,30 @@ impl RingSimulation {
             kind: self.kind[of],
             gap: self.ring_gap(rear, front),
             speed: self.speed[of],
+            acceleration: self.accel[of],
+            desired_speed: self.desired[of],
             platoon: self.platoon[of],
         }
+    }
+
+    /// One [`Schedule::Sweep`] at `at` (the state right after the motion update): every
+    /// vehicle not in a platoon once, in decreasing ring position, each seeing the changes
+    /// made before it.
+    fn lane_change_sweep(&mut self, at: SimTime) {
+        let mut order = std::mem::take(&mut self.sweep_order);
+        order.clear();
+        order.extend((0..self.pos.len() as u32).filter(|&i| self.platoon[i as usize].is_none()));
+        let pos = &self.pos;
+        order.sort_by(|&a, &b| {
+            pos[b as usize]
+                .total_cmp(&pos[a as usize])
+                .then(a.cmp(&b))
+        });
+        self.now = at;
+        for &i in &order {
+            self.evaluate_lane_change(i as usize, at);
+        }
+        self.sweep_order = order;
     }
 
     /// Asks the lane-change model about vehicle `i` and applies its decision.
@@ -990,6 +1042,8 @@ impl RingSimulation {
             desired_speed: self.desired[i],
             length: self.len[i],
             radar_range_m: self.setup.radar_range_m,
+            period_s: self.lane_change_steps as f64 * self.setup.dt_s,
+            dt_s: self.setup.dt_s,
             leader,
             follower,
             left: sides[0],
@@ -1028,7 +1082,7 @@ impl RingSimulation {
             let st = &mut self.lane_changes;
             st.min_gap_ahead = st.min_gap_ahead.min(ahead);
             st.min_gap_behind = st.min_gap_behind.min(behind);
-            let accel = self.mobil_accel(b, self.speed[b], self.target(b, Some(i)));
+            let accel = self.lane_change_accel(b, self.speed[b], self.target(b, Some(i)));
             let st = &mut self.lane_changes;
             st.min_follower_accel = st.min_follower_accel.min(accel);
         }
@@ -1085,12 +1139,77 @@ impl RingSimulation {
 impl CarFollowing for RingSimulation {
     fn behind(&self, vehicle: VehicleId, leader: Option<VehicleId>) -> f64 {
         let j = vehicle.index();
-        self.mobil_accel(
+        self.lane_change_accel(
             j,
             self.speed[j],
             self.target(j, leader.map(VehicleId::index)),
         )
     }
+
+    fn secure_gap(&self, vehicle: VehicleId, speed: f64, leader_speed: f64) -> f64 {
+        let equilibrium = match &self.drivers[vehicle.index()] {
+            Driver::Human(e) => {
+                let p = e.params();
+                return p.min_gap + lc2013::eidm_secure_gap(p, speed, leader_speed);
+            }
+            Driver::Builtin(c) => c.equilibrium_gap(speed),
+            Driver::Automated(c) => c.equilibrium_gap(speed),
+        };
+        let gap = match equilibrium {
+            EquilibriumGap::Gap(g) => g,
+            EquilibriumGap::SameAsFollower { alone } => alone,
+        };
+        lc2013::AUTOMATED_SECURE_GAP_FACTOR * gap
+    }
+
+    fn safe_speed(&self, vehicle: VehicleId, gap: f64, leader_speed: f64) -> f64 {
+        match &self.drivers[vehicle.index()] {
+            Driver::Human(e) => {
+                let p = e.params();
+                lc2013::eidm_safe_speed(p, gap - p.min_gap, leader_speed)
+            }
+            Driver::Builtin(_) | Driver::Automated(_) => lc2013::stopping_safe_speed(
+                gap,
+                leader_speed,
+                self.setup.powertrain.max_decel,
+                lc2013::AUTOMATED_HEADWAY_S,
+            ),
+        }
+    }
+
+    fn next_speed(&self, vehicle: VehicleId, speed: f64, leader: Option<RadarTarget>) -> f64 {
+        let j = vehicle.index();
+        let a = self
+            .lane_change_accel(j, speed, leader)
+            .min(self.limits(vehicle).max_accel);
+        (speed + self.setup.dt_s * a).max(0.0)
+    }
+
+    fn limits(&self, vehicle: VehicleId) -> FollowLimits {
+        match &self.drivers[vehicle.index()] {
+            Driver::Human(e) => {
+                let p = e.params();
+                FollowLimits {
+                    max_accel: p.accel,
+                    decel: p.decel,
+                    headway_s: p.tau_s,
+                    min_gap: p.min_gap,
+                }
+            }
+            Driver::Builtin(_) | Driver::Automated(_) => FollowLimits {
+                max_accel: self.setup.powertrain.max_accel,
+                decel: self.setup.powertrain.max_decel,
+                headway_s: lc2013::AUTOMATED_HEADWAY_S,
+                min_gap: 0.0,
+            },
+        }
+    }
+}
+
+/// An automated command `u` [m/s²] bounded so that the speed `v` [m/s] reaches at most
+/// `cap` [m/s] after a step of `dt_s` \[s\] (`None`: `u`).
+fn capped(u: f64, cap: Option<f64>, v: f64, dt_s: f64) -> f64 {
+    cap.map_or(u, |c| u.min((c - v) / dt_s))
 }
 
 /// One step of an automated vehicle: its law on the start-of-step inputs (beacons from

@@ -60,6 +60,7 @@
 pub mod kernel;
 pub mod lane_change;
 pub mod population;
+mod setup_serde;
 
 use std::fmt;
 use std::str::FromStr;
@@ -76,6 +77,7 @@ pub use kernel::{
     AutomatedVehicle, LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind,
     VehicleRecord,
 };
+pub use lane_change::lc2013::Lc2013Params;
 pub use lane_change::mobil::MobilParams;
 pub use lane_change::LaneChangeSpec;
 
@@ -214,8 +216,14 @@ impl FromStr for Start {
 }
 
 /// Everything one ring run needs (docs/model.md, *Ring road*). Plain data; [`Default`] is the study's ring.
+///
+/// Files and manifests spell every field under its name, except [`RingSetup::lane_change`]
+/// (see its doc).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(
+    into = "setup_serde::RingSetupFields",
+    try_from = "setup_serde::RingSetupFields"
+)]
 pub struct RingSetup {
     /// Ring length L \[m\]. Default 10 000.
     pub length_m: f64,
@@ -248,9 +256,11 @@ pub struct RingSetup {
     pub sample_period_s: f64,
     /// Loop-detector aggregation interval \[s\]. Default 15.
     pub detector_interval_s: f64,
-    /// Lane-change model: MOBIL or none. Spelled as the `mobil` table in files
-    /// (`enabled = false`: none). Default MOBIL with [`MobilParams::default`].
-    #[serde(rename = "mobil")]
+    /// Lane-change model: LC2013, MOBIL or none. Files choose it with
+    /// `[lane_change] model = "lc2013" | "mobil" | "off"` and give its parameters in the
+    /// `[lc2013]` or `[mobil]` table; a file with only a `[mobil]` table (earlier files)
+    /// means MOBIL (`enabled = false`: none). Default LC2013 with
+    /// [`Lc2013Params::default`].
     pub lane_change: LaneChangeSpec,
     /// Human-driver parameters (length 5 m). Default SUMO's EIDM.
     pub eidm: EidmParams,

@@ -42,8 +42,8 @@ svg = false
 trace = true
 "#;
 
-/// One ring run: humans, ACC vehicles and mixed platoons on a 3-lane ring with lane
-/// changes and a lossy channel, with its per-step trace.
+/// One ring run: humans, ACC vehicles and mixed platoons on a 3-lane ring with MOBIL lane
+/// changes (pinned: the default is LC2013) and a lossy channel, with its per-step trace.
 const RING_RUN: &str = r#"
 kind = "ring"
 length_m = 900.0
@@ -55,6 +55,8 @@ seed = 5
 warmup_s = 5.0
 measure_s = 10.0
 dt_s = 0.1
+[lane_change]
+model = "mobil"
 [channel.loss]
 model = "bernoulli"
 loss = 0.2

@@ -383,6 +383,16 @@ struct RadarMemory {
     ego_speed: f64,
 }
 
+/// A lane-change model's speed advice for one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Advice {
+    /// Keep behind this slower leader on the lane to the left (MOBIL's no passing on the
+    /// right).
+    SlowerLeftLeader(RadarTarget),
+    /// At most this next speed [m/s] (LC2013's wanted speed).
+    SpeedCap(f64),
+}
+
 /// A standard normal variate (Box–Muller).
 fn standard_normal(rng: &mut SimRng) -> f64 {
     let u1 = 1.0 - rng.random::<f64>(); // (0, 1]
@@ -608,11 +618,27 @@ impl Eidm {
         inputs: &ControlInputs<'_>,
         slower_left_leader: Option<RadarTarget>,
     ) -> f64 {
-        self.step(inputs, slower_left_leader)
+        self.step(inputs, slower_left_leader.map(Advice::SlowerLeftLeader))
+    }
+
+    /// One step with a lane-change model's wanted speed `speed_cap` [m/s] (`None`:
+    /// [`Controller::desired_acceleration`]): the next speed is at most the cap, but never
+    /// below what the comfortable deceleration allows. As SUMO's EIDM treats the speed
+    /// its lane-change model patches in (`MSCFModel_EIDM::patchSpeedBeforeLCEIDM` hands
+    /// the lane-change model the speed after the driving error; `finalizeSpeed` then
+    /// applies the jerk limit to the patched speed), the cap enters after the driving
+    /// error and before the jerk limit, so slowing down for it is jerk-limited.
+    /// Call exactly once per step instead of `desired_acceleration`.
+    pub fn desired_acceleration_capped(
+        &mut self,
+        inputs: &ControlInputs<'_>,
+        speed_cap: Option<f64>,
+    ) -> f64 {
+        self.step(inputs, speed_cap.map(Advice::SpeedCap))
     }
 
     /// One step of the model (see the module docs); returns the acceleration.
-    fn step(&mut self, inputs: &ControlInputs<'_>, advice: Option<RadarTarget>) -> f64 {
+    fn step(&mut self, inputs: &ControlInputs<'_>, advice: Option<Advice>) -> f64 {
         let dt = inputs.dt_s;
         if !(dt.is_finite() && dt > 0.0) {
             return 0.0;
@@ -724,10 +750,14 @@ impl Eidm {
         // lane-change speed advice (SUMO 1.28 LC2013 "avoid overtaking on the right"): the
         // speed following the left leader, but never below the left leader's speed nor
         // below what the comfortable deceleration allows; then bounded below by `v_min`
-        if let Some(left) = advice {
-            let v_follow = (v + self.lane_change_acceleration(v, Some(left)) * dt).max(0.0);
-            let v_safe = v_follow.max(v - p.decel * dt).max(left.speed.max(0.0));
-            v_next = v_next.min(v_safe).max(v_min);
+        match advice {
+            Some(Advice::SlowerLeftLeader(left)) => {
+                let v_follow = (v + self.lane_change_acceleration(v, Some(left)) * dt).max(0.0);
+                let v_safe = v_follow.max(v - p.decel * dt).max(left.speed.max(0.0));
+                v_next = v_next.min(v_safe).max(v_min);
+            }
+            Some(Advice::SpeedCap(cap)) => v_next = v_next.min(cap).max(v_min),
+            None => {}
         }
 
         // jerk limit
@@ -1163,5 +1193,36 @@ mod tests {
             plain.desired_acceleration(&i),
             advised.desired_acceleration_advised(&i, Some(far))
         );
+    }
+
+    #[test]
+    fn a_speed_cap_is_reached_jerk_limited_and_then_held() {
+        let dt = 0.1;
+        let mut d = Eidm::new(quiet(), 130.0 / 3.6, 3).unwrap();
+        let cap = 25.0;
+        let (mut v, mut a) = (30.0, 0.0);
+        for k in 0..200 {
+            let inputs = ControlInputs {
+                time_s: f64::from(k) * dt,
+                dt_s: dt,
+                ego: EgoState {
+                    speed: v,
+                    acceleration: a,
+                    ..EgoState::default()
+                },
+                radar: None,
+                predecessor: None,
+                leader: None,
+                follower: None,
+            };
+            let u = d.desired_acceleration_capped(&inputs, Some(cap));
+            // braking for the cap grows by at most jerk_max·dt per step, never beyond b
+            assert!(
+                u >= a - 3.0 * dt - 1e-9 && u >= -4.5 - 1e-9,
+                "step {k}: {a} -> {u}"
+            );
+            (v, a) = (v + u * dt, u);
+        }
+        assert!(v <= cap + 1e-6 && v > cap - 0.5, "{v}");
     }
 }

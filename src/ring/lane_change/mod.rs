@@ -24,13 +24,15 @@
 //! [`mobil`] is MOBIL (Kesting, Treiber, Helbing 2007) in its asymmetric form, the
 //! default; [`LaneChangeSpec`] picks the model of a run.
 
+pub mod lc2013;
 pub mod mobil;
 
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde::{Deserialize, Serialize};
 use sim_core::{FieldError, VehicleId};
 use vehicles::RadarTarget;
 
 use crate::ring::VehicleKind;
+use lc2013::{FollowLimits, Lc2013, Lc2013Params};
 use mobil::{Mobil, MobilParams};
 
 /// Direction of a lane change.
@@ -55,6 +57,10 @@ pub struct Neighbour {
     pub gap: f64,
     /// Its speed [m/s].
     pub speed: f64,
+    /// Its realised acceleration of the last step [m/s²].
+    pub acceleration: f64,
+    /// Its desired speed [m/s].
+    pub desired_speed: f64,
     /// (platoon, index in it) if it is a platoon member.
     pub platoon: Option<(u32, u32)>,
 }
@@ -80,6 +86,23 @@ pub trait CarFollowing {
     /// reaction time, no driving error, state unchanged), automated vehicles with the ACC
     /// law at their desired speed.
     fn behind(&self, vehicle: VehicleId, leader: Option<VehicleId>) -> f64;
+
+    /// The bumper gap \[m\] `vehicle` needs behind a leader at `leader_speed` [m/s] when it
+    /// drives at `speed` [m/s]: its standstill gap plus its own model's secure gap (see
+    /// [`lc2013`]: EIDM's closed form, ACC vehicles Plexe's, platoon members their law's
+    /// equilibrium gap × 0.8).
+    fn secure_gap(&self, vehicle: VehicleId, speed: f64, leader_speed: f64) -> f64;
+
+    /// The highest speed [m/s] at which `vehicle` could follow a leader at bumper `gap`
+    /// \[m\] driving at `leader_speed` (SUMO's `maximumSafeFollowSpeed`, see [`lc2013`]).
+    fn safe_speed(&self, vehicle: VehicleId, gap: f64, leader_speed: f64) -> f64;
+
+    /// The speed [m/s] `vehicle` would have after one step of its car-following model
+    /// from `speed` behind `leader` (`None`: free road); stateless.
+    fn next_speed(&self, vehicle: VehicleId, speed: f64, leader: Option<RadarTarget>) -> f64;
+
+    /// The accelerations, headway and standstill gap of `vehicle`'s model.
+    fn limits(&self, vehicle: VehicleId) -> FollowLimits;
 }
 
 /// What one vehicle sees when it decides (a vehicle not in a platoon).
@@ -103,6 +126,11 @@ pub struct Situation<'a> {
     pub length: f64,
     /// Radar range of the run \[m\]: a leader farther away is not seen by car-following.
     pub radar_range_m: f64,
+    /// The model's evaluation period in this run \[s\] (its [`Schedule`] period rounded to
+    /// whole steps).
+    pub period_s: f64,
+    /// The control and integration step of the run \[s\].
+    pub dt_s: f64,
     /// The vehicle ahead in its lane (`None`: alone in the lane).
     pub leader: Option<Neighbour>,
     /// The vehicle behind in its lane (`None`: alone; with two vehicles in the lane it is
@@ -145,6 +173,14 @@ pub enum Schedule {
         /// The evaluation period \[s\].
         period_s: f64,
     },
+    /// Every `period_s` \[s\] (rounded to whole steps, at least one), right after the motion
+    /// update: every vehicle not in a platoon once, in decreasing ring position (the
+    /// front-most from the ring origin first, across all lanes); a change applies at once
+    /// and is seen by the vehicles evaluated after it.
+    Sweep {
+        /// The evaluation period \[s\].
+        period_s: f64,
+    },
     /// Never: every vehicle keeps its lane.
     Never,
 }
@@ -176,12 +212,26 @@ pub trait LaneChangeModel {
     fn advice(&self, _speed: f64, _left_leader: Option<RadarTarget>) -> Option<RadarTarget> {
         None
     }
+
+    /// Whether the model limits speeds ([`LaneChangeModel::speed_cap`]). Default false.
+    fn caps_speed(&self) -> bool {
+        false
+    }
+
+    /// The highest speed [m/s] `vehicle` may reach in the coming step, as decided at its
+    /// latest evaluation (`None`: no limit). Human drivers reach it jerk-limited
+    /// ([`vehicles::Eidm::desired_acceleration_capped`]), automated vehicles take it as an
+    /// upper bound on their command. Default none.
+    fn speed_cap(&self, _vehicle: VehicleId) -> Option<f64> {
+        None
+    }
 }
 
-/// The lane-change model of a ring run (the set-up's `mobil` table: MOBIL with its
-/// parameters, or `enabled = false` for none).
+/// The lane-change model of a ring run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LaneChangeSpec {
+    /// SUMO's LC2013 (see [`lc2013`]), the default.
+    Lc2013(Lc2013Params),
     /// MOBIL, asymmetric (see [`mobil`]).
     Mobil(MobilParams),
     /// No lane changes: every vehicle keeps its lane.
@@ -190,16 +240,32 @@ pub enum LaneChangeSpec {
 
 impl Default for LaneChangeSpec {
     fn default() -> Self {
-        Self::Mobil(MobilParams::default())
+        Self::Lc2013(Lc2013Params::default())
     }
 }
 
 impl LaneChangeSpec {
-    /// Checks every parameter of the model.
+    /// MOBIL with its default parameters.
+    pub fn mobil_default() -> Self {
+        Self::Mobil(MobilParams::default())
+    }
+
+    /// Checks every parameter of the model; errors name the model's table (`lc2013.…`,
+    /// `mobil.…`).
     pub fn validate(&self) -> Result<(), FieldError> {
         match self {
+            Self::Lc2013(p) => p.validate().map_err(|e| e.under("lc2013")),
             Self::Mobil(p) => p.validate().map_err(|e| e.under("mobil")),
             Self::Off => Ok(()),
+        }
+    }
+
+    /// The `model` name files spell (`lc2013`, `mobil`, `off`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Lc2013(_) => "lc2013",
+            Self::Mobil(_) => "mobil",
+            Self::Off => "off",
         }
     }
 
@@ -207,13 +273,22 @@ impl LaneChangeSpec {
     pub fn mobil(&self) -> Option<&MobilParams> {
         match self {
             Self::Mobil(p) => Some(p),
-            Self::Off => None,
+            _ => None,
+        }
+    }
+
+    /// LC2013's parameters, if this is LC2013.
+    pub fn lc2013(&self) -> Option<&Lc2013Params> {
+        match self {
+            Self::Lc2013(p) => Some(p),
+            _ => None,
         }
     }
 
     /// The model of one run.
     pub fn model(&self) -> Box<dyn LaneChangeModel + Send> {
         match *self {
+            Self::Lc2013(params) => Box::new(Lc2013::new(params)),
             Self::Mobil(params) => Box::new(Mobil::new(params)),
             Self::Off => Box::new(Off),
         }
@@ -234,9 +309,9 @@ impl LaneChangeModel for Off {
 
 /// The `mobil` table as files and the ring campaign's manifest spell it: MOBIL's
 /// parameters with `enabled` (false: [`LaneChangeSpec::Off`]), in this field order.
-#[derive(Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-struct MobilTable {
+pub(crate) struct MobilTable {
     politeness: f64,
     threshold: f64,
     keep_right_bias: f64,
@@ -256,6 +331,22 @@ impl Default for MobilTable {
 }
 
 impl MobilTable {
+    fn spec(&self) -> LaneChangeSpec {
+        if !self.enabled {
+            return LaneChangeSpec::Off;
+        }
+        LaneChangeSpec::Mobil(MobilParams {
+            politeness: self.politeness,
+            threshold: self.threshold,
+            keep_right_bias: self.keep_right_bias,
+            safe_decel: self.safe_decel,
+            min_gap_m: self.min_gap_m,
+            closing_time_s: self.closing_time_s,
+            period_s: self.period_s,
+            no_passing_right: self.no_passing_right,
+        })
+    }
+
     fn new(p: &MobilParams, enabled: bool) -> Self {
         Self {
             politeness: p.politeness,
@@ -271,33 +362,81 @@ impl MobilTable {
     }
 }
 
-impl Serialize for LaneChangeSpec {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        match self {
-            Self::Mobil(p) => MobilTable::new(p, true),
-            Self::Off => MobilTable::new(&MobilParams::default(), false),
+/// The `[lane_change]` table: which model (`model = "lc2013" | "mobil" | "off"`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ModelChoice {
+    model: String,
+}
+
+/// How files and the ring campaign's manifest spell a [`LaneChangeSpec`]: three optional
+/// tables, `lane_change` (the model), `lc2013` and `mobil` (their parameters).
+///
+/// MOBIL and no lane changes are written as before LC2013 existed, as the `mobil` table
+/// alone (`enabled = false`: none), so the manifests (and hashes) of earlier campaigns
+/// stay the same; LC2013 is written as `lane_change = { model = "lc2013" }` and its
+/// `lc2013` table. Read back: `lane_change.model` picks the model (the other model's table
+/// must then be absent); without it a `mobil` table means MOBIL (or none), as in earlier
+/// files, and otherwise LC2013 (with the `lc2013` table, if any).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct LaneChangeTables {
+    pub(crate) lane_change: Option<ModelChoice>,
+    pub(crate) lc2013: Option<Lc2013Params>,
+    pub(crate) mobil: Option<MobilTable>,
+}
+
+impl From<LaneChangeSpec> for LaneChangeTables {
+    fn from(spec: LaneChangeSpec) -> Self {
+        match spec {
+            LaneChangeSpec::Lc2013(p) => Self {
+                lane_change: Some(ModelChoice {
+                    model: spec.name().into(),
+                }),
+                lc2013: Some(p),
+                mobil: None,
+            },
+            LaneChangeSpec::Mobil(p) => Self {
+                mobil: Some(MobilTable::new(&p, true)),
+                ..Self::default()
+            },
+            LaneChangeSpec::Off => Self {
+                mobil: Some(MobilTable::new(&MobilParams::default(), false)),
+                ..Self::default()
+            },
         }
-        .serialize(s)
     }
 }
 
-impl<'de> Deserialize<'de> for LaneChangeSpec {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let t = MobilTable::deserialize(d)?;
-        Ok(if t.enabled {
-            Self::Mobil(MobilParams {
-                politeness: t.politeness,
-                threshold: t.threshold,
-                keep_right_bias: t.keep_right_bias,
-                safe_decel: t.safe_decel,
-                min_gap_m: t.min_gap_m,
-                closing_time_s: t.closing_time_s,
-                period_s: t.period_s,
-                no_passing_right: t.no_passing_right,
-            })
-        } else {
-            Self::Off
-        })
+impl TryFrom<LaneChangeTables> for LaneChangeSpec {
+    type Error = String;
+
+    fn try_from(t: LaneChangeTables) -> Result<Self, String> {
+        let mobil = |m: Option<MobilTable>| m.unwrap_or_default().spec();
+        match t.lane_change.as_ref().map(|c| c.model.as_str()) {
+            Some("lc2013") => match t.mobil {
+                Some(_) => Err("`[mobil]` sets MOBIL's parameters but `lane_change.model` is \
+                                `lc2013` (remove one of them)"
+                    .into()),
+                None => Ok(Self::Lc2013(t.lc2013.unwrap_or_default())),
+            },
+            Some("mobil") => match t.lc2013 {
+                Some(_) => Err("`[lc2013]` sets LC2013's parameters but `lane_change.model` \
+                                is `mobil` (remove one of them)"
+                    .into()),
+                None => Ok(mobil(t.mobil)),
+            },
+            Some("off") => Ok(Self::Off),
+            Some(other) => Err(format!(
+                "unknown `lane_change.model` = `{other}` (expected lc2013, mobil or off)"
+            )),
+            None => match (t.lc2013, t.mobil) {
+                (Some(_), Some(_)) => Err("both `[lc2013]` and `[mobil]` are given; choose the \
+                                           model with `[lane_change] model = ...`"
+                    .into()),
+                (lc2013, None) => Ok(Self::Lc2013(lc2013.unwrap_or_default())),
+                (None, m) => Ok(mobil(m)),
+            },
+        }
     }
 }
 
@@ -305,27 +444,6 @@ impl<'de> Deserialize<'de> for LaneChangeSpec {
 mod tests {
     use super::*;
     use crate::ring::{RingSetup, RingSimulation};
-
-    #[test]
-    fn the_mobil_table_keeps_its_file_and_manifest_form() {
-        // the form every existing file and ring campaign manifest (its hash) spells
-        let json = serde_json::to_string(&RingSetup::default()).unwrap();
-        assert!(json.contains(
-            r#""mobil":{"politeness":0.5,"threshold":0.1,"keep_right_bias":0.3,"safe_decel":4.0,"min_gap_m":2.0,"closing_time_s":1.0,"period_s":0.5,"enabled":true,"no_passing_right":true}"#
-        ), "{json}");
-        let off: LaneChangeSpec = serde_json::from_str(r#"{"enabled":false}"#).unwrap();
-        assert_eq!(off, LaneChangeSpec::Off);
-        let back: LaneChangeSpec =
-            serde_json::from_str(&serde_json::to_string(&off).unwrap()).unwrap();
-        assert_eq!(back, LaneChangeSpec::Off);
-        let p: LaneChangeSpec = serde_json::from_str(r#"{"politeness":0.25}"#).unwrap();
-        assert_eq!(
-            p.mobil().map(|p| p.politeness),
-            Some(0.25),
-            "missing keys take MOBIL's defaults"
-        );
-        assert!(serde_json::from_str::<LaneChangeSpec>(r#"{"politness":0.25}"#).is_err());
-    }
 
     #[test]
     fn without_a_lane_change_model_every_vehicle_keeps_its_lane() {
