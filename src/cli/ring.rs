@@ -13,7 +13,7 @@ use crate::campaign::ring::{
 };
 use crate::campaign::sweep::{Shard, SweepOptions};
 use crate::error::SetupError;
-use crate::ring::{RingSetup, Start};
+use crate::ring::{LaneChangeSpec, RingSetup, Start};
 
 /// Parses a seed list: `1..10` (inclusive) or `1,2,5`.
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
@@ -73,6 +73,9 @@ pub struct RingArgs {
     /// Initial state: rest or moving.
     #[arg(long)]
     pub start: Option<Start>,
+    /// Lane-change model with its default parameters: lc2013 (default), mobil or off.
+    #[arg(long)]
+    pub lane_change: Option<LaneChangeSpec>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -161,6 +164,9 @@ impl RingArgs {
         }
         if let Some(s) = self.start {
             base.start = s;
+        }
+        if let Some(model) = self.lane_change {
+            base.lane_change = model;
         }
         let seeds = match &self.seeds {
             Some(s) => parse_seeds(s).map_err(|e| {

@@ -968,11 +968,7 @@ impl RingSimulation {
         order.clear();
         order.extend((0..self.pos.len() as u32).filter(|&i| self.platoon[i as usize].is_none()));
         let pos = &self.pos;
-        order.sort_by(|&a, &b| {
-            pos[b as usize]
-                .total_cmp(&pos[a as usize])
-                .then(a.cmp(&b))
-        });
+        order.sort_by(|&a, &b| pos[b as usize].total_cmp(&pos[a as usize]).then(a.cmp(&b)));
         self.now = at;
         for &i in &order {
             self.evaluate_lane_change(i as usize, at);

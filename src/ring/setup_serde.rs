@@ -8,8 +8,8 @@ use net_models::ChannelSpec;
 use serde::{Deserialize, Serialize};
 use vehicles::{ControllerParams, EidmParams, PowertrainParams};
 
-use super::lane_change::{LaneChangeSpec, LaneChangeTables, ModelChoice, MobilTable};
 use super::lane_change::lc2013::Lc2013Params;
+use super::lane_change::{LaneChangeSpec, LaneChangeTables, MobilTable, ModelChoice};
 use super::{Composition, RingSetup, Start};
 
 /// [`RingSetup`] as serde sees it (same field order; the lane-change tables where the
@@ -154,11 +154,17 @@ mod tests {
                 lane_change: spec,
                 ..RingSetup::default()
             };
-            let back: RingSetup = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+            let back: RingSetup =
+                serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
             assert_eq!(back, s);
         }
         let lc = serde_json::to_string(&RingSetup::default()).unwrap();
-        assert!(lc.contains(r#""lane_change":{"model":"lc2013"},"lc2013":{"speed_gain_threshold":0.2,"#), "{lc}");
+        assert!(
+            lc.contains(
+                r#""lane_change":{"model":"lc2013"},"lc2013":{"speed_gain_threshold":0.2,"#
+            ),
+            "{lc}"
+        );
     }
 
     #[test]

@@ -209,7 +209,7 @@ fn shipped_ring_campaigns_are_the_examples_job_lists() {
 #[test]
 fn ring_files_reject_bad_values_cleanly() {
     // (text, the message's start, what else it says)
-    let cases: [(&str, &str, &[&str]); 13] = [
+    let cases: [(&str, &str, &[&str]); 15] = [
         (
             "kind = \"ring\"\ndensity_per_km = nan\n",
             "t.toml:2:18: invalid `density_per_km` = NaN",
@@ -269,6 +269,16 @@ fn ring_files_reject_bad_values_cleanly() {
             "t.toml:3:14: invalid `mobil.politeness` = -1",
             &[],
         ),
+        (
+            "kind = \"ring\"\n[lane_change]\nmodel = \"lc2013\"\n[lc2013]\ndecay_equal = 1.5\n",
+            "t.toml:5:15: invalid `lc2013.decay_equal` = 1.5",
+            &["in [0, 1]"],
+        ),
+        (
+            "kind = \"ring\"\n[lane_change]\nmodel = \"mobil\"\n[lc2013]\nperiod_s = 0.2\n",
+            "",
+            &["`lane_change.model`"],
+        ),
         ("kind = \"ring\"\nstart = \"flying\"\n", "", &["`start`"]),
         (
             "kind = \"ring_campaign\"\n[grid]\npairs = [[4, 0.5]]\nn = [4]\n",
@@ -306,15 +316,15 @@ fn resolved_ring_files_load_back_identically() {
         };
         let resolved = assert_resolved_round_trip(&file, &name);
         // every set-up key spelled out, the file-level keys of its kind
-        for key in [
-            "length_m = ",
-            "warmup_s = ",
-            "[eidm]",
-            "[mobil]",
-            "[output]",
-        ] {
+        for key in ["length_m = ", "warmup_s = ", "[eidm]", "[output]"] {
             assert!(resolved.contains(key), "{name}: `{key}`\n{resolved}");
         }
+        // the lane-change model with its parameters: MOBIL's table, or LC2013's
+        assert!(
+            resolved.contains("[mobil]")
+                || (resolved.contains("[lane_change]") && resolved.contains("[lc2013]")),
+            "{name}: the lane-change model\n{resolved}"
+        );
         let single: &[&str] = &["composition = ", "density_per_km = ", "seed = "];
         let campaign: &[&str] = &["chunk_size = ", "[grid]", "densities = ", "seeds = "];
         let (present, absent) = if ring.is_single() {

@@ -7,7 +7,8 @@ use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
 use mixplat::output::ring::{runs_lines, RunRow};
 use mixplat::ring::{
-    acc_capacity_vph, Composition, Followers, MobilParams, RingSetup, RingSimulation, Start,
+    acc_capacity_vph, Composition, Followers, LaneChangeSpec, MobilParams, RingSetup,
+    RingSimulation, Start,
 };
 use mixplat::sim_core::VehicleId;
 use mixplat::SetupError;
@@ -87,11 +88,13 @@ fn vehicle_count_is_conserved_and_every_vehicle_is_in_exactly_one_lane() {
 }
 
 #[test]
-fn lane_changes_never_leave_a_gap_below_the_safe_bound() {
+fn mobil_lane_changes_never_leave_a_gap_below_the_safe_bound() {
     for composition in [Composition::Eidm, Composition::Acc, MIX8] {
-        let o = RingSimulation::new(&small(composition, 30.0))
-            .unwrap()
-            .run();
+        let setup = RingSetup {
+            lane_change: LaneChangeSpec::mobil_default(),
+            ..small(composition, 30.0)
+        };
+        let o = RingSimulation::new(&setup).unwrap().run();
         let lc = o.lane_changes;
         let p = MobilParams::default();
         assert!(
@@ -346,4 +349,26 @@ fn campaign_rows_do_not_depend_on_the_thread_count() {
         bytes.push(fs::read(dir.path().join("runs.csv")).unwrap());
     }
     assert_eq!(bytes[0], bytes[1]);
+}
+
+#[test]
+fn lc2013_changes_lanes_on_a_dense_ring_without_collision() {
+    // two far-apart speed classes at D = 60: the fast drivers are stuck behind slow ones
+    for composition in [Composition::Eidm, Composition::Acc] {
+        let setup = RingSetup {
+            speed_classes_kmh: vec![80.0, 130.0],
+            warmup_s: 0.0,
+            measure_s: 60.0,
+            ..small(composition, 60.0)
+        };
+        assert!(setup.lane_change.lc2013().is_some(), "the default model");
+        let o = RingSimulation::new(&setup).unwrap().run();
+        let lc = o.lane_changes;
+        assert!(o.collision.is_none(), "{composition}: {:?}", o.collision);
+        assert!(lc.left > 0 && lc.right > 0, "{composition}: {lc:?}");
+        assert!(
+            lc.min_gap_ahead > 0.0 && lc.min_gap_behind > 0.0,
+            "{composition}: {lc:?}"
+        );
+    }
 }

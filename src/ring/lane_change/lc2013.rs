@@ -285,8 +285,7 @@ impl Evaluation<'_, '_> {
         let (f, me, v) = (self.s.follow, self.s.vehicle, self.v);
         t.leader
             .is_none_or(|l| l.gap >= f.secure_gap(me, v, l.speed))
-            && t
-                .follower
+            && t.follower
                 .is_none_or(|b| b.gap >= f.secure_gap(b.id, b.speed, v))
     }
 
@@ -307,9 +306,8 @@ impl Evaluation<'_, '_> {
         acc.speed_gain_right += self.dt * Self::relative_gain(v_cur, v_tgt);
         // keep right: how long the vehicle could drive at v_max on the right lane
         let v_max = self.v_max.max(f64::MIN_POSITIVE);
-        let t_acc = p.acceptance_factor
-            * (self.v_max / (p.speed_limit_kmh * KMH))
-            * self.v.max(1.0);
+        let t_acc =
+            p.acceptance_factor * (self.v_max / (p.speed_limit_kmh * KMH)) * self.v.max(1.0);
         let l = &self.limits;
         let brake_gap = v_max * (l.headway_s + v_max / (2.0 * l.decel));
         let mut t_free = t_acc.min((p.look_ahead_m - brake_gap).max(0.0) / v_max);
@@ -337,8 +335,8 @@ impl Evaluation<'_, '_> {
             let dv = (self.v_max - n.desired_speed).max(self.v - n.speed);
             if dv > 0.0 {
                 let follow = s.follow.next_speed(me, self.v, Some(radar(n)));
-                let floor = (self.v - self.limits.decel * self.dt)
-                    .max(n.speed - p.stay_behind_kmh * KMH);
+                let floor =
+                    (self.v - self.limits.decel * self.dt).max(n.speed - p.stay_behind_kmh * KMH);
                 let mut v_cap = follow.max(floor);
                 if acc.speed_gain_left <= p.speed_gain_threshold {
                     v_cap = v_cap.max(n.speed);
@@ -458,7 +456,12 @@ mod tests {
     impl Humans {
         fn new(desired: &[f64]) -> Self {
             let p = EidmParams::default().without_errors();
-            Self(desired.iter().map(|&v| Eidm::new(p, v, 1).unwrap()).collect())
+            Self(
+                desired
+                    .iter()
+                    .map(|&v| Eidm::new(p, v, 1).unwrap())
+                    .collect(),
+            )
         }
     }
 
@@ -677,11 +680,19 @@ mod tests {
         let fast = at(25.0, 20.0);
         m.decide(&fast);
         let cap = m.speed_cap(me).expect("capped above 60 km/h");
-        // never below v − b·Δt nor below the left leader's speed (no overtaking wish yet),
-        // and below the free-road next speed
-        let free = humans.next_speed(me, 25.0, None);
-        assert!(cap >= 25.0 - 4.5 * DT - 1e-12 && cap >= 20.0, "{cap}");
-        assert!(cap < free, "{cap} vs {free}");
+        // 5 m/s faster 20 m behind: following the left leader would brake harder than b,
+        // so the cap is the comfortable floor v − b·Δt (above v_N and v_N − 10 km/h)
+        let follow = humans.next_speed(
+            me,
+            25.0,
+            Some(RadarTarget {
+                gap: 20.0,
+                speed: 20.0,
+            }),
+        );
+        assert!(follow < 25.0 - 4.5 * DT, "{follow}");
+        assert!((cap - (25.0 - 4.5 * DT)).abs() < 1e-12, "{cap}");
+        assert!(cap < humans.next_speed(me, 25.0, None));
         // below 60 km/h passing on the right is allowed
         let mut m = model();
         m.decide(&at(15.0, 10.0));

@@ -295,6 +295,22 @@ impl LaneChangeSpec {
     }
 }
 
+impl std::str::FromStr for LaneChangeSpec {
+    type Err = String;
+
+    /// A model by its [`LaneChangeSpec::name`], with its default parameters.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "lc2013" => Ok(Self::default()),
+            "mobil" => Ok(Self::mobil_default()),
+            "off" => Ok(Self::Off),
+            _ => Err(format!(
+                "unknown lane-change model `{s}` (expected lc2013, mobil or off)"
+            )),
+        }
+    }
+}
+
 /// [`LaneChangeSpec::Off`]: never decides.
 struct Off;
 
@@ -414,15 +430,19 @@ impl TryFrom<LaneChangeTables> for LaneChangeSpec {
         let mobil = |m: Option<MobilTable>| m.unwrap_or_default().spec();
         match t.lane_change.as_ref().map(|c| c.model.as_str()) {
             Some("lc2013") => match t.mobil {
-                Some(_) => Err("`[mobil]` sets MOBIL's parameters but `lane_change.model` is \
+                Some(_) => Err(
+                    "`[mobil]` sets MOBIL's parameters but `lane_change.model` is \
                                 `lc2013` (remove one of them)"
-                    .into()),
+                        .into(),
+                ),
                 None => Ok(Self::Lc2013(t.lc2013.unwrap_or_default())),
             },
             Some("mobil") => match t.lc2013 {
-                Some(_) => Err("`[lc2013]` sets LC2013's parameters but `lane_change.model` \
+                Some(_) => Err(
+                    "`[lc2013]` sets LC2013's parameters but `lane_change.model` \
                                 is `mobil` (remove one of them)"
-                    .into()),
+                        .into(),
+                ),
                 None => Ok(mobil(t.mobil)),
             },
             Some("off") => Ok(Self::Off),
