@@ -1,15 +1,19 @@
 //! Ring throughput (docs/model.md, *Ring road*): vehicle-updates per second (one vehicle advanced one control
 //! step = one element), lane-change evaluations and beacons included.
 //!
-//! - `acc_d180`: all-ACC, D = 180 (1800 vehicles), moving start, 10 s at dt = 0.01 s.
+//! - `acc_d180`: all-ACC, D = 180 (1800 vehicles), moving start, 10 s at dt = 0.01 s,
+//!   MOBIL every 0.5 s per vehicle (as measured before LC2013 became the default).
 //! - `mix8_d60`: ACC traffic with N = 8 mixed platoons at R = 0.5 (beacons every 0.1 s,
 //!   MOBIL every 0.5 s per non-platoon vehicle), D = 60, 10 s at dt = 0.01 s.
+//! - `eidm_d60_lc2013` / `eidm_d60_off`: all-EIDM, D = 60 (600 vehicles), moving start,
+//!   60 s at the study's dt = 0.1 s, with LC2013 (every vehicle evaluated every step) and
+//!   without lane changes: their difference is what the LC2013 evaluation costs.
 //! - `ring_step/acc_d180`: ONE control step (radar pass, every law, integration) of the
 //!   1800-vehicle all-ACC ring, advanced with `run_until(t + dt)` from a simulation
 //!   rebuilt and pre-warmed (0.1 s) in the untimed setup; one element = one vehicle.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use mixplat::ring::{Composition, Followers, RingSetup, RingSimulation, Start};
+use mixplat::ring::{Composition, Followers, LaneChangeSpec, RingSetup, RingSimulation, Start};
 
 fn setup(composition: Composition, density: f64) -> RingSetup {
     RingSetup {
@@ -19,6 +23,20 @@ fn setup(composition: Composition, density: f64) -> RingSetup {
         warmup_s: 0.0,
         measure_s: 10.0,
         dt_s: 0.01,
+        lane_change: LaneChangeSpec::Mobil(Default::default()),
+        ..RingSetup::default()
+    }
+}
+
+fn eidm_d60(lane_change: LaneChangeSpec) -> RingSetup {
+    RingSetup {
+        composition: Composition::Eidm,
+        density_per_km: 60.0,
+        start: Start::Moving,
+        warmup_s: 0.0,
+        measure_s: 60.0,
+        dt_s: 0.1,
+        lane_change,
         ..RingSetup::default()
     }
 }
@@ -39,6 +57,8 @@ fn ring(c: &mut Criterion) {
                 60.0,
             ),
         ),
+        ("eidm_d60_lc2013", eidm_d60(LaneChangeSpec::default())),
+        ("eidm_d60_off", eidm_d60(LaneChangeSpec::Off)),
     ] {
         let probe = RingSimulation::new(&s).expect("valid set-up").run();
         group.throughput(Throughput::Elements(probe.vehicle_updates));
