@@ -20,7 +20,7 @@
 //! one sweep per lane per step.
 
 use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
-use crate::metrics::ring::{LoopDetectors, SpeedSamples};
+use crate::metrics::ring::{LaneStats, LaneSummary, LoopDetectors, SampleClock, SpeedSamples};
 use net_models::{Beacon, BeaconSlot, LinkCounters};
 use sim_core::rand::RngExt as _;
 use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimTime, VehicleId};
@@ -128,6 +128,8 @@ pub struct VehicleRecord {
     pub volatility: Option<f64>,
     /// Lane at the end of the run.
     pub lane: usize,
+    /// Its lane changes over the whole run.
+    pub lane_changes: u32,
 }
 
 /// What a ring run produced.
@@ -148,6 +150,9 @@ pub struct RingOutcome {
     pub collision: Option<RingCollision>,
     /// Lane changes.
     pub lane_changes: LaneChangeStats,
+    /// Lane changes per vehicle (whole run, window, by class) and lane use in the window
+    /// (see `docs/model.md`, *Lane statistics*).
+    pub lanes: LaneSummary,
     /// Beacons per platoon member (sent, received, lost), summed over the run.
     pub beacons: LinkCounters,
     /// Control steps run.
@@ -250,6 +255,7 @@ pub struct RingSimulation {
     // measurement
     detectors: LoopDetectors,
     speeds: SpeedSamples,
+    lane_stats: LaneStats,
     failure: Option<ControllerFailure>,
     lane_changes: LaneChangeStats,
     collision: Option<RingCollision>,
@@ -392,6 +398,7 @@ impl RingSimulation {
             Schedule::Periodic { period_s } if setup.lanes > 1 => Some(steps_of(period_s)),
             _ => None,
         };
+        let sample_clock = SampleClock::new(warmup, end, dt * steps_of(setup.sample_period_s));
         let mut sim = Self {
             length: l,
             odo: vehicles.iter().map(|v| v.odometer).collect(),
@@ -421,7 +428,13 @@ impl RingSimulation {
             dt,
             end,
             detectors: LoopDetectors::new(l, warmup, end, dt * steps_of(setup.detector_interval_s)),
-            speeds: SpeedSamples::new(n, warmup, end, dt * steps_of(setup.sample_period_s)),
+            speeds: SpeedSamples::new(n, sample_clock),
+            lane_stats: LaneStats::new(
+                setup.lanes,
+                vehicles.iter().map(|v| v.class).collect(),
+                setup.speed_classes_kmh.clone(),
+                sample_clock,
+            ),
             failure: None,
             lane_changes: LaneChangeStats::default(),
             collision: None,
@@ -631,6 +644,7 @@ impl RingSimulation {
                 };
                 self.detectors.on_sample(&view);
                 self.speeds.on_sample(&view);
+                self.lane_stats.on_sample(&view);
                 self.observers.on_sample(&view);
                 if let Some(c) = hit {
                     self.collision = Some(c);
@@ -1012,6 +1026,7 @@ impl RingSimulation {
         self.lanes[from].remove(rank);
         self.lanes[to].insert(at, i as u32);
         self.lane[i] = to;
+        self.lane_stats.record_change(i, self.now);
         if to > from {
             self.lane_changes.left += 1;
         } else {
@@ -1052,6 +1067,7 @@ impl RingSimulation {
                     mean_speed: mean,
                     volatility,
                     lane: self.lane[i],
+                    lane_changes: self.lane_stats.changes_of(i),
                 }
             })
             .collect();
@@ -1073,6 +1089,7 @@ impl RingSimulation {
             vehicles,
             collision: self.collision,
             lane_changes: self.lane_changes,
+            lanes: self.lane_stats.summary(),
             beacons: self.beacons.total(),
             steps: self.steps,
             vehicle_updates: self.vehicle_updates,

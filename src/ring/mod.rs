@@ -72,6 +72,7 @@ use vehicles::{ControllerKind, ControllerParams, EidmParams, PowertrainParams};
 
 use crate::error::SetupError;
 
+pub use crate::metrics::ring::{ClassLaneChanges, LaneSummary};
 pub use kernel::{
     AutomatedVehicle, LaneChangeStats, RingCollision, RingOutcome, RingSimulation, VehicleKind,
     VehicleRecord,

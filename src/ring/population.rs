@@ -37,6 +37,9 @@ pub struct InitialVehicle {
     pub speed: f64,
     /// Desired speed [m/s].
     pub desired_speed: f64,
+    /// Desired-speed class: index into [`RingSetup::speed_classes_kmh`] (0 = the first,
+    /// 100 km/h by default).
+    pub class: usize,
     /// Length \[m\].
     pub length: f64,
     /// (platoon, index in it) for platoon members.
@@ -59,9 +62,14 @@ struct Unit {
     key: f64,
 }
 
+/// The class of the k-th vehicle (or platoon) of a round-robin assignment.
+fn round_robin_class(setup: &RingSetup, k: usize) -> usize {
+    k % setup.speed_classes_kmh.len()
+}
+
+/// A desired speed of class `class` (an index into the classes) with its spread.
 fn class_speed(setup: &RingSetup, class: usize, rng: &mut sim_core::SimRng) -> f64 {
-    let classes = &setup.speed_classes_kmh;
-    let base = classes[class % classes.len()];
+    let base = setup.speed_classes_kmh[class];
     let spread = setup.speed_spread_kmh;
     let delta = if spread > 0.0 {
         rng.random_range(-spread..spread)
@@ -100,12 +108,14 @@ pub fn build(setup: &RingSetup) -> Result<Population, SetupError> {
             let mut vehicles: Vec<InitialVehicle> = (0..n_total)
                 .map(|i| {
                     let mut rng = streams.substream("desired-speed", i as u64);
+                    let class = round_robin_class(setup, i);
                     InitialVehicle {
                         kind,
                         lane: i % lanes,
                         odometer: i as f64 * spacing,
                         speed: 0.0,
-                        desired_speed: class_speed(setup, i, &mut rng),
+                        desired_speed: class_speed(setup, class, &mut rng),
+                        class,
                         length: len,
                         platoon: None,
                     }
@@ -161,7 +171,7 @@ fn build_with_platoons(
     let mut lane_units: Vec<Vec<Unit>> = (0..lanes).map(|_| Vec::new()).collect();
     let mut lane_counts = vec![0usize; lanes];
     for k in 0..n_platoons {
-        let class = k % setup.speed_classes_kmh.len();
+        let class = round_robin_class(setup, k);
         let lane = class.min(lanes - 1);
         let desired = class_speed(
             setup,
@@ -187,6 +197,7 @@ fn build_with_platoons(
                 odometer: 0.0,
                 speed: 0.0,
                 desired_speed: desired,
+                class,
                 length: acc_len,
                 platoon: Some((k, i)),
             });
@@ -204,12 +215,14 @@ fn build_with_platoons(
         lane_counts[lane] += 1;
         let index = vehicles.len();
         let mut rng = streams.substream("desired-speed", index as u64);
+        let class = round_robin_class(setup, s);
         vehicles.push(InitialVehicle {
             kind: VehicleKind::Automated(ControllerKind::Acc),
             lane,
             odometer: 0.0,
             speed: 0.0,
-            desired_speed: class_speed(setup, s, &mut rng),
+            desired_speed: class_speed(setup, class, &mut rng),
+            class,
             length: acc_len,
             platoon: None,
         });
@@ -395,6 +408,37 @@ mod tests {
                 let (a, b) = (&p.vehicles[w[0]], &p.vehicles[w[1]]);
                 assert_eq!(b.lane, lane);
                 assert!(a.odometer - a.length - b.odometer >= 1.99);
+            }
+        }
+    }
+
+    /// Every vehicle's desired speed lies within the spread of the class it records, and
+    /// the classes are equally frequent in an all-EIDM ring.
+    #[test]
+    fn each_vehicle_records_the_class_of_its_desired_speed() {
+        for composition in [
+            Composition::Eidm,
+            Composition::Platoons {
+                n: 4,
+                r: 0.5,
+                followers: Followers::Mix,
+            },
+        ] {
+            let setup = RingSetup {
+                density_per_km: 30.0,
+                composition,
+                ..RingSetup::default()
+            };
+            let p = build(&setup).unwrap();
+            let mut per_class = vec![0usize; setup.speed_classes_kmh.len()];
+            for v in &p.vehicles {
+                let base = setup.speed_classes_kmh[v.class] * KMH;
+                let spread = setup.speed_spread_kmh * KMH;
+                assert!((v.desired_speed - base).abs() <= spread + 1e-12, "{v:?}");
+                per_class[v.class] += 1;
+            }
+            if composition == Composition::Eidm {
+                assert_eq!(per_class, vec![100; 3]);
             }
         }
     }

@@ -7,7 +7,8 @@ use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
 use mixplat::output::ring::{runs_lines, RunRow};
 use mixplat::ring::{
-    acc_capacity_vph, Composition, Followers, MobilParams, RingSetup, RingSimulation, Start,
+    acc_capacity_vph, Composition, Followers, LaneChangeSpec, MobilParams, RingSetup,
+    RingSimulation, Start,
 };
 use mixplat::sim_core::VehicleId;
 use mixplat::SetupError;
@@ -105,6 +106,67 @@ fn lane_changes_never_leave_a_gap_below_the_safe_bound() {
             "{composition}: {lc:?}"
         );
         assert!(o.collision.is_none());
+    }
+}
+
+/// Without lane changes every vehicle keeps the lane `i mod 3` it starts in: no change,
+/// every vehicle always in its one lane, and with 60 vehicles 20 in each lane.
+#[test]
+fn without_lane_changes_every_vehicle_keeps_its_starting_lane() {
+    let setup = RingSetup {
+        lane_change: LaneChangeSpec::Off,
+        ..small(Composition::Eidm, 30.0)
+    };
+    let o = RingSimulation::new(&setup).unwrap().run();
+    let lanes = &o.lanes;
+    assert_eq!(lanes.vehicles, 60);
+    assert_eq!(lanes.changes_per_vehicle, 0.0);
+    assert_eq!(lanes.changes_per_vehicle_window, 0.0);
+    assert!(lanes.by_class.iter().all(|c| c.changes_per_vehicle == 0.0));
+    assert_eq!(lanes.most_used_lane_share, Some(1.0));
+    assert_eq!(lanes.lane_shares, vec![1.0 / 3.0; 3]);
+    for v in &o.vehicles {
+        assert_eq!(v.lane_changes, 0);
+        assert_eq!(v.lane, v.id.index() % 3);
+    }
+}
+
+/// With lane changes: the per-vehicle counts add up to the changes left and right, the window
+/// holds no more changes than the whole run, the classes' counts weighted by their sizes
+/// give the overall figure, the shares sum to 1 and the most used lane holds at least a
+/// third of a vehicle's time.
+#[test]
+fn lane_statistics_add_up() {
+    for composition in [Composition::Eidm, Composition::Acc, MIX8] {
+        let o = RingSimulation::new(&small(composition, 30.0))
+            .unwrap()
+            .run();
+        let lanes = &o.lanes;
+        let n = o.vehicles.len() as f64;
+        let changes: u64 = o.vehicles.iter().map(|v| u64::from(v.lane_changes)).sum();
+        assert!(changes > 0, "{composition}");
+        assert_eq!(changes, o.lane_changes.left + o.lane_changes.right);
+        assert_eq!(lanes.changes_per_vehicle, changes as f64 / n);
+        assert!(lanes.changes_per_vehicle_window <= lanes.changes_per_vehicle);
+        let by_class: f64 = lanes
+            .by_class
+            .iter()
+            .map(|c| c.vehicles as f64 * c.changes_per_vehicle)
+            .sum();
+        assert!((by_class - changes as f64).abs() < 1e-9, "{composition}");
+        assert_eq!(
+            lanes.by_class.iter().map(|c| c.vehicles).sum::<usize>(),
+            o.vehicles.len()
+        );
+        assert_eq!(lanes.lane_shares.len(), 3);
+        let total: f64 = lanes.lane_shares.iter().sum();
+        assert!((total - 1.0).abs() < 1e-12, "{composition}: {total}");
+        let most = lanes.most_used_lane_share.unwrap();
+        assert!((1.0 / 3.0..=1.0).contains(&most), "{composition}: {most}");
+        // a vehicle that did not change lane in the window spent it all in one lane
+        if lanes.changes_per_vehicle_window == 0.0 {
+            assert_eq!(most, 1.0, "{composition}");
+        }
     }
 }
 
