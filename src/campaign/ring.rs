@@ -282,7 +282,8 @@ fn chunk_paths(dir: &Path, c: usize) -> (PathBuf, PathBuf) {
 
 /// The chunk's rows if its files exist and match its jobs. Both files are read under
 /// their schemas ([`runs::SCHEMA`], [`volatility::SCHEMA`]: a header that does not match
-/// is an error naming the file and the column) and must re-serialise to their own bytes;
+/// is an error naming the file and the column; the runs file may lack the columns added
+/// later, see [`runs`]) and must re-serialise to their own bytes;
 /// the volatility file (written first) must exist when the campaign writes one.
 fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> ChunkState<Vec<RunRow>> {
     let (runs_path, vol_path) = chunk_paths(dir, c);
@@ -320,8 +321,10 @@ fn read_chunk(campaign: &RingCampaign, dir: &Path, c: usize) -> ChunkState<Vec<R
         );
         return ChunkState::Corrupt(runs_path, reason);
     }
-    // exact bytes: the text must be what we would write for these rows
-    match runs::SCHEMA.write(&rows, true) {
+    // exact bytes: the text must be what we would write for these rows in the file's
+    // layout (a chunk written before the lane statistics lacks their columns: it is
+    // reused, its rows' lane statistics empty)
+    match runs::SCHEMA.write_in_layout_of(&rows, &text) {
         Ok(written) if written == text => ChunkState::Valid(rows),
         Ok(_) => ChunkState::Corrupt(
             runs_path,

@@ -12,7 +12,11 @@
 //!   **by its column name**, so the position of a column in the file does not matter; a
 //!   header with a missing, unknown or repeated column is an error naming the file and
 //!   the column. A derived column (`n` of `configs.csv`, the number of vehicles of the
-//!   configuration) is not read but checked against what the rest of the row implies.
+//!   configuration) is not read but checked against what the rest of the row implies. A
+//!   column [added later](Column::added_later) than the files it may meet (the lane
+//!   statistics of `runs.csv`) may be missing from a header: its cells then read as empty;
+//! - [`Schema::write_in_layout_of`] writes rows with the columns of an existing file's
+//!   header, so a file written before a column was added can be checked byte for byte.
 //!
 //! The schemas: [`configs`], [`vehicles`], [`runs`], [`volatility`]; [`worst_cases`] is
 //! written only.
@@ -71,6 +75,8 @@ pub struct Column<R: 'static> {
     /// How the cell fills a row; `None` for a column derived from the others (checked on
     /// reading, not read).
     parse: Option<Parse<R>>,
+    /// A header without it is accepted and its cells read as empty ([`Column::added_later`]).
+    may_be_absent: bool,
 }
 
 impl<R> Column<R> {
@@ -80,6 +86,17 @@ impl<R> Column<R> {
             name,
             cell,
             parse: Some(parse),
+            may_be_absent: false,
+        }
+    }
+
+    /// The same column, added to its file after files without it were written: a header
+    /// that lacks it is accepted and its cells read as empty (the parser sees `""`, an
+    /// optional value reads `None`).
+    pub(crate) const fn added_later(column: Self) -> Self {
+        Self {
+            may_be_absent: true,
+            ..column
         }
     }
 
@@ -90,12 +107,18 @@ impl<R> Column<R> {
             name,
             cell,
             parse: None,
+            may_be_absent: false,
         }
     }
 
     /// Whether the column is derived from the others (see [`Schema::reader`]).
     pub fn is_derived(&self) -> bool {
         self.parse.is_none()
+    }
+
+    /// Whether a header may lack the column (see [`Column::added_later`]).
+    pub fn may_be_absent(&self) -> bool {
+        self.may_be_absent
     }
 }
 
@@ -160,6 +183,7 @@ macro_rules! opt_column {
 
 /// A column `$name` holding the optional field `$field` as a finite number (empty when
 /// absent), read back with [`parse_opt`].
+/// `$field[$index]` names an element of an array field.
 macro_rules! opt_num_column {
     ($name:literal, $field:ident) => {
         $crate::output::csv::Column::new(
@@ -167,6 +191,16 @@ macro_rules! opt_num_column {
             |r| $crate::output::csv::Cell::opt_num(r.$field),
             |r, s| {
                 r.$field = $crate::output::csv::parse_opt(s)?;
+                Ok(())
+            },
+        )
+    };
+    ($name:literal, $field:ident[$index:literal]) => {
+        $crate::output::csv::Column::new(
+            $name,
+            |r| $crate::output::csv::Cell::opt_num(r.$field[$index]),
+            |r, s| {
+                r.$field[$index] = $crate::output::csv::parse_opt(s)?;
                 Ok(())
             },
         )
@@ -219,13 +253,72 @@ impl<R> Schema<R> {
     where
         R: 'a,
     {
+        let all: Vec<&Column<R>> = self.columns.iter().collect();
+        self.write_columns(&all, rows, header)
+    }
+
+    /// The CSV text of `rows`, header first, with the columns `text`'s header names, in
+    /// its order (a file written before a column was [added](Column::added_later) gets no
+    /// cell for it): what the schema writes for those rows in that file's layout. A
+    /// header naming a column the schema lacks, or none, is an error naming the file.
+    pub fn write_in_layout_of<'a>(
+        &self,
+        rows: impl IntoIterator<Item = &'a R>,
+        text: &str,
+    ) -> Result<String, OutputError>
+    where
+        R: 'a,
+    {
+        let mut csv = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(text.as_bytes());
+        let mut header = ::csv::StringRecord::new();
+        match csv.read_record(&mut header) {
+            Ok(true) => {}
+            Ok(false) => {
+                return Err(OutputError::Read {
+                    file: self.file.to_owned(),
+                    line: 1,
+                    column: None,
+                    reason: "no header".into(),
+                })
+            }
+            Err(e) => return Err(read_error(self.file, 1, e)),
+        }
+        let columns = header
+            .iter()
+            .map(|name| {
+                self.columns
+                    .iter()
+                    .find(|c| c.name == name)
+                    .ok_or_else(|| OutputError::Read {
+                        file: self.file.to_owned(),
+                        line: 1,
+                        column: Some(name.to_owned()),
+                        reason: format!("unknown column `{name}` in the header"),
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        self.write_columns(&columns, rows, true)
+    }
+
+    /// The CSV text of `rows` under `columns` (header line first if `header`).
+    fn write_columns<'a>(
+        &self,
+        columns: &[&Column<R>],
+        rows: impl IntoIterator<Item = &'a R>,
+        header: bool,
+    ) -> Result<String, OutputError>
+    where
+        R: 'a,
+    {
         let mut records: Vec<Vec<String>> = Vec::new();
         if header {
-            records.push(self.names().map(str::to_owned).collect());
+            records.push(columns.iter().map(|c| c.name.to_owned()).collect());
         }
         for row in rows {
-            let mut record = Vec::with_capacity(self.columns.len());
-            for column in self.columns {
+            let mut record = Vec::with_capacity(columns.len());
+            for column in columns {
                 record.push(match (column.cell)(row) {
                     Cell::Text(text) => text,
                     Cell::Empty => String::new(),
@@ -238,8 +331,9 @@ impl<R> Schema<R> {
     }
 
     /// A reader of `text` (a whole file, header first), named `file` in errors. Checks
-    /// the header: every column of the schema exactly once and no other; the order may
-    /// differ, cells are found by column name.
+    /// the header: every column of the schema exactly once (a column
+    /// [added later](Column::added_later) at most once: absent, its cells read as empty)
+    /// and no other; the order may differ, cells are found by column name.
     pub fn reader<'s, 't>(
         &'s self,
         file: &str,
@@ -277,8 +371,14 @@ impl<R> Schema<R> {
             .columns
             .iter()
             .zip(positions)
-            .map(|(c, at)| {
-                at.ok_or_else(|| bad(1, c.name, format!("no column `{}` in the header", c.name)))
+            .map(|(c, at)| match at {
+                Some(at) => Ok(Some(at)),
+                None if c.may_be_absent => Ok(None),
+                None => Err(bad(
+                    1,
+                    c.name,
+                    format!("no column `{}` in the header", c.name),
+                )),
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Reader {
@@ -313,8 +413,9 @@ impl<R> Schema<R> {
 pub struct Reader<'s, 't, R: 'static> {
     schema: &'s Schema<R>,
     file: String,
-    /// `positions[k]`: where column k of the schema is in the file.
-    positions: Vec<usize>,
+    /// `positions[k]`: where column k of the schema is in the file (`None`: a column
+    /// added later, absent from this file).
+    positions: Vec<Option<usize>>,
     csv: ::csv::Reader<&'t [u8]>,
     record: ::csv::StringRecord,
     /// `record` holds a row not yet handed out.
@@ -356,7 +457,7 @@ impl<R> Reader<'_, '_, R> {
             reason,
         };
         for (column, &at) in self.schema.columns.iter().zip(&self.positions) {
-            let text = self.record.get(at).unwrap_or_default();
+            let text = at.and_then(|at| self.record.get(at)).unwrap_or_default();
             if let Some(parse) = column.parse {
                 parse(row, text)
                     .map_err(|e| bad(column.name, format!("`{}`: {e}", column.name)))?;
@@ -364,7 +465,7 @@ impl<R> Reader<'_, '_, R> {
         }
         for (column, &at) in self.schema.columns.iter().zip(&self.positions) {
             if column.parse.is_none() {
-                let text = self.record.get(at).unwrap_or_default();
+                let text = at.and_then(|at| self.record.get(at)).unwrap_or_default();
                 let implied = match (column.cell)(row) {
                     Cell::Text(t) => t,
                     Cell::Num(x) => x.to_string(),

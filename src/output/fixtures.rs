@@ -131,6 +131,11 @@ pub(crate) fn run_rows() -> Vec<RunRow> {
             failed: false,
             collision_time_s: None,
             mean_speed_kmh: Some(113.5),
+            lane_changes_per_vehicle: Some(2.5),
+            lane_changes_per_vehicle_window: Some(1.5),
+            lane_changes_by_class: [Some(1.0), Some(3.0), Some(3.5)],
+            lane_shares: [Some(0.25), Some(0.5), Some(0.25)],
+            most_used_lane_share: Some(0.75),
         },
         RunRow {
             composition: "P".into(),
@@ -144,6 +149,12 @@ pub(crate) fn run_rows() -> Vec<RunRow> {
             failed: false,
             collision_time_s: Some(12.5),
             mean_speed_kmh: None,
+            // a two-lane ring of two classes, stopped by a collision
+            lane_changes_per_vehicle: Some(0.125),
+            lane_changes_per_vehicle_window: Some(0.0),
+            lane_changes_by_class: [Some(0.25), Some(0.0), None],
+            lane_shares: [Some(0.625), Some(0.375), None],
+            most_used_lane_share: Some(1.0),
         },
     ]
 }

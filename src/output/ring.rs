@@ -4,7 +4,7 @@
 //!
 //! CSV numbers use Rust's shortest round-trip `f64` formatting; optional values (n and r
 //! of eidm/acc, throughput and mean speed of a collided run, collision time of a clean
-//! run) are empty cells, never NaN.
+//! run, lane statistics of a file written before them) are empty cells, never NaN.
 
 pub use crate::output::csv::runs::{key_cells, parse_runs, runs_lines, RunRow};
 pub use crate::output::csv::volatility::{

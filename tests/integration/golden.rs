@@ -100,8 +100,8 @@ const PLATOON_GOLDEN: &[(&str, usize, &str)] = &[
 const RING_GOLDEN: &[(&str, usize, &str)] = &[
     (
         "runs.csv",
-        162,
-        "962a02b3a227262515c21cdd841c7f9e1defaabe5a1d533559355464d120029c",
+        500,
+        "8502c80de4850abd177df24f4a188bfee3cc5189c4c2e20cec55e4ecfc7a0c61",
     ),
     (
         "trace.csv",

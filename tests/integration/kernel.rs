@@ -186,10 +186,17 @@ fn a_non_finite_law_output_on_the_ring_is_a_failure_without_throughput() {
         .collect();
     let lines = runs_lines(&rows).unwrap();
     let cells: Vec<Vec<&str>> = lines.lines().map(|l| l.split(',').collect()).collect();
-    // composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh
+    // composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh,
+    // lane_changes_per_vehicle, …
     assert_eq!(cells[0][7], "false");
     assert!(!cells[0][5].is_empty());
     assert_eq!((cells[1][5], cells[1][7], cells[1][8]), ("", "failed", ""));
+    // the failed run still reports the lane changes of the time it ran
+    assert_eq!(
+        cells[1][10],
+        out.lanes.changes_per_vehicle.to_string(),
+        "{lines}"
+    );
 }
 
 /// A study whose user law returns NaN has no metrics: it returns

@@ -5,6 +5,7 @@ use std::fs;
 
 use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
+use mixplat::output::csv::runs;
 use mixplat::output::ring::{runs_lines, RunRow};
 use mixplat::ring::{
     acc_capacity_vph, Composition, Followers, LaneChangeSpec, MobilParams, RingSetup,
@@ -363,6 +364,53 @@ fn campaigns_resume_shard_and_merge_to_the_same_bytes() {
     let mut other = tiny_campaign();
     other.jobs.truncate(4);
     assert!(run_campaign(&other, full.path(), &quiet).is_err());
+}
+
+/// A campaign folder whose chunk was written before the lane statistics (its runs file
+/// without their columns) is resumed with that chunk reused, not recomputed: its rows
+/// read with empty lane statistics, every other cell as computed now.
+#[test]
+fn a_chunk_written_before_the_lane_statistics_is_reused() {
+    let campaign = tiny_campaign();
+    let quiet = quiet();
+    let dir = TempDir::new("ring", "old-chunk");
+    let fresh = run_campaign(&campaign, dir.path(), &quiet).unwrap();
+    let fresh_rows = fresh.rows.unwrap();
+    let chunk = dir.path().join("chunks/ring-000000-runs.csv");
+    let rows = runs::parse_runs(&fs::read_to_string(&chunk).unwrap()).unwrap();
+    let old_header: Vec<&str> = runs::SCHEMA
+        .columns
+        .iter()
+        .filter(|c| !c.may_be_absent())
+        .map(|c| c.name)
+        .collect();
+    assert_eq!(
+        old_header.join(","),
+        "composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh"
+    );
+    let old = runs::SCHEMA
+        .write_in_layout_of(&rows, &format!("{}\n", old_header.join(",")))
+        .unwrap();
+    fs::write(&chunk, &old).unwrap();
+    let resumed = run_campaign(&campaign, dir.path(), &quiet).unwrap();
+    assert_eq!((resumed.chunks_reused, resumed.chunks_computed), (6, 0));
+    let resumed_rows = resumed.rows.unwrap();
+    assert_eq!(resumed_rows.len(), fresh_rows.len());
+    for (k, (now, before)) in resumed_rows.iter().zip(&fresh_rows).enumerate() {
+        if k < campaign.chunk_size {
+            assert_eq!(now.lane_changes_per_vehicle, None);
+            assert_eq!(now.most_used_lane_share, None);
+            assert!(now.lane_shares.iter().all(Option::is_none));
+            assert_eq!(
+                (now.key(), now.throughput_vph),
+                (before.key(), before.throughput_vph)
+            );
+        } else {
+            assert_eq!(now, before);
+        }
+    }
+    // the old chunk is left as it was
+    assert_eq!(fs::read_to_string(&chunk).unwrap(), old);
 }
 
 #[test]
