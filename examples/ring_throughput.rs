@@ -1,5 +1,7 @@
 //! Ring throughput against density (docs/model.md, *Ring road*): for (N, R) = (4, 0.25), (8, 0.5),
 //! (16, 0.75), every composition, the free-flow line and a red mark where a run collided.
+//! The table printed has one line per run with its lane statistics (lane changes per
+//! vehicle, by speed class, lane shares right → left, most-used-lane share).
 //! Writes `runs.csv`, `volatility.csv` and `figure_throughput.svg` into `--out`
 //! (default `results/ring_throughput/`), resumably.
 //!

@@ -1,6 +1,8 @@
-//! Speed volatility on the ring (docs/model.md, *Ring road*): N = 8 (R = 0.5), D = 60 and 120, every
-//! composition. Writes `runs.csv`, `volatility.csv` and `figure_volatility.svg` (box plots,
-//! one panel per density) into `--out` (default `results/ring_volatility/`).
+//! Speed volatility on the ring (docs/model.md, *Ring road*): N = 8 (R = 0.5), D = 60 and
+//! 120, every composition; prints the median ξ and the lane statistics (lane changes per
+//! vehicle, by speed class, lane shares, most-used-lane share, seeds averaged) of each.
+//! Writes `runs.csv`, `volatility.csv` and `figure_volatility.svg` (box plots, one panel
+//! per density) into `--out` (default `results/ring_volatility/`).
 //!
 //! ```text
 //! cargo run --release --example ring_volatility
@@ -25,10 +27,10 @@ fn main() -> anyhow::Result<()> {
     let campaign = args.campaign(&defaults)?;
     let out = args.out_dir("ring_volatility");
     let outcome = run_campaign(&campaign, &out, &args.options())?;
-    if outcome.rows.is_none() {
+    let Some(runs) = &outcome.rows else {
         println!("shard done; merge the shard folders for the final files");
         return Ok(());
-    }
+    };
     let path = out.join("volatility.csv");
     let text = std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
     let rows = ring_output::parse_volatility(&text).map_err(anyhow::Error::msg)?;
@@ -55,6 +57,9 @@ fn main() -> anyhow::Result<()> {
             v[v.len() / 2]
         );
     }
+    // lane changes per vehicle (whole run, window, by class) and lane use, seeds averaged
+    println!();
+    print!("{}", ring_output::format_lane_table(runs));
     let svg = out.join("figure_volatility.svg");
     ring_output::write_volatility_svg(&svg, &rows)?;
     for f in outcome.files.iter().chain([&svg]) {

@@ -12,4 +12,4 @@ pub use crate::output::csv::volatility::{
 };
 #[cfg(feature = "plots")]
 pub use crate::output::figure::ring::{write_throughput_svg, write_volatility_svg};
-pub use crate::output::table::format_runs_table;
+pub use crate::output::table::{format_lane_table, format_runs_table};

@@ -120,21 +120,35 @@ pub fn format_table(result: &StudyResult) -> String {
 
 /// The rows as the aligned table `mixplat` and the `ring_throughput` example print: one
 /// line per run (`q` and `v` empty and `COLLIDED` appended for a collided run), header
-/// first.
+/// first, with the run's lane statistics (`docs/model.md`, *Lane statistics*): lane
+/// changes per vehicle over the whole run, the same per desired-speed class (100, 115,
+/// 130 km/h by default), the lane shares right → left and the mean most-used-lane share (empty for a
+/// row read from a file written before them).
 ///
 /// ```text
-///  comp    n     r      D  seed  q [veh/h]  free flow v [km/h]
-///     P    4  0.25     30     1       3360       3413    112.0
+///  comp    n     r      D  seed  q [veh/h]  free flow v [km/h]  LC/veh   LC/veh by class  lanes right→left  most used
+///  eidm                60     1       6249       6895    104.6   11.03  6.50/13.42/13.19    0.38/0.34/0.28       0.73
 /// ```
 pub fn format_runs_table(rows: &[RunRow]) -> String {
     let mut out = format!(
-        "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10} {:>8}\n",
-        "comp", "n", "r", "D", "seed", "q [veh/h]", "free flow", "v [km/h]"
+        "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10} {:>8} {:>7} {:>17} {:>17} {:>10}\n",
+        "comp",
+        "n",
+        "r",
+        "D",
+        "seed",
+        "q [veh/h]",
+        "free flow",
+        "v [km/h]",
+        "LC/veh",
+        "LC/veh by class",
+        "lanes right→left",
+        "most used"
     );
     for r in rows {
         let _ = writeln!(
             out,
-            "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10.0} {:>8}{}",
+            "{:>5} {:>4} {:>5} {:>6} {:>5} {:>10} {:>10.0} {:>8} {:>7} {:>17} {:>17} {:>10}{}",
             r.composition,
             opt(r.n),
             opt(r.r),
@@ -143,6 +157,10 @@ pub fn format_runs_table(rows: &[RunRow]) -> String {
             opt(r.throughput_vph.map(|x| format!("{x:.0}"))),
             r.free_flow_vph,
             opt(r.mean_speed_kmh.map(|x| format!("{x:.1}"))),
+            opt(r.lane_changes_per_vehicle.map(|x| format!("{x:.2}"))),
+            slashed(&r.lane_changes_by_class),
+            slashed(&r.lane_shares),
+            opt(r.most_used_lane_share.map(|x| format!("{x:.2}"))),
             if r.collided {
                 "  COLLIDED"
             } else if r.failed {
@@ -150,6 +168,88 @@ pub fn format_runs_table(rows: &[RunRow]) -> String {
             } else {
                 ""
             }
+        );
+    }
+    out
+}
+
+/// The present values joined by `/`, two decimals (`1.00/3.00/3.50`; empty if none).
+pub fn slashed(values: &[Option<f64>]) -> String {
+    values
+        .iter()
+        .flatten()
+        .map(|x| format!("{x:.2}"))
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+/// The lane statistics of runs grouped by experiment (composition, N, R, D, in the order
+/// they first appear), each the mean over the group's runs that have them (`runs`):
+/// lane changes per vehicle over the whole run and in the window, per desired-speed class
+/// (in the order of the classes, 100, 115, 130 km/h by default), the lane shares right →
+/// left and the most-used-lane share; a group whose runs have none (read from a file
+/// written before them) shows empty cells. Printed by the `ring_volatility` example.
+///
+/// ```text
+///  comp    n     r      D  runs  LC/veh  window  LC/veh by class  lanes right→left  most used
+///  eidm                60     1   11.03    6.26  6.50/13.42/13.19    0.38/0.34/0.28       0.73
+/// ```
+pub fn format_lane_table(rows: &[RunRow]) -> String {
+    let mut out = format!(
+        "{:>5} {:>4} {:>5} {:>6} {:>5} {:>7} {:>7} {:>17} {:>17} {:>10}\n",
+        "comp",
+        "n",
+        "r",
+        "D",
+        "runs",
+        "LC/veh",
+        "window",
+        "LC/veh by class",
+        "lanes right→left",
+        "most used"
+    );
+    let key = |r: &RunRow| {
+        (
+            r.composition.clone(),
+            r.n,
+            r.r.map(f64::to_bits),
+            r.density.to_bits(),
+        )
+    };
+    let mut keys = Vec::new();
+    for r in rows {
+        if !keys.contains(&key(r)) {
+            keys.push(key(r));
+        }
+    }
+    for k in keys {
+        let group: Vec<&RunRow> = rows
+            .iter()
+            .filter(|r| key(r) == k && r.lane_changes_per_vehicle.is_some())
+            .collect();
+        let mean = |value: &dyn Fn(&RunRow) -> Option<f64>| {
+            let v: Vec<f64> = group.iter().filter_map(|r| value(r)).collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let two = |x: Option<f64>| opt(x.map(|x| format!("{x:.2}")));
+        let by_class: Vec<Option<f64>> = (0..3)
+            .map(|c| mean(&|r| r.lane_changes_by_class[c]))
+            .collect();
+        let shares: Vec<Option<f64>> = (0..3).map(|q| mean(&|r| r.lane_shares[q])).collect();
+        let (composition, n, r, density) = k;
+        let _ = writeln!(
+            out,
+            "{:>5} {:>4} {:>5} {:>6} {:>5} {:>7} {:>7} {:>17} {:>17} {:>10}",
+            composition,
+            opt(n),
+            opt(r.map(f64::from_bits)),
+            f64::from_bits(density),
+            group.len(),
+            two(mean(&|r| r.lane_changes_per_vehicle)),
+            two(mean(&|r| r.lane_changes_per_vehicle_window)),
+            slashed(&by_class),
+            slashed(&shares),
+            two(mean(&|r| r.most_used_lane_share)),
         );
     }
     out
@@ -185,11 +285,84 @@ mod tests {
 
     #[test]
     fn runs_table_leaves_absent_values_empty() {
-        assert_eq!(
-            format_runs_table(&run_rows()),
-            " comp    n     r      D  seed  q [veh/h]  free flow v [km/h]\n  \
-             acc                20     3       2266       2301    113.5\n    \
-               P    8   0.5     60     1                  6900           COLLIDED\n"
+        let table = format_runs_table(&run_rows());
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines.len(), 3, "{table}");
+        assert!(lines[0]
+            .starts_with(" comp    n     r      D  seed  q [veh/h]  free flow v [km/h]  LC/veh"));
+        assert!(lines[0].ends_with("lanes right→left  most used"), "{table}");
+        assert!(
+            lines[1].starts_with(
+                "  acc                20     3       2266       2301    113.5    2.50"
+            ),
+            "{table}"
         );
+        assert!(
+            lines[1].ends_with("1.00/3.00/3.50    0.25/0.50/0.25       0.75"),
+            "{table}"
+        );
+        // a two-lane ring of two classes, collided: no q, no v, two classes and two lanes
+        assert!(
+            lines[2].starts_with(
+                "    P    8   0.5     60     1                  6900             0.12"
+            ),
+            "{table}"
+        );
+        assert!(
+            lines[2].ends_with("0.25/0.00         0.62/0.38       1.00  COLLIDED"),
+            "{table}"
+        );
+        // a row from before the lane statistics: those cells are empty
+        let old = RunRow {
+            lane_changes_per_vehicle: None,
+            lane_changes_per_vehicle_window: None,
+            lane_changes_by_class: [None; 3],
+            lane_shares: [None; 3],
+            most_used_lane_share: None,
+            ..run_rows()[0].clone()
+        };
+        let line = format_runs_table(&[old]).lines().nth(1).unwrap().to_owned();
+        assert_eq!(
+            line.trim_end(),
+            lines[1][..lines[1].find("    2.50").unwrap()].trim_end()
+        );
+    }
+
+    /// Two seeds of one experiment average; a row without lane statistics is left out of
+    /// the mean, a group of such rows shows empty cells.
+    #[test]
+    fn lane_table_averages_the_seeds_of_an_experiment() {
+        let a = run_rows()[0].clone();
+        let b = RunRow {
+            seed: 4,
+            lane_changes_per_vehicle: Some(3.5),
+            lane_changes_by_class: [Some(2.0), Some(4.0), Some(4.5)],
+            lane_shares: [Some(0.75), Some(0.0), Some(0.25)],
+            most_used_lane_share: Some(1.0),
+            ..a.clone()
+        };
+        let old = RunRow {
+            seed: 5,
+            lane_changes_per_vehicle: None,
+            ..a.clone()
+        };
+        let other = RunRow {
+            density: 40.0,
+            lane_changes_per_vehicle: None,
+            ..a.clone()
+        };
+        let table = format_lane_table(&[a, b, old, other]);
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines.len(), 3, "{table}");
+        // (2.5 + 3.5) / 2, (1.5 + 1.5) / 2, classes and shares element by element
+        assert!(
+            lines[1].starts_with("  acc                20     2    3.00    1.50"),
+            "{table}"
+        );
+        assert!(
+            lines[1].ends_with("1.50/3.50/4.00    0.50/0.25/0.25       0.88"),
+            "{table}"
+        );
+        assert_eq!(lines[2].trim_end(), "  acc                40     0");
     }
 }
