@@ -13,7 +13,7 @@
 //!   header with a missing, unknown or repeated column is an error naming the file and
 //!   the column. A derived column (`n` of `configs.csv`, the number of vehicles of the
 //!   configuration) is not read but checked against what the rest of the row implies. A
-//!   column [added later](Column::added_later) than the files it may meet (the lane
+//!   column [added later](Column::may_be_absent) than the files it may meet (the lane
 //!   statistics of `runs.csv`) may be missing from a header: its cells then read as empty;
 //! - [`Schema::write_in_layout_of`] writes rows with the columns of an existing file's
 //!   header, so a file written before a column was added can be checked byte for byte.
@@ -116,7 +116,7 @@ impl<R> Column<R> {
         self.parse.is_none()
     }
 
-    /// Whether a header may lack the column (see [`Column::added_later`]).
+    /// Whether a header may lack the column (a column added to its file after files without it were written).
     pub fn may_be_absent(&self) -> bool {
         self.may_be_absent
     }
@@ -258,7 +258,7 @@ impl<R> Schema<R> {
     }
 
     /// The CSV text of `rows`, header first, with the columns `text`'s header names, in
-    /// its order (a file written before a column was [added](Column::added_later) gets no
+    /// its order (a file written before a column was [added](Column::may_be_absent) gets no
     /// cell for it): what the schema writes for those rows in that file's layout. A
     /// header naming a column the schema lacks, or none, is an error naming the file.
     pub fn write_in_layout_of<'a>(
@@ -332,7 +332,7 @@ impl<R> Schema<R> {
 
     /// A reader of `text` (a whole file, header first), named `file` in errors. Checks
     /// the header: every column of the schema exactly once (a column
-    /// [added later](Column::added_later) at most once: absent, its cells read as empty)
+    /// [added later](Column::may_be_absent) at most once: absent, its cells read as empty)
     /// and no other; the order may differ, cells are found by column name.
     pub fn reader<'s, 't>(
         &'s self,

@@ -20,7 +20,7 @@
 //! or failed run writes the statistics of the time it ran (they are facts of that time;
 //! its `collided` cell says the run stopped). These columns were added after the first
 //! campaigns: a file without them reads, their values `None`
-//! ([`Column::added_later`](crate::output::csv::Column::added_later)).
+//! ([`Column::may_be_absent`](crate::output::csv::Column::may_be_absent)).
 
 use crate::output::csv::{
     num_column, opt_column, opt_num_column, parse_cell, text_column, Cell, Column, Schema,
