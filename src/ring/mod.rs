@@ -12,9 +12,9 @@
 //! - [`lane_change`] holds the lane-change decision behind
 //!   [`lane_change::LaneChangeModel`]: [`lane_change::mobil`] (Kesting, Treiber, Helbing
 //!   2007, asymmetric), chosen by [`RingSetup::lane_change`].
-//! - [`crate::campaign::ring`] runs lists of ring jobs in parallel, chunked, resumable and
-//!   shardable; [`crate::output::ring`] writes `runs.csv` / `volatility.csv` and the
-//!   figures; [`crate::cli::ring`] holds the examples' shared flags.
+//! - `campaign::ring` (feature `files`) runs lists of ring jobs in parallel, chunked,
+//!   resumable and shardable; `output::ring` writes `runs.csv` / `volatility.csv` and the
+//!   figures; `cli::ring` (feature `cli`) holds the examples' shared flags.
 //!
 //! ```
 //! use mixplat::ring::{Composition, RingSetup, RingSimulation};
@@ -166,6 +166,17 @@ impl Composition {
             _ => None,
         }
     }
+
+    /// Every composition label, in the study's and the figures' order: `eidm`, `acc`,
+    /// then the platoon followers' ([`Followers::label`]).
+    pub const LABELS: [&'static str; 6] = [
+        "eidm",
+        "acc",
+        Followers::ALL[0].label(),
+        Followers::ALL[1].label(),
+        Followers::ALL[2].label(),
+        Followers::ALL[3].label(),
+    ];
 
     /// The composition named by a `runs.csv` label, with (N, R) for the platoon ones.
     pub fn from_label(label: &str, n: usize, r: f64) -> Option<Self> {
