@@ -4,7 +4,7 @@
 //!
 //! CSV numbers use Rust's shortest round-trip `f64` formatting; optional values (n and r
 //! of eidm/acc, throughput and mean speed of a collided run, collision time of a clean
-//! run) are empty cells, never NaN.
+//! run, lane statistics of a file written before them) are empty cells, never NaN.
 
 pub use crate::output::csv::runs::{key_cells, parse_runs, runs_lines, RunRow};
 pub use crate::output::csv::volatility::{
@@ -12,4 +12,4 @@ pub use crate::output::csv::volatility::{
 };
 #[cfg(feature = "plots")]
 pub use crate::output::figure::ring::{write_throughput_svg, write_volatility_svg};
-pub use crate::output::table::format_runs_table;
+pub use crate::output::table::{format_lane_table, format_runs_table};

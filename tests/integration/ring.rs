@@ -5,6 +5,7 @@ use std::fs;
 
 use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
+use mixplat::output::csv::runs;
 use mixplat::output::ring::{runs_lines, RunRow};
 use mixplat::ring::{
     acc_capacity_vph, Composition, Followers, LaneChangeSpec, MobilParams, RingSetup,
@@ -108,6 +109,70 @@ fn mobil_lane_changes_never_leave_a_gap_below_the_safe_bound() {
             "{composition}: {lc:?}"
         );
         assert!(o.collision.is_none());
+    }
+}
+
+/// Without lane changes every vehicle keeps the lane `i mod 3` it starts in: no change,
+/// every vehicle always in its one lane, and with 60 vehicles 20 in each lane.
+#[test]
+fn without_lane_changes_every_vehicle_keeps_its_starting_lane() {
+    let setup = RingSetup {
+        lane_change: LaneChangeSpec::Off,
+        ..small(Composition::Eidm, 30.0)
+    };
+    let o = RingSimulation::new(&setup).unwrap().run();
+    let lanes = &o.lanes;
+    assert_eq!(lanes.vehicles, 60);
+    assert_eq!(lanes.changes_per_vehicle, 0.0);
+    assert_eq!(lanes.changes_per_vehicle_window, 0.0);
+    assert!(lanes.by_class.iter().all(|c| c.changes_per_vehicle == 0.0));
+    assert_eq!(lanes.most_used_lane_share, Some(1.0));
+    assert_eq!(lanes.lane_shares, vec![1.0 / 3.0; 3]);
+    for v in &o.vehicles {
+        assert_eq!(v.lane_changes, 0);
+        assert_eq!(v.lane, v.id.index() % 3);
+    }
+}
+
+/// With lane changes: the per-vehicle counts add up to the changes left and right, the window
+/// holds no more changes than the whole run, the classes' counts weighted by their sizes
+/// give the overall figure, the shares sum to 1 and the most used lane holds at least a
+/// third of a vehicle's time. (MOBIL: on this short ring it changes lanes in every
+/// composition, where LC2013's ACC traffic may keep its lanes.)
+#[test]
+fn lane_statistics_add_up() {
+    for composition in [Composition::Eidm, Composition::Acc, MIX8] {
+        let setup = RingSetup {
+            lane_change: LaneChangeSpec::Mobil(Default::default()),
+            ..small(composition, 30.0)
+        };
+        let o = RingSimulation::new(&setup).unwrap().run();
+        let lanes = &o.lanes;
+        let n = o.vehicles.len() as f64;
+        let changes: u64 = o.vehicles.iter().map(|v| u64::from(v.lane_changes)).sum();
+        assert!(changes > 0, "{composition}");
+        assert_eq!(changes, o.lane_changes.left + o.lane_changes.right);
+        assert_eq!(lanes.changes_per_vehicle, changes as f64 / n);
+        assert!(lanes.changes_per_vehicle_window <= lanes.changes_per_vehicle);
+        let by_class: f64 = lanes
+            .by_class
+            .iter()
+            .map(|c| c.vehicles as f64 * c.changes_per_vehicle)
+            .sum();
+        assert!((by_class - changes as f64).abs() < 1e-9, "{composition}");
+        assert_eq!(
+            lanes.by_class.iter().map(|c| c.vehicles).sum::<usize>(),
+            o.vehicles.len()
+        );
+        assert_eq!(lanes.lane_shares.len(), 3);
+        let total: f64 = lanes.lane_shares.iter().sum();
+        assert!((total - 1.0).abs() < 1e-12, "{composition}: {total}");
+        let most = lanes.most_used_lane_share.unwrap();
+        assert!((1.0 / 3.0..=1.0).contains(&most), "{composition}: {most}");
+        // a vehicle that did not change lane in the window spent it all in one lane
+        if lanes.changes_per_vehicle_window == 0.0 {
+            assert_eq!(most, 1.0, "{composition}");
+        }
     }
 }
 
@@ -304,6 +369,53 @@ fn campaigns_resume_shard_and_merge_to_the_same_bytes() {
     let mut other = tiny_campaign();
     other.jobs.truncate(4);
     assert!(run_campaign(&other, full.path(), &quiet).is_err());
+}
+
+/// A campaign folder whose chunk was written before the lane statistics (its runs file
+/// without their columns) is resumed with that chunk reused, not recomputed: its rows
+/// read with empty lane statistics, every other cell as computed now.
+#[test]
+fn a_chunk_written_before_the_lane_statistics_is_reused() {
+    let campaign = tiny_campaign();
+    let quiet = quiet();
+    let dir = TempDir::new("ring", "old-chunk");
+    let fresh = run_campaign(&campaign, dir.path(), &quiet).unwrap();
+    let fresh_rows = fresh.rows.unwrap();
+    let chunk = dir.path().join("chunks/ring-000000-runs.csv");
+    let rows = runs::parse_runs(&fs::read_to_string(&chunk).unwrap()).unwrap();
+    let old_header: Vec<&str> = runs::SCHEMA
+        .columns
+        .iter()
+        .filter(|c| !c.may_be_absent())
+        .map(|c| c.name)
+        .collect();
+    assert_eq!(
+        old_header.join(","),
+        "composition,n,r,density,seed,throughput_vph,free_flow_vph,collided,collision_time_s,mean_speed_kmh"
+    );
+    let old = runs::SCHEMA
+        .write_in_layout_of(&rows, &format!("{}\n", old_header.join(",")))
+        .unwrap();
+    fs::write(&chunk, &old).unwrap();
+    let resumed = run_campaign(&campaign, dir.path(), &quiet).unwrap();
+    assert_eq!((resumed.chunks_reused, resumed.chunks_computed), (6, 0));
+    let resumed_rows = resumed.rows.unwrap();
+    assert_eq!(resumed_rows.len(), fresh_rows.len());
+    for (k, (now, before)) in resumed_rows.iter().zip(&fresh_rows).enumerate() {
+        if k < campaign.chunk_size {
+            assert_eq!(now.lane_changes_per_vehicle, None);
+            assert_eq!(now.most_used_lane_share, None);
+            assert!(now.lane_shares.iter().all(Option::is_none));
+            assert_eq!(
+                (now.key(), now.throughput_vph),
+                (before.key(), before.throughput_vph)
+            );
+        } else {
+            assert_eq!(now, before);
+        }
+    }
+    // the old chunk is left as it was
+    assert_eq!(fs::read_to_string(&chunk).unwrap(), old);
 }
 
 #[test]
