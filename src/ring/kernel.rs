@@ -609,7 +609,19 @@ impl RingSimulation {
     }
 
     fn ring_gap(&self, rear: usize, front: usize) -> f64 {
-        (self.pos[front] - self.pos[rear]).rem_euclid(self.length) - self.len[front]
+        let (d, l) = (self.pos[front] - self.pos[rear], self.length);
+        // for |d| < L the remainder is d itself (fmod is exact), so `rem_euclid` reduces to
+        // one addition; the same value, without the library call
+        let ahead = if d.abs() < l {
+            if d < 0.0 {
+                d + l
+            } else {
+                d
+            }
+        } else {
+            d.rem_euclid(l)
+        };
+        ahead - self.len[front]
     }
 
     /// Index of vehicle i in its lane order.
@@ -988,7 +1000,13 @@ impl RingSimulation {
     fn lane_change_sweep(&mut self, at: SimTime) {
         let mut order = std::mem::take(&mut self.sweep_order);
         order.clear();
-        order.extend((0..self.pos.len() as u32).filter(|&i| self.platoon[i as usize].is_none()));
+        // each lane front to back: (nearly) sorted runs, which the run-detecting sort below
+        // merges; its key (position, then id) is a strict total order, so the result does
+        // not depend on the order it starts from
+        let platoon = &self.platoon;
+        for ord in &self.lanes {
+            order.extend(ord.iter().rev().filter(|&&i| platoon[i as usize].is_none()));
+        }
         let pos = &self.pos;
         order.sort_by(|&a, &b| pos[b as usize].total_cmp(&pos[a as usize]).then(a.cmp(&b)));
         self.now = at;
