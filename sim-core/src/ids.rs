@@ -35,12 +35,14 @@ impl VehicleId {
     ///
     /// Panics if `i` does not fit in a `u32` (more than about 4.29 billion
     /// vehicles). Use [`VehicleId::try_from_index`] to handle that case.
+    #[inline]
     pub fn from_index(i: usize) -> Self {
         Self::try_from_index(i).expect("vehicle index does not fit in a u32")
     }
 
     /// The id of the vehicle at position `i`, or `None` if `i` does not fit
     /// in a `u32`.
+    #[inline]
     pub fn try_from_index(i: usize) -> Option<Self> {
         u32::try_from(i).ok().map(VehicleId)
     }

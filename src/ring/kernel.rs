@@ -251,6 +251,9 @@ pub struct RingSimulation {
     speed_caps: bool,
     /// Scratch: the order of a sweep.
     sweep_order: Vec<u32>,
+    /// During a sweep over lanes sorted by position: per lane, the latest insertion index
+    /// searched there (where the next search starts walking); `None` outside such a sweep.
+    sweep_cursors: Option<Vec<usize>>,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
     /// Beacons among the platoon members: who listens to whom, inboxes, channel,
@@ -435,6 +438,7 @@ impl RingSimulation {
             lane_change_steps: lane_change_period.or(sweep_period).unwrap_or(1),
             lane_change_sweep: sweep_period.is_some(),
             sweep_order: Vec::with_capacity(n),
+            sweep_cursors: None,
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
             beacons,
@@ -626,9 +630,14 @@ impl RingSimulation {
 
     /// Index of vehicle i in its lane order.
     fn rank(&self, lane: usize, i: usize) -> usize {
-        let ord = &self.lanes[lane];
         let p = self.pos[i];
-        let mut k = ord.partition_point(|&j| self.pos[j as usize] < p);
+        let k = self.lanes[lane].partition_point(|&j| self.pos[j as usize] < p);
+        self.rank_from(lane, i, k)
+    }
+
+    /// [`Self::rank`] given the lane's insertion index `k` of vehicle i's position.
+    fn rank_from(&self, lane: usize, i: usize, mut k: usize) -> usize {
+        let ord = &self.lanes[lane];
         while k < ord.len() && ord[k] as usize != i {
             k += 1;
         }
@@ -636,6 +645,28 @@ impl RingSimulation {
             // order broken (only after a collision): linear search
             k = ord.iter().position(|&j| j as usize == i).unwrap_or(0);
         }
+        k
+    }
+
+    /// The first index of `lane` whose vehicle is not behind position `p` (a binary
+    /// search). During a sweep over sorted lanes ([`Self::sweep_cursors`]) a walk from the
+    /// lane's previous answer instead: on a sorted lane that index is unique, so both find
+    /// the same one, and the sweep's positions fall slowly, so the walk is short.
+    fn insertion_index(&mut self, lane: usize, p: f64) -> usize {
+        let ord = &self.lanes[lane];
+        let pos = &self.pos;
+        let Some(cursors) = self.sweep_cursors.as_mut() else {
+            return ord.partition_point(|&j| pos[j as usize] < p);
+        };
+        let behind = |j: u32| pos[j as usize] < p;
+        let mut k = cursors[lane].min(ord.len());
+        while k > 0 && !behind(ord[k - 1]) {
+            k -= 1;
+        }
+        while k < ord.len() && behind(ord[k]) {
+            k += 1;
+        }
+        cursors[lane] = k;
         k
     }
 
@@ -981,7 +1012,27 @@ impl RingSimulation {
         }
     }
 
+    /// [`CarFollowing::next_speed`] of `vehicle` from `speed` behind each of `leaders` (a
+    /// human driver's free-road part computed once).
+    fn next_speeds_behind<const N: usize>(
+        &self,
+        vehicle: VehicleId,
+        speed: f64,
+        leaders: [Option<RadarTarget>; N],
+    ) -> [f64; N] {
+        let j = vehicle.index();
+        let accels = match &self.drivers[j] {
+            Driver::Human(e) => e.lane_change_accelerations(speed, leaders),
+            Driver::Builtin(_) | Driver::Automated(_) => {
+                leaders.map(|leader| self.lane_change_accel(j, speed, leader))
+            }
+        };
+        let max_accel = self.limits(vehicle).max_accel;
+        accels.map(|a| (speed + self.setup.dt_s * a.min(max_accel)).max(0.0))
+    }
+
     /// The vehicle `rear` sees as `front` in a lane-change situation.
+    #[inline]
     fn neighbour(&self, rear: usize, front: usize, of: usize) -> Neighbour {
         Neighbour {
             id: VehicleId::from_index(of),
@@ -1000,19 +1051,46 @@ impl RingSimulation {
     fn lane_change_sweep(&mut self, at: SimTime) {
         let mut order = std::mem::take(&mut self.sweep_order);
         order.clear();
-        // each lane front to back: (nearly) sorted runs, which the run-detecting sort below
-        // merges; its key (position, then id) is a strict total order, so the result does
-        // not depend on the order it starts from
-        let platoon = &self.platoon;
-        for ord in &self.lanes {
-            order.extend(ord.iter().rev().filter(|&&i| platoon[i as usize].is_none()));
+        let (pos, platoon) = (&self.pos, &self.platoon);
+        // the sweep's order: decreasing position, then increasing id
+        let sweep_cmp =
+            |a: u32, b: u32| pos[b as usize].total_cmp(&pos[a as usize]).then(a.cmp(&b));
+        // a merge of the lanes, each front to back (by plain comparisons); the key is a
+        // strict total order, so a merge that comes out sorted is the sorted order (a lane
+        // with ties in another order or, after a collision, out of order is left to the sort)
+        let mut next: Vec<usize> = self.lanes.iter().map(Vec::len).collect();
+        loop {
+            let mut first: Option<(usize, f64, u32)> = None;
+            for (q, ord) in self.lanes.iter().enumerate() {
+                let Some(k) = next[q].checked_sub(1) else {
+                    continue;
+                };
+                let (c, p) = (ord[k], pos[ord[k] as usize]);
+                if first.is_none_or(|(_, fp, f)| p > fp || (p == fp && c < f)) {
+                    first = Some((q, p, c));
+                }
+            }
+            let Some((q, _, c)) = first else { break };
+            next[q] -= 1;
+            if platoon[c as usize].is_none() {
+                order.push(c);
+            }
         }
-        let pos = &self.pos;
-        order.sort_by(|&a, &b| pos[b as usize].total_cmp(&pos[a as usize]).then(a.cmp(&b)));
+        if !order.is_sorted_by(|&a, &b| sweep_cmp(a, b).is_lt()) {
+            order.sort_by(|&a, &b| sweep_cmp(a, b));
+        }
+        // the walks of `insertion_index` need every lane sorted by position (a lane change
+        // inserts at the sorted place, so the sweep keeps them sorted)
+        let sorted = self.lanes.iter().all(|ord| {
+            ord.windows(2)
+                .all(|w| pos[w[0] as usize] <= pos[w[1] as usize])
+        });
+        self.sweep_cursors = sorted.then(|| self.lanes.iter().map(Vec::len).collect());
         self.now = at;
         for &i in &order {
             self.evaluate_lane_change(i as usize, at);
         }
+        self.sweep_cursors = None;
         self.sweep_order = order;
     }
 
@@ -1026,9 +1104,10 @@ impl RingSimulation {
         };
         self.lane_changes.evaluations += 1;
         let q = self.lane[i];
+        let k = self.insertion_index(q, self.pos[i]);
+        let rank = self.rank_from(q, i, k);
         let ord = &self.lanes[q];
         let m = ord.len();
-        let rank = self.rank(q, i);
         let (leader, follower) = if m > 1 {
             let (f, b) = (
                 ord[(rank + 1) % m] as usize,
@@ -1049,9 +1128,9 @@ impl RingSimulation {
         .enumerate()
         {
             let Some(t) = target_lane else { continue };
+            let k = self.insertion_index(t, self.pos[i]);
             let tord = &self.lanes[t];
             let tm = tord.len();
-            let k = tord.partition_point(|&j| self.pos[j as usize] < self.pos[i]);
             let (new_leader, new_follower) = if tm == 0 {
                 (None, None)
             } else {
@@ -1217,11 +1296,17 @@ impl CarFollowing for RingSimulation {
     }
 
     fn next_speed(&self, vehicle: VehicleId, speed: f64, leader: Option<RadarTarget>) -> f64 {
-        let j = vehicle.index();
-        let a = self
-            .lane_change_accel(j, speed, leader)
-            .min(self.limits(vehicle).max_accel);
-        (speed + self.setup.dt_s * a).max(0.0)
+        let [v] = self.next_speeds_behind(vehicle, speed, [leader]);
+        v
+    }
+
+    fn next_speeds(
+        &self,
+        vehicle: VehicleId,
+        speed: f64,
+        leaders: [Option<RadarTarget>; 2],
+    ) -> [f64; 2] {
+        self.next_speeds_behind(vehicle, speed, leaders)
     }
 
     fn limits(&self, vehicle: VehicleId) -> FollowLimits {

@@ -305,22 +305,34 @@ impl EidmParams {
     /// IIDM acceleration for speed `v`, model gap `gap` and desired gap `s`
     /// (Treiber & Kesting 2013, improved IDM).
     fn iidm(&self, v: f64, gap: f64, s: f64, v0: f64) -> f64 {
+        self.iidm_with_free_road(self.free_road_acceleration(v, v0), v, gap, s, v0)
+    }
+
+    /// IIDM's free-road acceleration `a_free` for speed `v` and desired speed `v0` (the
+    /// part of [`Self::iidm`] that does not depend on the leader).
+    fn free_road_acceleration(&self, v: f64, v0: f64) -> f64 {
         let (a, b) = (self.accel, self.decel);
+        if v <= v0 {
+            a * (1.0 - (v / v0).powf(self.delta))
+        } else {
+            -b * (1.0 - (v0 / v).powf(a * self.delta / b))
+        }
+    }
+
+    /// [`Self::iidm`] with its free-road acceleration `a_free` already computed.
+    fn iidm_with_free_road(&self, a_free: f64, v: f64, gap: f64, s: f64, v0: f64) -> f64 {
+        let a = self.accel;
         let z = s / gap;
         if v <= v0 {
-            let a_free = a * (1.0 - (v / v0).powf(self.delta));
             if z >= 1.0 {
                 a * (1.0 - z * z)
             } else {
                 a_free * (1.0 - z.powf(2.0 * a / a_free))
             }
+        } else if z >= 1.0 {
+            a_free + a * (1.0 - z * z)
         } else {
-            let a_free = -b * (1.0 - (v0 / v).powf(a * self.delta / b));
-            if z >= 1.0 {
-                a_free + a * (1.0 - z * z)
-            } else {
-                a_free
-            }
+            a_free
         }
     }
 
@@ -423,6 +435,8 @@ pub struct Eidm {
     rng: SimRng,
     /// Wiener process of the gap estimation error (SUMO `myw_gap`).
     w_gap: f64,
+    /// The factor on perceived gaps it gives, `exp(σ_gap·w_gap)` [-] (kept with `w_gap`).
+    gap_error: f64,
     /// Wiener process of the leader-speed estimation error (SUMO `myw_speed`).
     w_speed: f64,
     /// Wiener process of the driving error (SUMO `myw_error`).
@@ -472,6 +486,7 @@ impl Eidm {
             params,
             rng,
             w_gap: 0.0,
+            gap_error: (params.sigma_gap * 0.0).exp(),
             w_speed: 0.0,
             w_error: 0.0,
             ap_counter: 0,
@@ -518,23 +533,42 @@ impl Eidm {
     /// estimation errors, minimum of the free road and the leader, at most `accel`. No
     /// reaction time, CAH, driving error, jerk limit or drive-off; the state is unchanged.
     pub fn lane_change_acceleration(&self, speed: f64, leader: Option<RadarTarget>) -> f64 {
+        let [a] = self.lane_change_accelerations(speed, [leader]);
+        a
+    }
+
+    /// [`Self::lane_change_acceleration`] behind each of `leaders` at the same own `speed`
+    /// [m/s]: the same numbers, with the free-road part and the perception error computed
+    /// once for all of them.
+    pub fn lane_change_accelerations<const N: usize>(
+        &self,
+        speed: f64,
+        leaders: [Option<RadarTarget>; N],
+    ) -> [f64; N] {
         let p = &self.params;
         let v0 = p.desired_speed.max(NUMERICAL_EPS);
         let speed = speed.max(0.0);
-        self.candidates(leader)
-            .into_iter()
-            .flatten()
-            .map(|c| {
-                let perceived = self.perceive(speed, &c);
-                p.iidm(
-                    speed,
-                    perceived.gap,
-                    p.desired_gap(speed, perceived.leader_speed),
-                    v0,
-                )
-            })
-            .fold(f64::INFINITY, f64::min)
-            .min(p.accel)
+        let a_free = p.free_road_acceleration(speed, v0);
+        let gap_error = self.gap_error();
+        let accel_behind = |c: &Candidate| {
+            let perceived = self.perceive_with(speed, c, gap_error);
+            p.iidm_with_free_road(
+                a_free,
+                speed,
+                perceived.gap,
+                p.desired_gap(speed, perceived.leader_speed),
+                v0,
+            )
+        };
+        let [free, _] = self.candidates(None);
+        // the free-road candidate first, then the leader's, as the minimum over both
+        let free_road = free.map_or(f64::INFINITY, |c| f64::INFINITY.min(accel_behind(&c)));
+        leaders.map(|leader| {
+            let [_, target] = self.candidates(leader);
+            target
+                .map_or(free_road, |c| free_road.min(accel_behind(&c)))
+                .min(p.accel)
+        })
     }
 
     /// Free-road phantom and radar target as model-gap candidates.
@@ -554,11 +588,21 @@ impl Eidm {
     /// Current perception of a candidate, with the estimation errors (SUMO
     /// `current_est*`).
     fn perceive(&self, speed: f64, c: &Candidate) -> Perception {
+        self.perceive_with(speed, c, self.gap_error())
+    }
+
+    /// The current factor on perceived gaps, `exp(σ_gap·w_gap)` [-].
+    fn gap_error(&self) -> f64 {
+        self.gap_error
+    }
+
+    /// [`Self::perceive`] with the gap factor ([`Self::gap_error`]) already computed.
+    fn perceive_with(&self, speed: f64, c: &Candidate, gap_error: f64) -> Perception {
         let p = &self.params;
         Perception {
             speed,
             leader_speed: (c.speed - c.gap * p.sigma_leader * self.w_speed).max(0.0),
-            gap: c.gap * (p.sigma_gap * self.w_gap).exp(),
+            gap: c.gap * gap_error,
         }
     }
 
@@ -594,6 +638,7 @@ impl Eidm {
         let decay_drive = (-dt / p.t_pers_drive_s).exp();
         let gain_drive = (2.0 * dt / p.t_pers_drive_s).sqrt();
         self.w_gap = decay_est * self.w_gap + gain_est * standard_normal(&mut self.rng);
+        self.gap_error = (p.sigma_gap * self.w_gap).exp();
         self.w_speed = decay_est * self.w_speed + gain_est * standard_normal(&mut self.rng);
         self.w_error = decay_drive * self.w_error + gain_drive * standard_normal(&mut self.rng);
     }
@@ -684,7 +729,7 @@ impl Eidm {
             let leader_speed = (s.leader_speed + self.last_leader_acc * elapsed
                 - s.gap * p.sigma_leader * self.w_speed)
                 .max(0.0);
-            let gap = (s.gap * (p.sigma_gap * self.w_gap).exp()
+            let gap = (s.gap * self.gap_error()
                 - ((s.speed + speed) / 2.0 - (s.leader_speed + leader_speed) / 2.0) * elapsed)
                 .max(NUMERICAL_EPS);
             (

@@ -49,6 +49,8 @@
 //! branch, the `neighDist/v > 20 s` condition (always true with the ring's look-ahead), and
 //! `speedGainLookahead` (0 by default).
 
+use std::cell::Cell;
+
 use serde::{Deserialize, Serialize};
 use sim_core::error::{ensure, non_negative, positive};
 use sim_core::{FieldError, VehicleId};
@@ -220,6 +222,34 @@ pub struct Lc2013 {
     /// Parameters.
     pub params: Lc2013Params,
     memory: Vec<Memory>,
+    /// The decay factors of the latest evaluation period (the same every evaluation).
+    decays: Option<Decays>,
+}
+
+/// The decay factors per evaluation, `decay^Δt`, and what they were computed from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Decays {
+    /// Δt \[s\], `decay_slower` and `decay_equal` they are for.
+    of: [f64; 3],
+    /// `decay_slower^Δt`.
+    slower: f64,
+    /// `decay_equal^Δt`.
+    equal: f64,
+}
+
+impl Decays {
+    /// The factors for `params` and period `dt` \[s\], reusing `cached` if it is for the same.
+    fn of(cached: Option<Self>, params: &Lc2013Params, dt: f64) -> Self {
+        let of = [dt, params.decay_slower, params.decay_equal];
+        match cached {
+            Some(d) if d.of.map(f64::to_bits) == of.map(f64::to_bits) => d,
+            _ => Self {
+                of,
+                slower: params.decay_slower.powf(dt),
+                equal: params.decay_equal.powf(dt),
+            },
+        }
+    }
 }
 
 impl Lc2013 {
@@ -228,6 +258,7 @@ impl Lc2013 {
         Self {
             params,
             memory: Vec::new(),
+            decays: None,
         }
     }
 
@@ -249,6 +280,10 @@ struct Evaluation<'s, 'a> {
     v: f64,
     v_max: f64,
     limits: FollowLimits,
+    decays: Decays,
+    /// The anticipated own-lane speed behind an accelerating leader, once computed (the
+    /// right and the left examination need the same one).
+    own_accelerating: Cell<Option<f64>>,
 }
 
 impl Evaluation<'_, '_> {
@@ -263,17 +298,29 @@ impl Evaluation<'_, '_> {
             .any(|n| self.seen(n).is_some_and(|n| n.acceleration > 0.0))
     }
 
-    /// The anticipated speed behind `leader` (`anticipateFollowSpeed`).
-    fn lane_speed(&self, leader: Option<&Neighbour>, accelerating: bool) -> f64 {
+    /// The anticipated speeds (`anticipateFollowSpeed`) behind the own lane's leader and
+    /// behind `target`'s: `(v_cur, v_tgt)`.
+    fn lane_speeds(&self, target: &TargetLane) -> (f64, f64) {
         let (s, me) = (self.s, self.s.vehicle);
-        let leader = self.seen(leader);
-        let v = if accelerating {
+        let own = self.seen(s.leader.as_ref()).map(radar);
+        let new = self.seen(target.leader.as_ref()).map(radar);
+        let (v_cur, v_tgt) = if self.accelerating(target) {
             let from = self.v + self.limits.max_accel * (1.0 - s.dt_s);
-            s.follow.next_speed(me, from, leader.map(radar))
+            match self.own_accelerating.get() {
+                Some(v_cur) => (v_cur, s.follow.next_speed(me, from, new)),
+                None => {
+                    let [v_cur, v_tgt] = s.follow.next_speeds(me, from, [own, new]);
+                    self.own_accelerating.set(Some(v_cur));
+                    (v_cur, v_tgt)
+                }
+            }
         } else {
-            leader.map_or(self.v_max, |n| s.follow.safe_speed(me, n.gap, n.speed))
+            let safe = |l: Option<RadarTarget>| {
+                l.map_or(self.v_max, |n| s.follow.safe_speed(me, n.gap, n.speed))
+            };
+            (safe(own), safe(new))
         };
-        v.min(self.v_max)
+        (v_cur.min(self.v_max), v_tgt.min(self.v_max))
     }
 
     fn relative_gain(v_cur: f64, v_tgt: f64) -> f64 {
@@ -296,11 +343,9 @@ impl Evaluation<'_, '_> {
     /// The right examination: updates `P_R` and `K`; whether right is wanted.
     fn wants_right(&self, t: &TargetLane, acc: &mut Accumulators) -> bool {
         let p = self.p;
-        let accelerating = self.accelerating(t);
-        let v_cur = self.lane_speed(self.s.leader.as_ref(), accelerating);
-        let v_tgt = self.lane_speed(t.leader.as_ref(), accelerating);
+        let (v_cur, v_tgt) = self.lane_speeds(t);
         if v_cur - p.right_discount_kmh * KMH > v_tgt {
-            acc.speed_gain_right *= p.decay_slower.powf(self.dt);
+            acc.speed_gain_right *= self.decays.slower;
             return false;
         }
         acc.speed_gain_right += self.dt * Self::relative_gain(v_cur, v_tgt);
@@ -334,7 +379,13 @@ impl Evaluation<'_, '_> {
         if let Some(n) = left_leader.filter(|_| self.avoids_passing_right()) {
             let dv = (self.v_max - n.desired_speed).max(self.v - n.speed);
             if dv > 0.0 {
-                let follow = s.follow.next_speed(me, self.v, Some(radar(n)));
+                let closer = RadarTarget {
+                    gap: n.gap - p.impulse_horizon_s * dv,
+                    speed: n.speed,
+                };
+                let [follow, follow_closer] =
+                    s.follow
+                        .next_speeds(me, self.v, [Some(radar(n)), Some(closer)]);
                 let floor =
                     (self.v - self.limits.decel * self.dt).max(n.speed - p.stay_behind_kmh * KMH);
                 let mut v_cap = follow.max(floor);
@@ -343,26 +394,19 @@ impl Evaluation<'_, '_> {
                 }
                 v_cur_bound = v_cap;
                 *cap = Some(v_cap);
-                let closer = RadarTarget {
-                    gap: n.gap - p.impulse_horizon_s * dv,
-                    speed: n.speed,
-                };
-                if s.follow.next_speed(me, self.v, Some(closer)) < v_cap {
+                if follow_closer < v_cap {
                     acc.speed_gain_left += self.dt * dv / self.v_max.max(RELGAIN_MIN_SPEED);
                     impulse = true;
                 }
             }
         }
-        let accelerating = self.accelerating(t);
-        let v_cur = self
-            .lane_speed(s.leader.as_ref(), accelerating)
-            .min(v_cur_bound);
-        let v_tgt = self.lane_speed(t.leader.as_ref(), accelerating);
+        let (v_cur, v_tgt) = self.lane_speeds(t);
+        let v_cur = v_cur.min(v_cur_bound);
         let r = Self::relative_gain(v_cur, v_tgt);
         if v_cur > v_tgt {
-            acc.speed_gain_left *= p.decay_slower.powf(self.dt);
+            acc.speed_gain_left *= self.decays.slower;
         } else if v_cur == v_tgt {
-            acc.speed_gain_left *= p.decay_equal.powf(self.dt);
+            acc.speed_gain_left *= self.decays.equal;
         } else {
             acc.speed_gain_left += self.dt * r;
         }
@@ -393,6 +437,8 @@ impl LaneChangeModel for Lc2013 {
         if i >= self.memory.len() {
             self.memory.resize(i + 1, Memory::default());
         }
+        let decays = Decays::of(self.decays, &self.params, s.period_s);
+        self.decays = Some(decays);
         let e = Evaluation {
             s,
             p: &self.params,
@@ -400,6 +446,8 @@ impl LaneChangeModel for Lc2013 {
             v: s.speed,
             v_max: s.desired_speed,
             limits: limits_of(s),
+            decays,
+            own_accelerating: Cell::new(None),
         };
         let mut acc = self.memory[i].acc;
         let mut cap = None;

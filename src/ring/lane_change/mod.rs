@@ -101,6 +101,17 @@ pub trait CarFollowing {
     /// from `speed` behind `leader` (`None`: free road); stateless.
     fn next_speed(&self, vehicle: VehicleId, speed: f64, leader: Option<RadarTarget>) -> f64;
 
+    /// [`Self::next_speed`] behind each of two leaders from the same `speed`: the same
+    /// numbers, for models that can share the work of the two.
+    fn next_speeds(
+        &self,
+        vehicle: VehicleId,
+        speed: f64,
+        leaders: [Option<RadarTarget>; 2],
+    ) -> [f64; 2] {
+        leaders.map(|leader| self.next_speed(vehicle, speed, leader))
+    }
+
     /// The accelerations, headway and standstill gap of `vehicle`'s model.
     fn limits(&self, vehicle: VehicleId) -> FollowLimits;
 }
