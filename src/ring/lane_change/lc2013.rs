@@ -38,7 +38,7 @@
 //!   (the overtaking impulse). The cap is not applied while the vehicle wants right.
 //! - **Safety**: the gap to the new leader must be at least the vehicle's own secure gap
 //!   and the gap of the new follower at least that follower's
-//!   ([`CarFollowing::secure_gap`]: [`eidm_secure_gap`] for humans, Plexe's
+//!   ([`CarFollowing::secure_gap`](super::CarFollowing::secure_gap): [`eidm_secure_gap`] for humans, Plexe's
 //!   `0.8·(s0 + H·v)` = [`AUTOMATED_SECURE_GAP_FACTOR`] × the ACC equilibrium gap for ACC
 //!   vehicles, the same factor × their law's equilibrium gap for platoon members). A
 //!   blocked wish keeps its accumulators.
@@ -155,7 +155,7 @@ impl Lc2013Params {
     }
 }
 
-/// EIDM's secure gap net of the standstill gap [m] at speed `v` behind a leader at `v_l`
+/// EIDM's secure gap net of the standstill gap \[m\] at speed `v` behind a leader at `v_l`
 /// [m/s] (SUMO 1.28 `MSCFModel_EIDM::getSecureGap`):
 /// `max(0, v·T + v(v − v_l)/(2√(ab)))/√(1 + b/a)`.
 pub fn eidm_secure_gap(p: &EidmParams, v: f64, v_l: f64) -> f64 {
