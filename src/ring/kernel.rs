@@ -1051,34 +1051,15 @@ impl RingSimulation {
     fn lane_change_sweep(&mut self, at: SimTime) {
         let mut order = std::mem::take(&mut self.sweep_order);
         order.clear();
-        let (pos, platoon) = (&self.pos, &self.platoon);
-        // the sweep's order: decreasing position, then increasing id
-        let sweep_cmp =
-            |a: u32, b: u32| pos[b as usize].total_cmp(&pos[a as usize]).then(a.cmp(&b));
-        // a merge of the lanes, each front to back (by plain comparisons); the key is a
-        // strict total order, so a merge that comes out sorted is the sorted order (a lane
-        // with ties in another order or, after a collision, out of order is left to the sort)
-        let mut next: Vec<usize> = self.lanes.iter().map(Vec::len).collect();
-        loop {
-            let mut first: Option<(usize, f64, u32)> = None;
-            for (q, ord) in self.lanes.iter().enumerate() {
-                let Some(k) = next[q].checked_sub(1) else {
-                    continue;
-                };
-                let (c, p) = (ord[k], pos[ord[k] as usize]);
-                if first.is_none_or(|(_, fp, f)| p > fp || (p == fp && c < f)) {
-                    first = Some((q, p, c));
-                }
-            }
-            let Some((q, _, c)) = first else { break };
-            next[q] -= 1;
-            if platoon[c as usize].is_none() {
-                order.push(c);
-            }
+        // each lane front to back: (nearly) sorted runs, which the run-detecting sort below
+        // merges; its key (position, then id) is a strict total order, so the result does
+        // not depend on the order it starts from
+        let platoon = &self.platoon;
+        for ord in &self.lanes {
+            order.extend(ord.iter().rev().filter(|&&i| platoon[i as usize].is_none()));
         }
-        if !order.is_sorted_by(|&a, &b| sweep_cmp(a, b).is_lt()) {
-            order.sort_by(|&a, &b| sweep_cmp(a, b));
-        }
+        let pos = &self.pos;
+        order.sort_by(|&a, &b| pos[b as usize].total_cmp(&pos[a as usize]).then(a.cmp(&b)));
         // the walks of `insertion_index` need every lane sorted by position (a lane change
         // inserts at the sorted place, so the sweep keeps them sorted)
         let sorted = self.lanes.iter().all(|ord| {
