@@ -83,6 +83,10 @@ pub struct RingCollision {
     pub speeds: (f64, f64),
 }
 
+/// Lanes whose "alone in its lane" flag [`RingSimulation`] precomputes per step for the
+/// observers' view (more lanes are looked up one by one).
+const MAX_VIEW_LANES: usize = 8;
+
 /// Lane changes of a run, with the worst situations they left.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LaneChangeStats {
@@ -518,20 +522,32 @@ impl RingSimulation {
     /// Fills the observers' view with the start-of-step state (gaps fresh from the radar
     /// pass).
     fn fill_view(&mut self) {
-        self.view_states.clear();
+        // written in place (the vehicles never change in number): no push per vehicle
         self.view_states
-            .extend((0..self.pos.len()).map(|i| VehicleState {
-                position: self.pos[i],
-                speed: self.speed[i],
-                acceleration: self.accel[i],
-                command: self.command[i],
-            }));
-        for (i, g) in self.view_gaps.iter_mut().enumerate() {
-            *g = if self.lanes[self.lane[i]].len() < 2 {
-                f64::NAN
-            } else {
-                self.gap[i]
+            .resize(self.pos.len(), VehicleState::default());
+        let columns = self
+            .pos
+            .iter()
+            .zip(&self.speed)
+            .zip(self.accel.iter().zip(&self.command));
+        for (state, ((&position, &speed), (&acceleration, &command))) in
+            self.view_states.iter_mut().zip(columns)
+        {
+            *state = VehicleState {
+                position,
+                speed,
+                acceleration,
+                command,
             };
+        }
+        let alone: [bool; MAX_VIEW_LANES] =
+            std::array::from_fn(|q| self.lanes.get(q).is_some_and(|ord| ord.len() < 2));
+        for ((g, &gap), &lane) in self.view_gaps.iter_mut().zip(&self.gap).zip(&self.lane) {
+            let alone = match alone.get(lane) {
+                Some(&a) => a,
+                None => self.lanes[lane].len() < 2,
+            };
+            *g = if alone { f64::NAN } else { gap };
         }
     }
 
@@ -1321,6 +1337,7 @@ fn capped(u: f64, cap: Option<f64>, v: f64, dt_s: f64) -> f64 {
 /// its `inbox` if it is a platoon member), `finite` on the law's output (see
 /// [`ControllerFailure`]), the bounds on u, the first-order lag and the ballistic update.
 /// (position, speed, acceleration, command).
+#[inline(always)]
 fn automated_step<C: Controller + ?Sized>(
     law: &mut C,
     inbox: Option<&[BeaconSlot; 3]>,

@@ -112,6 +112,7 @@ impl Acc {
 }
 
 impl Controller for Acc {
+    #[inline]
     fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
         Self::command(&self.params, self.desired_speed, inputs)
     }

@@ -118,7 +118,7 @@ impl BuiltinController {
 }
 
 impl Controller for BuiltinController {
-    #[inline]
+    #[inline(always)]
     fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
         match self {
             Self::Leader(c) => c.desired_acceleration(inputs),

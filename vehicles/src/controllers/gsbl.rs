@@ -174,6 +174,7 @@ impl Gsbl {
 }
 
 impl Controller for Gsbl {
+    #[inline]
     fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
         let p = self.params;
         let t = inputs.time_s;

@@ -91,6 +91,7 @@ impl Path {
 }
 
 impl Controller for Path {
+    #[inline]
     fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
         // no decision until data of both predecessor and leader arrived (SUMO `caccInitialized`)
         let (Some(front), Some(leader)) = (inputs.predecessor, inputs.leader) else {

@@ -56,6 +56,7 @@ pub struct Ploeg {
 }
 
 impl Controller for Ploeg {
+    #[inline]
     fn desired_acceleration(&mut self, inputs: &ControlInputs<'_>) -> f64 {
         // no decision before the first beacon of the predecessor (SUMO `frontInitialized`)
         let Some(front) = inputs.predecessor else {
