@@ -83,10 +83,6 @@ pub struct RingCollision {
     pub speeds: (f64, f64),
 }
 
-/// Lanes whose "alone in its lane" flag [`RingSimulation`] precomputes per step for the
-/// observers' view (more lanes are looked up one by one).
-const MAX_VIEW_LANES: usize = 8;
-
 /// Lane changes of a run, with the worst situations they left.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LaneChangeStats {
@@ -540,14 +536,12 @@ impl RingSimulation {
                 command,
             };
         }
-        let alone: [bool; MAX_VIEW_LANES] =
-            std::array::from_fn(|q| self.lanes.get(q).is_some_and(|ord| ord.len() < 2));
         for ((g, &gap), &lane) in self.view_gaps.iter_mut().zip(&self.gap).zip(&self.lane) {
-            let alone = match alone.get(lane) {
-                Some(&a) => a,
-                None => self.lanes[lane].len() < 2,
+            *g = if self.lanes[lane].len() < 2 {
+                f64::NAN
+            } else {
+                gap
             };
-            *g = if alone { f64::NAN } else { gap };
         }
     }
 
