@@ -15,10 +15,10 @@
 use net_models::{
     Beacon, BeaconRouter, BeaconSlot, ChannelModel, Fate, LinkCounters, LinkRngs, Role,
 };
-use sim_core::{EventQueue, RngStreams, SimRng, SimTime, VehicleId};
+use sim_core::{RngStreams, SimRng, SimTime, VehicleId};
 use vehicles::DataNeeds;
 
-use super::{schedule, Event};
+use super::{Agenda, Event};
 
 /// No endpoint (a vehicle that neither sends nor receives beacons).
 const NONE: u32 = u32::MAX;
@@ -195,14 +195,14 @@ impl Beacons {
     /// Broadcasts `beacon` (which must carry [`Beacons::sequence`]) from member
     /// `sender` at `now` to its listeners, through the channel: a zero-delay copy is in
     /// the inbox at once, a delayed one is scheduled as an [`Event::BeaconDelivery`] on
-    /// `queue`. `distance(receiver)` is the distance between the two vehicles \[m\].
+    /// `agenda`. `distance(receiver)` is the distance between the two vehicles \[m\].
     pub fn send<K>(
         &mut self,
         sender: usize,
         beacon: Beacon,
         now: SimTime,
         distance: impl Fn(usize) -> f64,
-        queue: &mut EventQueue<Event<K>>,
+        agenda: &mut Agenda<K>,
     ) {
         let Some(s) = self.endpoint(sender) else {
             return;
@@ -222,8 +222,7 @@ impl Beacons {
             |r, fate| match fate {
                 Fate::Delivered => counters[r].received += 1,
                 Fate::Dropped => counters[r].lost += 1,
-                Fate::InFlight(delay) => schedule(
-                    queue,
+                Fate::InFlight(delay) => agenda.schedule(
                     now + delay,
                     Event::BeaconDelivery {
                         receiver: VehicleId::from_index(vehicle_of[r] as usize),

@@ -6,7 +6,8 @@
 //!   platoon, lane-change evaluations on the ring).
 //! - [`phase`]: the order of events at one instant. Events at equal time run by
 //!   (time, phase, insertion sequence), the order of [`sim_core::EventQueue`].
-//! - `Kernel` and `run_until`: the one run loop.
+//! - [`Agenda`]: what is due next: the event queue plus the two once-per-step events
+//!   (sample, control tick) kept beside it, and `Kernel` / `run_until`, the one run loop.
 //! - [`Beacons`]: the beacon component (router, per-link channel streams, counters,
 //!   subscriptions from the controllers' data needs, send, delayed delivery).
 //! - [`Observer`]: what a run shows to metric reductions and writers, at every sample,
@@ -114,13 +115,87 @@ impl ControllerFailure {
     }
 }
 
-/// Schedules `event` at `time` in its phase. The kernels only schedule at or after the
-/// current instant, by construction; a violation is a bug, caught in debug builds and
-/// otherwise dropped rather than panicking.
-pub(crate) fn schedule<K>(queue: &mut EventQueue<Event<K>>, time: SimTime, event: Event<K>) {
-    let phase = event.phase();
-    if let Err(e) = queue.schedule(time, phase, event) {
-        debug_assert!(false, "kernel scheduled into the past: {e}");
+/// What a kernel has scheduled: an [`EventQueue`] for the events that come and go
+/// (beacons, deliveries, the kernel's own), and one slot each for the two events that
+/// recur once per step, [`Event::Sample`] and [`Event::ControlTick`].
+///
+/// The slots keep the per-step events out of the heap (two heap operations per step
+/// saved) without changing the order anything runs in: each of the two is the only event
+/// of its phase at any instant (a kernel keeps at most one of each pending), so
+/// "(time, phase, insertion sequence)" never has to fall back on the sequence to place
+/// it, and comparing (time, phase) with the queue's head gives the order the queue
+/// itself would have given.
+pub struct Agenda<K> {
+    queue: EventQueue<Event<K>>,
+    /// When the next [`Event::Sample`] is due, if one is scheduled.
+    sample: Option<SimTime>,
+    /// When the next [`Event::ControlTick`] is due, if one is scheduled.
+    tick: Option<SimTime>,
+}
+
+impl<K> Agenda<K> {
+    /// Nothing scheduled; room for `n` queued events before the queue reallocates.
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            queue: EventQueue::with_capacity(n),
+            sample: None,
+            tick: None,
+        }
+    }
+
+    /// Schedules `event` at `time` in its phase. The kernels only schedule at or after
+    /// the current instant and keep at most one sample and one tick pending, by
+    /// construction; a violation is a bug, caught in debug builds (a past event is then
+    /// dropped rather than panicking).
+    pub fn schedule(&mut self, time: SimTime, event: Event<K>) {
+        match event {
+            Event::Sample => {
+                debug_assert!(self.sample.is_none(), "two samples pending");
+                self.sample = Some(time);
+            }
+            Event::ControlTick => {
+                debug_assert!(self.tick.is_none(), "two control ticks pending");
+                self.tick = Some(time);
+            }
+            other => {
+                let phase = other.phase();
+                if let Err(e) = self.queue.schedule(time, phase, other) {
+                    debug_assert!(false, "kernel scheduled into the past: {e}");
+                }
+            }
+        }
+    }
+
+    /// Removes and returns the next event due at or before `horizon`, in
+    /// (time, phase, insertion sequence) order.
+    #[inline]
+    pub fn pop_at_or_before(&mut self, horizon: SimTime) -> Option<(SimTime, Event<K>)> {
+        // the earlier of the two per-step slots (a sample runs before a tick at one instant)
+        let stepped = match (self.sample, self.tick) {
+            (Some(s), Some(t)) if t < s => Some((t, phase::CONTROL_TICK)),
+            (Some(s), _) => Some((s, phase::SAMPLE)),
+            (None, Some(t)) => Some((t, phase::CONTROL_TICK)),
+            (None, None) => None,
+        };
+        let queued = self.queue.peek().map(|(time, phase, _)| (time, phase));
+        match (stepped, queued) {
+            (Some(st), q) if q.is_none_or(|q| st < q) => {
+                if st.0 > horizon {
+                    return None;
+                }
+                if st.1 == phase::SAMPLE {
+                    self.sample = None;
+                    Some((st.0, Event::Sample))
+                } else {
+                    self.tick = None;
+                    Some((st.0, Event::ControlTick))
+                }
+            }
+            _ => self
+                .queue
+                .pop_at_or_before(horizon)
+                .map(|item| (item.time, item.event)),
+        }
     }
 }
 
@@ -128,8 +203,8 @@ pub(crate) fn schedule<K>(queue: &mut EventQueue<Event<K>>, time: SimTime, event
 pub(crate) trait Kernel {
     /// What only this kernel schedules.
     type Own;
-    /// Its event queue.
-    fn queue(&mut self) -> &mut EventQueue<Event<Self::Own>>;
+    /// What it has scheduled.
+    fn agenda(&mut self) -> &mut Agenda<Self::Own>;
     /// Whether the run is over (no further event may run).
     fn is_finished(&self) -> bool;
     /// Runs one event at `now`.
@@ -147,9 +222,84 @@ pub(crate) fn horizon(t_s: f64) -> SimTime {
 pub(crate) fn run_until<K: Kernel>(kernel: &mut K, t_s: f64) {
     let horizon = horizon(t_s);
     while !kernel.is_finished() {
-        let Some(item) = kernel.queue().pop_at_or_before(horizon) else {
+        let Some((time, event)) = kernel.agenda().pop_at_or_before(horizon) else {
             break;
         };
-        kernel.dispatch(item.time, item.event);
+        kernel.dispatch(time, event);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// One scheduling step of a kernel: at the instant of the last event run, schedule
+    /// `event` `delay` nanoseconds later (a sample or tick only when none is pending, as
+    /// the kernels do).
+    fn event_of(kind: u8, n: u32) -> Event<u32> {
+        match kind % 5 {
+            0 => Event::Sample,
+            1 => Event::BeaconSend(VehicleId::from_index(n as usize % 4)),
+            2 => Event::Own(n),
+            3 => Event::ControlTick,
+            _ => Event::BeaconSend(VehicleId::from_index(7)),
+        }
+    }
+
+    proptest! {
+        /// The agenda runs events in exactly the order one event queue holding all of
+        /// them would (time, phase, insertion sequence), whatever the interleaving.
+        #[test]
+        fn agenda_runs_in_event_queue_order(
+            steps in proptest::collection::vec((0u8..5, 0u64..4, 0u32..1000, any::<bool>()), 1..200)
+        ) {
+            let mut agenda: Agenda<u32> = Agenda::with_capacity(0);
+            let mut reference: EventQueue<Event<u32>> = EventQueue::new();
+            let (mut sample_pending, mut tick_pending) = (false, false);
+            let mut now = SimTime::ZERO;
+            let mut ran = Vec::new();
+            let mut expected = Vec::new();
+            for (kind, delay, n, pop) in steps {
+                let event = event_of(kind, n);
+                let pending = match event {
+                    Event::Sample => &mut sample_pending,
+                    Event::ControlTick => &mut tick_pending,
+                    _ => &mut false,
+                };
+                if !*pending {
+                    if matches!(event, Event::Sample | Event::ControlTick) {
+                        *pending = true;
+                    }
+                    let time = now + sim_core::SimDuration::from_nanos(delay);
+                    agenda.schedule(time, event.clone());
+                    reference.schedule(time, event.phase(), event).unwrap();
+                }
+                if pop {
+                    let horizon = now + sim_core::SimDuration::from_nanos(2);
+                    let got = agenda.pop_at_or_before(horizon);
+                    let want = reference.pop_at_or_before(horizon).map(|s| (s.time, s.event));
+                    prop_assert_eq!(&got, &want);
+                    if let Some((time, event)) = got {
+                        now = time;
+                        match event {
+                            Event::Sample => sample_pending = false,
+                            Event::ControlTick => tick_pending = false,
+                            _ => {}
+                        }
+                        ran.push((time, event));
+                    }
+                }
+            }
+            while let Some(item) = reference.pop() {
+                expected.push((item.time, item.event));
+            }
+            let mut rest = Vec::new();
+            while let Some(item) = agenda.pop_at_or_before(SimTime::MAX) {
+                rest.push(item);
+            }
+            prop_assert_eq!(rest, expected);
+            prop_assert!(ran.windows(2).all(|w| w[0].0 <= w[1].0));
+        }
     }
 }

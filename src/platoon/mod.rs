@@ -1,8 +1,8 @@
 //! One single-platoon run on the discrete-event kernel (docs/model.md, *Vehicle dynamics*, *Single-platoon scenarios*, *Communication*).
 //!
 //! # Event flow
-//! The run is driven by a [`sim_core::EventQueue`] holding the kernel layer's closed
-//! [`Event`] enum ([`crate::kernel`]). At each instant, events run in phase order:
+//! The run is driven by a [`crate::kernel::Agenda`] (an event queue plus the per-step sample and
+//! control tick) holding the kernel layer's closed [`Event`] enum. At each instant, events run in phase order:
 //!
 //! | phase | event | what it does |
 //! |---|---|---|
@@ -41,14 +41,16 @@ pub mod study;
 
 use net_models::{AgeMeter, AgeStats, Beacon, ChannelModel, LinkCounters};
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
+use sim_core::{FieldError, RngStreams, SimDuration, SimRng, SimTime, VehicleId};
 use vehicles::{
     BuiltinController, Configuration, ControlInputs, Controller, ControllerKind, EgoState,
     EquilibriumGap, FirstOrderLag, LeaderMode, RadarTarget, VehicleState,
 };
 
 use crate::error::SetupError;
-use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
+use crate::kernel::{
+    self, Agenda, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick,
+};
 use crate::metrics::{Collision, CommSummary, DeltaMeters, DeltaStats, MetricWindow, RunSummary};
 use crate::platoon::profile::LeaderProfile;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, SinusoidLeader, KMH};
@@ -160,11 +162,12 @@ pub struct PlatoonSimulation {
     ego_leaders: Vec<Option<usize>>,
     ages: Vec<AgeMeter>,
     offsets: Vec<u32>,
-    queue: EventQueue<Event>,
+    agenda: Agenda<LeaderMode>,
     dt: SimDuration,
     start: SimTime,
-    /// Set by the first [`PlatoonSimulation::run_until`].
-    progress: Option<Progress>,
+    /// Set by the first [`PlatoonSimulation::run_until`]; boxed so that taking it out for
+    /// one event (see `dispatch`) moves a pointer, not the recorders.
+    progress: Option<Box<Progress>>,
 }
 
 impl PlatoonSimulation {
@@ -248,7 +251,7 @@ impl PlatoonSimulation {
             ego_leaders: config.ego_leaders(setup.election),
             ages: vec![AgeMeter::default(); n],
             offsets,
-            queue: EventQueue::with_capacity(4 * n + 8),
+            agenda: Agenda::with_capacity(4 * n + 8),
             letters: controllers.iter().map(|c| c.get().letter()).collect(),
             controllers,
             config: config.clone(),
@@ -403,7 +406,7 @@ impl PlatoonSimulation {
     }
 
     fn schedule(&mut self, time: SimTime, event: Event) {
-        kernel::schedule(&mut self.queue, time, event);
+        self.agenda.schedule(time, event);
     }
 
     /// Runs to the end of the scenario (or the first collision).
@@ -434,7 +437,7 @@ impl PlatoonSimulation {
     /// ```
     pub fn run_until(&mut self, t_s: f64) {
         if self.progress.is_none() {
-            self.progress = Some(self.start());
+            self.progress = Some(Box::new(self.start()));
         }
         kernel::run_until(self, t_s);
     }
@@ -455,7 +458,7 @@ impl PlatoonSimulation {
         let n = self.controllers.len();
         // run_until has started the run, so this `start` never runs
         let progress = match self.progress.take() {
-            Some(p) => p,
+            Some(p) => *p,
             None => self.start(),
         };
         let summary = RunSummary {
@@ -715,7 +718,7 @@ impl PlatoonSimulation {
             beacon,
             now,
             |i| (states[j].position - states[i].position).abs(),
-            &mut self.queue,
+            &mut self.agenda,
         );
     }
 
@@ -868,8 +871,8 @@ struct Progress {
 impl Kernel for PlatoonSimulation {
     type Own = LeaderMode;
 
-    fn queue(&mut self) -> &mut EventQueue<Event> {
-        &mut self.queue
+    fn agenda(&mut self) -> &mut Agenda<Self::Own> {
+        &mut self.agenda
     }
 
     fn is_finished(&self) -> bool {

@@ -1,7 +1,7 @@
 //! One ring run on the discrete-event kernel (docs/model.md, *Vehicle dynamics*, *Communication*, *Ring road*).
 //!
 //! # Event flow
-//! A [`sim_core::EventQueue`] of the kernel layer's closed [`Event`] enum
+//! A [`crate::kernel::Agenda`] (event queue plus the per-step control tick) of the kernel layer's closed [`Event`] enum
 //! ([`crate::kernel`]); at equal time, by phase:
 //!
 //! | phase | event | what it does |
@@ -19,11 +19,13 @@
 //! the wrap point (the last entries move to the front: `rotate_right`). The radar pass is
 //! one sweep per lane per step.
 
-use crate::kernel::{self, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick};
+use crate::kernel::{
+    self, Agenda, Beacons, ControllerFailure, Finish, Kernel, Observer, StepView, Tick,
+};
 use crate::metrics::ring::{LaneStats, LaneSummary, LoopDetectors, SampleClock, SpeedSamples};
 use net_models::{Beacon, BeaconSlot, ChannelModel, LinkCounters};
 use sim_core::rand::RngExt as _;
-use sim_core::{EventQueue, FieldError, RngStreams, SimDuration, SimTime, VehicleId};
+use sim_core::{FieldError, RngStreams, SimDuration, SimTime, VehicleId};
 use vehicles::powertrain::{bound_command, integrate_ballistic};
 use vehicles::{
     Acc, BuiltinController, ControlInputs, Controller, ControllerKind, EgoState, Eidm,
@@ -260,7 +262,7 @@ pub struct RingSimulation {
     /// counters.
     beacons: Beacons,
     lag: FirstOrderLag,
-    queue: EventQueue<Event>,
+    agenda: Agenda<VehicleId>,
     dt: SimDuration,
     end: SimTime,
     // measurement
@@ -443,7 +445,7 @@ impl RingSimulation {
             just_wrapped: vec![false; n],
             beacons,
             lag: FirstOrderLag::new(&setup.powertrain, setup.dt_s)?,
-            queue: EventQueue::with_capacity(2 * n + 8),
+            agenda: Agenda::with_capacity(2 * n + 8),
             dt,
             end,
             detectors: LoopDetectors::new(l, warmup, end, dt * steps_of(setup.detector_interval_s)),
@@ -493,7 +495,7 @@ impl RingSimulation {
     }
 
     fn schedule(&mut self, time: SimTime, event: Event) {
-        kernel::schedule(&mut self.queue, time, event);
+        self.agenda.schedule(time, event);
     }
 
     /// Adds an observer of the run (see [`crate::kernel::Observer`]): at every control
@@ -985,7 +987,7 @@ impl RingSimulation {
             beacon,
             now,
             |receiver| (odo[j] - odo[receiver]).abs(),
-            &mut self.queue,
+            &mut self.agenda,
         );
     }
 
@@ -1368,8 +1370,8 @@ fn state_of(ego: &EgoState) -> VehicleState {
 impl Kernel for RingSimulation {
     type Own = VehicleId;
 
-    fn queue(&mut self) -> &mut EventQueue<Event> {
-        &mut self.queue
+    fn agenda(&mut self) -> &mut Agenda<Self::Own> {
+        &mut self.agenda
     }
 
     fn is_finished(&self) -> bool {

@@ -6,7 +6,7 @@
 //!   durations, model parameters. Every field documents unit and default;
 //!   [`RingSetup::validate`] names the field it rejects.
 //! - [`RingSimulation::new`] builds the population ([`population`]) and
-//!   [`RingSimulation::run`] drives it on a [`sim_core::EventQueue`] ([`kernel`]) to a
+//!   [`RingSimulation::run`] drives it on the kernel layer's [`crate::kernel::Agenda`] ([`kernel`]) to a
 //!   [`RingOutcome`]: the `runs.csv` row, one volatility per vehicle, the detector series,
 //!   lane-change statistics and the collision, if any.
 //! - [`lane_change`] holds the lane-change decision behind
