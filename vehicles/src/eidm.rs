@@ -304,6 +304,7 @@ impl EidmParams {
 
     /// IIDM acceleration for speed `v`, model gap `gap` and desired gap `s`
     /// (Treiber & Kesting 2013, improved IDM).
+    #[cfg(test)]
     fn iidm(&self, v: f64, gap: f64, s: f64, v0: f64) -> f64 {
         self.iidm_with_free_road(self.free_road_acceleration(v, v0), v, gap, s, v0)
     }
@@ -339,6 +340,11 @@ impl EidmParams {
     /// IIDM with SUMO's raised desired gap close to a stopped leader (item 5 of the module
     /// docs).
     fn interaction(&self, p: &Perception, dt: f64, v0: f64) -> f64 {
+        self.interaction_with_free_road(self.free_road_acceleration(p.speed, v0), p, dt, v0)
+    }
+
+    /// [`Self::interaction`] with the free-road acceleration at `p.speed` already computed.
+    fn interaction_with_free_road(&self, a_free: f64, p: &Perception, dt: f64, v0: f64) -> f64 {
         let mut s = self.desired_gap(p.speed, p.leader_speed);
         let floor = p.gap * (1.0 + 2.0 * POS_ACC_EPS / self.accel).sqrt();
         if p.gap < self.min_gap + (dt * 10.0 + 1.0) * POS_ACC_EPS
@@ -347,7 +353,7 @@ impl EidmParams {
         {
             s = floor;
         }
-        self.iidm(p.speed, p.gap, s, v0)
+        self.iidm_with_free_road(a_free, p.speed, p.gap, s, v0)
     }
 
     /// The CAH blend (Kesting, Treiber, Helbing 2010) of `acc` for perception `p` and leader
@@ -460,6 +466,31 @@ pub struct Eidm {
     radar_memory: Option<RadarMemory>,
     /// Latest leader-acceleration estimate (`None`: unknown).
     leader_acc_estimate: Option<f64>,
+    /// The Wiener processes' decay and gain factors for the step they were last computed
+    /// for (they depend on the step and the parameters only).
+    wiener: WienerFactors,
+}
+
+/// Decay `exp(−dt/τ)` and gain `√(2dt/τ)` of the Wiener processes for one step `dt`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WienerFactors {
+    dt: f64,
+    decay_estimate: f64,
+    gain_estimate: f64,
+    decay_drive: f64,
+    gain_drive: f64,
+}
+
+impl WienerFactors {
+    fn new(p: &EidmParams, dt: f64) -> Self {
+        Self {
+            dt,
+            decay_estimate: (-dt / p.t_pers_estimate_s).exp(),
+            gain_estimate: (2.0 * dt / p.t_pers_estimate_s).sqrt() * ESTIMATION_INNOVATION_SD,
+            decay_drive: (-dt / p.t_pers_drive_s).exp(),
+            gain_drive: (2.0 * dt / p.t_pers_drive_s).sqrt(),
+        }
+    }
 }
 
 impl Eidm {
@@ -502,6 +533,7 @@ impl Eidm {
             t_off: -10.0,
             radar_memory: None,
             leader_acc_estimate: None,
+            wiener: WienerFactors::new(&params, f64::NAN),
         })
     }
 
@@ -633,14 +665,17 @@ impl Eidm {
     /// Advances the three Wiener processes by `dt`.
     fn advance_wiener(&mut self, dt: f64) {
         let p = self.params;
-        let decay_est = (-dt / p.t_pers_estimate_s).exp();
-        let gain_est = (2.0 * dt / p.t_pers_estimate_s).sqrt() * ESTIMATION_INNOVATION_SD;
-        let decay_drive = (-dt / p.t_pers_drive_s).exp();
-        let gain_drive = (2.0 * dt / p.t_pers_drive_s).sqrt();
-        self.w_gap = decay_est * self.w_gap + gain_est * standard_normal(&mut self.rng);
+        // `!=` also catches the NaN step of a fresh driver
+        if self.wiener.dt != dt {
+            self.wiener = WienerFactors::new(&p, dt);
+        }
+        let f = self.wiener;
+        self.w_gap =
+            f.decay_estimate * self.w_gap + f.gain_estimate * standard_normal(&mut self.rng);
         self.gap_error = (p.sigma_gap * self.w_gap).exp();
-        self.w_speed = decay_est * self.w_speed + gain_est * standard_normal(&mut self.rng);
-        self.w_error = decay_drive * self.w_error + gain_drive * standard_normal(&mut self.rng);
+        self.w_speed =
+            f.decay_estimate * self.w_speed + f.gain_estimate * standard_normal(&mut self.rng);
+        self.w_error = f.decay_drive * self.w_error + f.gain_drive * standard_normal(&mut self.rng);
     }
 
     /// One step with a lane-change speed advice (SUMO 1.28 `MSLCM_LC2013::_wantsChange`,
@@ -695,6 +730,8 @@ impl Eidm {
         let p = self.params;
         let v0 = p.desired_speed.max(NUMERICAL_EPS);
         let candidates = self.candidates(inputs.radar);
+        // the free-road term at the true speed, shared by every evaluation at that speed
+        let a_free = p.free_road_acceleration(v, v0);
 
         // acceleration wanted without reaction time (SUMO `wouldacc`): current perception,
         // plain desired gap, never a negative speed
@@ -703,25 +740,28 @@ impl Eidm {
             .flatten()
             .map(|c| {
                 let q = self.perceive(v, c);
-                p.iidm(v, q.gap, p.desired_gap(v, q.leader_speed), v0)
+                p.iidm_with_free_road(a_free, v, q.gap, p.desired_gap(v, q.leader_speed), v0)
                     .max(-v / dt)
             })
             .fold(f64::INFINITY, f64::min);
 
-        // the perception the driver acts on, and the binding candidate's true values
+        // the perception the driver acts on, the binding candidate's true values and the
+        // IIDM acceleration for it: at an action point the candidate with the lowest
+        // (non-negative-speed) acceleration, the first one on a tie
         let at_action_point = self.ap_counter == 0;
-        let (perceived, observed) = if at_action_point {
-            candidates
-                .iter()
-                .flatten()
-                .map(|c| (self.perceive(v, c), *c))
-                .min_by(|x, y| {
-                    let ax = p.interaction(&x.0, dt, v0).max(-x.0.speed / dt);
-                    let ay = p.interaction(&y.0, dt, v0).max(-y.0.speed / dt);
-                    ax.total_cmp(&ay)
-                })
-                .map(|(q, c)| (q, Some(c)))
-                .unwrap_or_else(|| unreachable!("the free road is always a candidate"))
+        let (perceived, observed, iidm) = if at_action_point {
+            let mut best: Option<(f64, f64, Perception, Candidate)> = None;
+            for c in candidates.iter().flatten() {
+                let q = self.perceive(v, c);
+                let acc = p.interaction_with_free_road(a_free, &q, dt, v0);
+                let key = acc.max(-q.speed / dt);
+                if best.is_none_or(|b| key.total_cmp(&b.0).is_lt()) {
+                    best = Some((key, acc, q, *c));
+                }
+            }
+            let (_, acc, q, c) =
+                best.unwrap_or_else(|| unreachable!("the free road is always a candidate"));
+            (q, Some(c), acc)
         } else {
             let elapsed = f64::from(self.ap_counter) * dt;
             let s = self.stored;
@@ -732,17 +772,15 @@ impl Eidm {
             let gap = (s.gap * self.gap_error()
                 - ((s.speed + speed) / 2.0 - (s.leader_speed + leader_speed) / 2.0) * elapsed)
                 .max(NUMERICAL_EPS);
-            (
-                Perception {
-                    speed,
-                    leader_speed,
-                    gap,
-                },
-                None,
-            )
+            let q = Perception {
+                speed,
+                leader_speed,
+                gap,
+            };
+            let acc = p.interaction(&q, dt, v0);
+            (q, None, acc)
         };
 
-        let iidm = p.interaction(&perceived, dt, v0);
         let wanted_acc = iidm.max(-perceived.speed / dt);
 
         // leader acceleration for the CAH: the radar target if within ŝ + 25 m
