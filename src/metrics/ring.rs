@@ -21,8 +21,9 @@ pub struct LoopDetectors {
     interval_ns: u64,
     /// `counts[d][k]`: crossings of detector d in interval k.
     counts: Vec<Vec<u32>>,
-    /// Ring positions at the last sample (empty before the first).
-    last: Vec<f64>,
+    /// The quarter of the ring each vehicle was in at the last sample (empty before the
+    /// first).
+    last: Vec<u8>,
 }
 
 impl LoopDetectors {
@@ -78,26 +79,38 @@ impl LoopDetectors {
     }
 }
 
+/// The quarter of the ring (detector section, `quarter` \[m\] long) that position `x`
+/// \[m\] lies in.
+#[inline]
+fn quarter_of(x: f64, quarter: f64) -> u8 {
+    // DETECTORS is 4: the index fits a byte
+    ((x / quarter) as usize).min(DETECTORS - 1) as u8
+}
+
 impl Observer for LoopDetectors {
     fn on_sample(&mut self, view: &StepView<'_>) {
         let step_end = view.time.as_nanos();
         let (warmup, end) = (self.warmup.as_nanos(), self.end.as_nanos());
         if self.last.len() == view.states.len() && step_end > warmup && step_end <= end {
             let k = ((step_end - warmup - 1) / self.interval_ns) as usize;
-            for (s, &old) in view.states.iter().zip(&self.last) {
-                let q_old = ((old / self.quarter) as usize).min(DETECTORS - 1);
-                let q_new = ((s.position / self.quarter) as usize).min(DETECTORS - 1);
-                if q_old != q_new {
-                    let series = &mut self.counts[q_new];
-                    let last = series.len().saturating_sub(1);
-                    if let Some(c) = series.get_mut(k.min(last)) {
+            let quarter = self.quarter;
+            for (s, last) in view.states.iter().zip(self.last.iter_mut()) {
+                let q_new = quarter_of(s.position, quarter);
+                if *last != q_new {
+                    let series = &mut self.counts[usize::from(q_new)];
+                    let last_interval = series.len().saturating_sub(1);
+                    if let Some(c) = series.get_mut(k.min(last_interval)) {
                         *c += 1;
                     }
+                    *last = q_new;
                 }
             }
+        } else {
+            let quarter = self.quarter;
+            self.last.clear();
+            self.last
+                .extend(view.states.iter().map(|s| quarter_of(s.position, quarter)));
         }
-        self.last.clear();
-        self.last.extend(view.states.iter().map(|s| s.position));
     }
 }
 
