@@ -16,7 +16,7 @@ use std::fs;
 use std::ops::{AddAssign, Range};
 use std::path::{Path, PathBuf};
 
-use crate::campaign::progress::{progress_bar, ProgressBar};
+use crate::campaign::progress::{Progress, Work};
 use crate::campaign::{CampaignError, CampaignKind, Shard, SweepOptions};
 use crate::output::write_atomic;
 use crate::par::prelude::*;
@@ -69,7 +69,7 @@ pub(crate) trait ChunkedJob: Sync {
     type Rows: Send;
     /// What [`ChunkedJob::prepare`] builds for the chunks to compute.
     type Context: Sync;
-    /// What the progress bar counts (`jobs`, `chunks`).
+    /// What the progress report calls the jobs (`jobs`, `runs`).
     const PROGRESS_UNIT: &'static str;
     /// Which kind of campaign it is, for [`CampaignError`]'s messages.
     const KIND: CampaignKind;
@@ -96,15 +96,16 @@ pub(crate) trait ChunkedJob: Sync {
         let _ = (dirs, missing);
         Vec::new()
     }
-    /// Progress bar units of chunk `chunk`.
-    fn progress_len(&self, chunk: usize) -> u64;
-    /// Computes chunk `chunk` (its files go into `dir`), advancing `bar`.
+    /// The work of chunk `chunk`, as the progress report counts it (estimated
+    /// vehicle-steps and jobs).
+    fn chunk_work(&self, chunk: usize) -> Work;
+    /// Computes chunk `chunk` (its files go into `dir`), reporting to `progress`.
     fn compute_chunk(
         &self,
         context: &Self::Context,
         dir: &Path,
         chunk: usize,
-        bar: &ProgressBar,
+        progress: &Progress,
     ) -> Result<ComputedChunk<Self::Rows>, CampaignError>;
 }
 
@@ -203,22 +204,22 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
         pending.truncate(limit);
     }
     let (context, mut counters) = job.prepare(&pending)?;
-    let bar = progress_bar(
+    let progress = Progress::new(
         options.progress,
-        pending.iter().map(|&c| job.progress_len(c)).sum(),
+        pending.iter().map(|&c| job.chunk_work(c)).sum(),
         J::PROGRESS_UNIT,
     );
     let result = pending
         .par_iter()
         .map(|&c| -> Result<(usize, J::Rows, Counters), CampaignError> {
-            let chunk = job.compute_chunk(&context, dir, c, &bar)?;
+            let chunk = job.compute_chunk(&context, dir, c, &progress)?;
             for (path, bytes) in &chunk.files {
                 write_atomic(path, bytes)?;
             }
             Ok((c, chunk.rows, chunk.counters))
         })
         .collect::<Result<Vec<_>, _>>();
-    bar.finish_and_clear();
+    progress.finish();
     let computed = result?;
     let chunks_computed = computed.len();
     for (c, r, k) in computed {

@@ -6,7 +6,7 @@
 //! - [`ring`] runs ring-road campaigns (densities × compositions × seeds).
 //!
 //! Chunks run on the current rayon pool with the `parallel` feature and one after the
-//! other without it (same files, same bytes); the progress bar is drawn only with the
+//! other without it (same files, same bytes); progress is reported only with the
 //! `cli` feature.
 
 /// Most jobs one campaign may hold.
@@ -117,7 +117,9 @@ pub struct SweepOptions {
     /// Compute at most this many new chunks in this call, then stop (time-boxing; tests
     /// use it to simulate an interrupted run). Default: no limit.
     pub max_new_chunks: Option<usize>,
-    /// Draw a progress bar on stderr when it is a terminal. Default true.
+    /// Report progress on stderr (with the `cli` feature): a bar on a terminal, a plain
+    /// line every 10 s or 5 % otherwise, weighted by each job's vehicle-steps. Default
+    /// true.
     pub progress: bool,
 }
 

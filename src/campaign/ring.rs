@@ -31,13 +31,13 @@ use crate::campaign::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, ShardSet,
     CHUNKS_DIR,
 };
-use crate::campaign::progress::ProgressBar;
+use crate::campaign::progress::{Progress, Work};
 use crate::campaign::{CampaignError, CampaignKind, SweepOptions};
 use crate::error::SetupError;
 use crate::output::csv::runs::RunRow;
 use crate::output::csv::{runs, volatility};
 use crate::par::prelude::*;
-use crate::ring::{Composition, Followers, RingSetup, RingSimulation};
+use crate::ring::{Composition, Followers, RingOutcome, RingSetup, RingSimulation};
 
 /// The ten densities of docs/model.md, *Ring road* [veh/km].
 pub const STUDY_DENSITIES: [f64; 10] = [
@@ -295,10 +295,39 @@ fn check_volatility_chunk(path: &Path) -> Result<(), String> {
     }
 }
 
+/// The vehicle-steps a run of `setup` takes if it does not end early (collision).
+fn planned_vehicle_steps(setup: &RingSetup) -> u64 {
+    let steps = ((setup.warmup_s + setup.measure_s) / setup.dt_s)
+        .round()
+        .max(0.0) as u64;
+    (setup.vehicle_count() as u64).saturating_mul(steps)
+}
+
+/// Progress reports per run: a long ring run shows its progress while it runs.
+const PROGRESS_SLICES: u32 = 20;
+
+/// Runs `sim` (built from `setup`) to its end in [`PROGRESS_SLICES`] pieces of simulated
+/// time, reporting each piece's vehicle-steps to `progress`. Cutting a run into pieces
+/// changes nothing in its outcome (see [`RingSimulation::run_until`]).
+fn run_reporting(mut sim: RingSimulation, setup: &RingSetup, progress: &Progress) -> RingOutcome {
+    let planned = planned_vehicle_steps(setup);
+    let end_s = setup.warmup_s + setup.measure_s;
+    let mut reported = 0;
+    for k in 1..=PROGRESS_SLICES {
+        sim.run_until(end_s * f64::from(k) / f64::from(PROGRESS_SLICES));
+        let due = (u128::from(planned) * u128::from(k) / u128::from(PROGRESS_SLICES)) as u64;
+        progress.advance(due - reported);
+        reported = due;
+    }
+    sim.run_until(f64::INFINITY);
+    progress.job_done(planned - reported);
+    sim.finish()
+}
+
 impl ChunkedJob for RingCampaign {
     type Rows = Vec<RunRow>;
     type Context = ();
-    const PROGRESS_UNIT: &'static str = "chunks";
+    const PROGRESS_UNIT: &'static str = "runs";
     const KIND: CampaignKind = CampaignKind::RingCampaign;
 
     fn chunk_count(&self) -> usize {
@@ -346,8 +375,14 @@ impl ChunkedJob for RingCampaign {
         Ok(((), Counters::default()))
     }
 
-    fn progress_len(&self, _chunk: usize) -> u64 {
-        1
+    fn chunk_work(&self, chunk: usize) -> Work {
+        self.jobs[self.chunk_jobs(chunk)]
+            .iter()
+            .map(|job| Work {
+                cost: planned_vehicle_steps(&job.setup(&self.base)),
+                jobs: 1,
+            })
+            .sum()
     }
 
     /// The chunk's runs (in parallel); `volatility` is written before `runs`.
@@ -356,7 +391,7 @@ impl ChunkedJob for RingCampaign {
         _context: &(),
         dir: &Path,
         c: usize,
-        bar: &ProgressBar,
+        progress: &Progress,
     ) -> Result<ComputedChunk<Vec<RunRow>>, CampaignError> {
         let results: Vec<(RunRow, Vec<volatility::VolatilityRow>, u64)> = self.jobs
             [self.chunk_jobs(c)]
@@ -369,7 +404,7 @@ impl ChunkedJob for RingCampaign {
                 key: job.key(),
                 source,
             })?;
-            let o = sim.run();
+            let o = run_reporting(sim, &setup, progress);
             let vol = if self.volatility {
                 volatility::volatility_rows(&job.composition, job.density_per_km, job.seed, &o)
             } else {
@@ -391,7 +426,6 @@ impl ChunkedJob for RingCampaign {
         }
         let text = runs::SCHEMA.write(&rows, true)?;
         files.push((runs_path, text.into_bytes()));
-        bar.inc(1);
         Ok(ComputedChunk {
             rows,
             files,

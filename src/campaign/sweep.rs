@@ -28,7 +28,8 @@
 //!   computes only the chunks c with `c mod M = K − 1`; [`merge`] combines the shard
 //!   folders (or one folder the shards shared), checks that no chunk is missing or
 //!   duplicated and writes the final CSVs.
-//! - A progress bar (rate, ETA) is drawn on stderr only when stderr is a terminal.
+//! - Progress (cost-weighted ETA) goes to stderr: a bar on a terminal, plain lines
+//!   otherwise ([`SweepOptions::progress`]).
 //!
 //! ```no_run
 //! use mixplat::campaign::sweep::{run_sweep, Sweep, SweepGroup, SweepOptions, DEFAULT_CHUNK_SIZE};
@@ -59,7 +60,7 @@ use crate::campaign::chunked::{
     self, chunk_range, fnv1a64, ChunkState, ChunkedJob, ComputedChunk, Counters, ShardSet,
     CHUNKS_DIR,
 };
-use crate::campaign::progress::ProgressBar;
+use crate::campaign::progress::{Progress, Work};
 use crate::campaign::{CampaignError, CampaignKind};
 pub use crate::campaign::{Shard, SweepOptions};
 use crate::metrics::ConfigMetrics;
@@ -575,8 +576,17 @@ impl ChunkedJob for Sweep {
         missing_shards(dirs, missing)
     }
 
-    fn progress_len(&self, chunk: usize) -> u64 {
-        self.chunk_jobs(chunk).len() as u64
+    fn chunk_work(&self, chunk: usize) -> Work {
+        self.chunk_jobs(chunk)
+            .map(|job| {
+                let (g, config) = self.job(job);
+                Work {
+                    cost: (config.len() as u64)
+                        .saturating_mul(self.groups[g].setup.planned_steps()),
+                    jobs: 1,
+                }
+            })
+            .sum()
     }
 
     fn compute_chunk(
@@ -584,7 +594,7 @@ impl ChunkedJob for Sweep {
         scorers: &Scorers,
         dir: &Path,
         chunk: usize,
-        bar: &ProgressBar,
+        progress: &Progress,
     ) -> Result<ComputedChunk<Vec<ConfigMetrics>>, CampaignError> {
         let scored: Vec<(ConfigMetrics, Counters)> = self
             .chunk_jobs(chunk)
@@ -601,7 +611,9 @@ impl ChunkedJob for Sweep {
                             steps: s,
                             vehicle_updates: s * config.len() as u64,
                         });
-                bar.inc(1);
+                progress.job_done(
+                    (config.len() as u64).saturating_mul(self.groups[g].setup.planned_steps()),
+                );
                 Ok((scored.metrics, counters))
             })
             .collect::<Result<_, StudyError>>()?;

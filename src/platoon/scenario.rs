@@ -291,4 +291,25 @@ impl PlatoonSetup {
     pub fn cruise_speed(&self) -> f64 {
         self.cruise_speed_kmh * KMH
     }
+
+    /// The control steps a run of this set-up is expected to take, for progress reports
+    /// and cost estimates: the settling time plus the sinusoid's duration, or plus the
+    /// time V0 needs to stop at its deceleration (at most the braking run's limit). Not
+    /// exact: a braking run ends when every vehicle is slow, a collided run at once.
+    pub fn planned_steps(&self) -> u64 {
+        let manoeuvre_s = match &self.scenario {
+            Scenario::Sinusoidal(p) => p.duration_s,
+            Scenario::Braking(p) => {
+                let stop_s = (self.cruise_speed() - p.stop_speed_kmh * KMH).max(0.0)
+                    / p.deceleration.max(f64::MIN_POSITIVE);
+                stop_s.min(p.max_duration_s)
+            }
+        };
+        let steps = ((self.start_s + manoeuvre_s) / self.dt_s).round();
+        if steps.is_finite() && steps > 0.0 {
+            steps as u64
+        } else {
+            0
+        }
+    }
 }
