@@ -849,27 +849,42 @@ impl RingSimulation {
             })
         };
         // Jacobi: every law reads the start-of-step state (odometer, speed, gaps), then
-        // each vehicle is moved; nobody reads a moved neighbour within the step.
+        // each vehicle is moved; nobody reads a moved neighbour within the step. Every
+        // column is cut to n up front, so the loop indexes without bounds checks.
+        let (gaps, lead_speeds, lengths) = (&self.gap[..n], &self.lead_speed[..n], &self.len[..n]);
+        let (pos, odometer) = (&mut self.pos[..n], &mut self.odo[..n]);
+        let (speeds, accels, commands) = (
+            &mut self.speed[..n],
+            &mut self.accel[..n],
+            &mut self.command[..n],
+        );
+        let (drivers, platoon, just_wrapped) = (
+            &mut self.drivers[..n],
+            &self.platoon[..n],
+            &mut self.just_wrapped[..n],
+        );
+        let (left_gaps, left_speeds) = (&self.left_gap[..], &self.left_speed[..]);
+        // the lane-change model's speed cap applies (an upper bound on every command)
+        let capping = self.speed_caps && self.lane_change.is_some();
         for i in 0..n {
-            let g = self.gap[i];
+            let g = gaps[i];
             let radar = (g <= range).then_some(RadarTarget {
                 gap: g,
-                speed: self.lead_speed[i],
+                speed: lead_speeds[i],
             });
-            let v = self.speed[i];
+            let v = speeds[i];
             let ego = EgoState {
-                position: self.odo[i],
+                position: odometer[i],
                 speed: v,
-                acceleration: self.accel[i],
-                command: self.command[i],
-                length: self.len[i],
+                acceleration: accels[i],
+                command: commands[i],
+                length: lengths[i],
             };
-            // the lane-change model's speed cap: an upper bound on an automated command
             let cap = match &self.lane_change {
-                Some(model) if self.speed_caps => model.speed_cap(VehicleId::from_index(i)),
+                Some(model) if capping => model.speed_cap(VehicleId::from_index(i)),
                 _ => None,
             };
-            let (odo, speed, accel, command) = match &mut self.drivers[i] {
+            let (odo, speed, accel, command) = match &mut drivers[i] {
                 Driver::Human(e) => {
                     let inputs = ControlInputs {
                         time_s,
@@ -881,16 +896,13 @@ impl RingSimulation {
                         follower: None,
                     };
                     let a = match &self.lane_change {
-                        Some(model) if self.speed_caps => {
-                            let cap = model.speed_cap(VehicleId::from_index(i));
-                            e.desired_acceleration_capped(&inputs, cap)
-                        }
+                        Some(_) if capping => e.desired_acceleration_capped(&inputs, cap),
                         Some(model) if self.no_passing_right => {
                             let advice = model.advice(
                                 v,
-                                (self.left_gap[i] <= range).then_some(RadarTarget {
-                                    gap: self.left_gap[i],
-                                    speed: self.left_speed[i],
+                                (left_gaps[i] <= range).then_some(RadarTarget {
+                                    gap: left_gaps[i],
+                                    speed: left_speeds[i],
                                 }),
                             );
                             e.desired_acceleration_advised(&inputs, advice)
@@ -903,7 +915,7 @@ impl RingSimulation {
                 }
                 Driver::Builtin(c) => automated_step(
                     c,
-                    self.platoon[i].is_some().then(|| self.beacons.inbox(i)),
+                    platoon[i].is_some().then(|| self.beacons.inbox(i)),
                     &self.lag,
                     (time_s, dt_s, max_accel),
                     ego,
@@ -912,7 +924,7 @@ impl RingSimulation {
                 ),
                 Driver::Automated(c) => automated_step(
                     &mut **c,
-                    self.platoon[i].is_some().then(|| self.beacons.inbox(i)),
+                    platoon[i].is_some().then(|| self.beacons.inbox(i)),
                     &self.lag,
                     (time_s, dt_s, max_accel),
                     ego,
@@ -920,18 +932,18 @@ impl RingSimulation {
                     |raw| capped(finite(i, raw), cap, v, dt_s),
                 ),
             };
-            let old = self.pos[i];
-            let mut p = old + (odo - self.odo[i]);
+            let old = pos[i];
+            let mut p = old + (odo - odometer[i]);
             if p >= l {
                 p -= l;
                 self.wrapped.push(i as u32);
-                self.just_wrapped[i] = true;
+                just_wrapped[i] = true;
             }
-            self.pos[i] = p;
-            self.odo[i] = odo;
-            self.speed[i] = speed;
-            self.accel[i] = accel;
-            self.command[i] = command;
+            pos[i] = p;
+            odometer[i] = odo;
+            speeds[i] = speed;
+            accels[i] = accel;
+            commands[i] = command;
         }
         if !self.wrapped.is_empty() {
             let mut lanes_hit: Vec<usize> = self
