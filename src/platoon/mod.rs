@@ -751,13 +751,18 @@ impl PlatoonSimulation {
         }
         // Jacobi: every law reads the start-of-step state; commands are bounded (docs/model.md, *Vehicle dynamics*
         // item 1) with the same state, and only then is anybody moved.
-        for (i, command) in commands.iter_mut().enumerate().take(n) {
-            let s = &self.states[i];
+        // every column cut to n up front, so the loop indexes without bounds checks
+        let (states, lengths) = (&self.states[..n], &self.lengths[..n]);
+        let (controllers, ages) = (&mut self.controllers[..n], &mut self.ages[..n]);
+        let synthetic_delta = &mut self.synthetic_delta[..n];
+        let (commands, deltas) = (&mut commands[..n], &mut deltas[..n]);
+        for i in 0..n {
+            let s = &states[i];
             let radar = if i > 0 {
-                let gap = self.gap(i);
+                let gap = states[i - 1].position - lengths[i - 1] - s.position;
                 (gap <= range).then_some(RadarTarget {
                     gap,
-                    speed: self.states[i - 1].speed,
+                    speed: states[i - 1].speed,
                 })
             } else {
                 None
@@ -765,7 +770,7 @@ impl PlatoonSimulation {
             let slots = self.beacons.inbox(i);
             // data age of each distinct sender used (the predecessor can also be the
             // egoLeader, e.g. V0 for V1; the follower is neither)
-            let ages = &mut self.ages[i];
+            let ages = &mut ages[i];
             ages.record_slot(&slots[0], now);
             let same = slots[0].latest().map(|b| b.sender);
             if slots[1].latest().is_some_and(|b| Some(b.sender) != same) {
@@ -780,19 +785,19 @@ impl PlatoonSimulation {
                     speed: s.speed,
                     acceleration: s.acceleration,
                     command: s.command,
-                    length: self.lengths[i],
+                    length: lengths[i],
                 },
                 radar,
                 predecessor: slots[0].latest(),
                 leader: slots[1].latest(),
                 follower: slots[2].latest(),
             };
-            let raw = match &mut self.controllers[i] {
+            let raw = match &mut controllers[i] {
                 VehicleController::Builtin(BuiltinController::Gsbl(law)) => {
                     // the clone is taken before the real call updates the override state
                     let shadow = want_delta.then(|| law.clone());
                     let mut u = law.desired_acceleration(&inputs);
-                    if let Some((rng, bound)) = &mut self.synthetic_delta[i] {
+                    if let Some((rng, bound)) = &mut synthetic_delta[i] {
                         u += rng.random_range(-*bound..=*bound);
                     }
                     if let Some(mut shadow) = shadow {
@@ -811,7 +816,7 @@ impl PlatoonSimulation {
                 other => other.desired_acceleration(&inputs),
             };
             let raw = ControllerFailure::check(i, now, raw)?;
-            *command = vehicles::powertrain::bound_command(
+            commands[i] = vehicles::powertrain::bound_command(
                 raw,
                 s.speed,
                 dt_s,
