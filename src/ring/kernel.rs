@@ -254,8 +254,11 @@ pub struct RingSimulation {
     /// Scratch: the order of a sweep.
     sweep_order: Vec<u32>,
     /// During a sweep over lanes sorted by position: per lane, the latest insertion index
-    /// searched there (where the next search starts walking); `None` outside such a sweep.
-    sweep_cursors: Option<Vec<usize>>,
+    /// searched there (where the next search starts walking); only read while
+    /// [`Self::sweep_walks`].
+    sweep_cursors: Vec<usize>,
+    /// Whether [`Self::sweep_cursors`] is in use (a sweep over sorted lanes is running).
+    sweep_walks: bool,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
     /// Beacons among the platoon members: who listens to whom, inboxes, channel,
@@ -440,7 +443,8 @@ impl RingSimulation {
             lane_change_steps: lane_change_period.or(sweep_period).unwrap_or(1),
             lane_change_sweep: sweep_period.is_some(),
             sweep_order: Vec::with_capacity(n),
-            sweep_cursors: None,
+            sweep_cursors: Vec::new(),
+            sweep_walks: false,
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
             beacons,
@@ -661,15 +665,16 @@ impl RingSimulation {
     }
 
     /// The first index of `lane` whose vehicle is not behind position `p` (a binary
-    /// search). During a sweep over sorted lanes ([`Self::sweep_cursors`]) a walk from the
+    /// search). During a sweep over sorted lanes ([`Self::sweep_walks`]) a walk from the
     /// lane's previous answer instead: on a sorted lane that index is unique, so both find
     /// the same one, and the sweep's positions fall slowly, so the walk is short.
     fn insertion_index(&mut self, lane: usize, p: f64) -> usize {
         let ord = &self.lanes[lane];
         let pos = &self.pos;
-        let Some(cursors) = self.sweep_cursors.as_mut() else {
+        if !self.sweep_walks {
             return ord.partition_point(|&j| pos[j as usize] < p);
-        };
+        }
+        let cursors = &mut self.sweep_cursors;
         let behind = |j: u32| pos[j as usize] < p;
         let mut k = cursors[lane].min(ord.len());
         while k > 0 && !behind(ord[k - 1]) {
@@ -946,14 +951,12 @@ impl RingSimulation {
             commands[i] = command;
         }
         if !self.wrapped.is_empty() {
-            let mut lanes_hit: Vec<usize> = self
-                .wrapped
-                .iter()
-                .map(|&i| self.lane[i as usize])
-                .collect();
-            lanes_hit.sort_unstable();
-            lanes_hit.dedup();
-            for q in lanes_hit {
+            // each lane a vehicle wrapped on, in lane order (no list built: a step
+            // allocates nothing)
+            for q in 0..self.lanes.len() {
+                if !self.wrapped.iter().any(|&i| self.lane[i as usize] == q) {
+                    continue;
+                }
                 let ord = &mut self.lanes[q];
                 let c = ord
                     .iter()
@@ -1090,12 +1093,15 @@ impl RingSimulation {
             ord.windows(2)
                 .all(|w| pos[w[0] as usize] <= pos[w[1] as usize])
         });
-        self.sweep_cursors = sorted.then(|| self.lanes.iter().map(Vec::len).collect());
+        // the cursors' buffer is reused from sweep to sweep: a step allocates nothing
+        self.sweep_cursors.clear();
+        self.sweep_cursors.extend(self.lanes.iter().map(Vec::len));
+        self.sweep_walks = sorted;
         self.now = at;
         for &i in &order {
             self.evaluate_lane_change(i as usize, at);
         }
-        self.sweep_cursors = None;
+        self.sweep_walks = false;
         self.sweep_order = order;
     }
 
