@@ -110,9 +110,13 @@
 //!   cap the next speed.
 //! - **Guards added**: the dead-reckoned gap is floored at 0.001 m (SUMO could divide by a
 //!   non-positive value); a non-positive or non-finite `dt` yields 0 without changing state.
-//! - **Random numbers**: standard normal variates by Box–Muller on the vehicle's
-//!   [`SimRng`] stream; SUMO uses Marsaglia's polar method on its own generator. Same
-//!   distribution, different sequences.
+//! - **Random numbers**: standard normal variates by the Ziggurat method
+//!   (`rand_distr::StandardNormal`) on the vehicle's [`SimRng`] stream; SUMO uses
+//!   Marsaglia's polar method on its own generator. Same distribution, different
+//!   sequences.
+//! - **Integer exponents as products**: the free-road term `(v/v0)^δ` is a product of
+//!   factors when δ is a whole number (the default δ = 4: two squarings), as exact as
+//!   `powf` to an ulp or two and several times cheaper.
 //! - The value of SUMO's `SPEED_EPS` (floor of the leader speed in the CAH) is taken as
 //!   0.001 m/s (not verified against SUMO's headers).
 //! - **Lane-change speed advice**: SUMO's lane-change model may lower the next speed
@@ -314,7 +318,7 @@ impl EidmParams {
     fn free_road_acceleration(&self, v: f64, v0: f64) -> f64 {
         let (a, b) = (self.accel, self.decel);
         if v <= v0 {
-            a * (1.0 - (v / v0).powf(self.delta))
+            a * (1.0 - power(v / v0, self.delta))
         } else {
             -b * (1.0 - (v0 / v).powf(a * self.delta / b))
         }
@@ -411,11 +415,20 @@ enum Advice {
     SpeedCap(f64),
 }
 
-/// A standard normal variate (Box–Muller).
+/// A standard normal variate (Ziggurat, `rand_distr::StandardNormal`).
 fn standard_normal(rng: &mut SimRng) -> f64 {
-    let u1 = 1.0 - rng.random::<f64>(); // (0, 1]
-    let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    rng.sample(rand_distr::StandardNormal)
+}
+
+/// `x^e`, by repeated multiplication (`powi`) when `e` is a whole number of modest size,
+/// else `powf`.
+#[inline]
+fn power(x: f64, e: f64) -> f64 {
+    if e == e.trunc() && e.abs() <= 16.0 {
+        x.powi(e as i32)
+    } else {
+        x.powf(e)
+    }
 }
 
 /// One EIDM driver with its own state (SUMO's `VehicleVariables`) and random stream.
@@ -992,6 +1005,37 @@ mod tests {
 
     fn quiet() -> EidmParams {
         EidmParams::default().without_errors()
+    }
+
+    #[test]
+    fn normal_variates_have_unit_variance_and_normal_tails() {
+        let mut rng = RngStreams::new(11).stream("normal");
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| standard_normal(&mut rng)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        // standard errors: 1/sqrt(n) = 0.0022 for the mean, sqrt(2/n) = 0.0032 for the variance
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.015, "variance {var}");
+        // P(|X| > 2) = 0.0455 and P(|X| > 3) = 0.0027 for a standard normal
+        let beyond = |k: f64| xs.iter().filter(|x| x.abs() > k).count() as f64 / n as f64;
+        assert!((beyond(2.0) - 0.0455).abs() < 0.002, "{}", beyond(2.0));
+        assert!((beyond(3.0) - 0.0027).abs() < 0.0005, "{}", beyond(3.0));
+    }
+
+    #[test]
+    fn whole_exponents_are_products_within_an_ulp_or_two_of_powf() {
+        for &x in &[0.0, 0.1, 0.5, 0.999, 1.0, 1.3] {
+            for &e in &[0.0, 1.0, 2.0, 4.0, 7.0] {
+                let (p, q) = (power(x, e), f64::powf(x, e));
+                assert!(
+                    (p - q).abs() <= 4.0 * f64::EPSILON * q.abs(),
+                    "{x}^{e}: {p} vs {q}"
+                );
+            }
+        }
+        assert_eq!(power(0.5, 4.0), 0.0625);
+        assert_eq!(power(2.0, 2.5), 2.0f64.powf(2.5));
     }
 
     #[test]
