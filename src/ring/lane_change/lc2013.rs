@@ -20,20 +20,24 @@
 //!   on insertion) for automated vehicles. Relative gain
 //!   `r = (v_tgt − v_cur)/max(v_tgt, 10 m/s)` (`RELGAIN_NORMALIZATION_MIN_SPEED`).
 //! - **Speed gain**: `P_L` decays by `0.5^Δt` when the current lane is faster, by `0.8^Δt`
-//!   when both are equal, else grows by `Δt·r`; left is wanted when `P_L > 0.2` and `r > 0`
-//!   (or the overtaking impulse fired). `P_R` decays by `0.5^Δt` when the current lane is
+//!   when both are equal, else grows by `Δt·r`; left is wanted when `P_L > 0.2` and
+//!   `r > 0.001` ([`RELGAIN_EPS`]; or the overtaking impulse fired). `P_R` decays by `0.5^Δt` when the current lane is
 //!   more than 5 km/h faster, else grows by `Δt·r`; right is wanted when `P_R > 2`.
 //! - **Keep right** (the `myKeepRightProbability` update): in that second right branch
 //!   `K ← K − Δt·2·(T_free/T_acc)/5`, right wanted when `K < −2`, with
 //!   `T_acc = 7·(v_max/v_limit)·max(1, v)` and `T_free` the time the vehicle could drive
-//!   at `v_max` on the right lane: the look-ahead less the brake gap at `v_max`, over
-//!   `v_max`, cut behind a slower right-lane leader and, above 60 km/h, behind an own
-//!   leader whose desired speed is below `v_max` (moving right would pass it).
+//!   at `v_max` on the right lane: the free distance `d` (the look-ahead less the brake
+//!   gap at `v_max`) over `v_max`; behind a slower right-lane leader `d` is cut to its gap
+//!   less the secure gap at `v_max` and `T_free` to `d/(v_max − v_R)`; above 60 km/h, behind
+//!   an own leader whose desired speed is below `v_max` (moving right would pass it), `d`
+//!   is cut further to that leader's net gap and `T_free` to `d/(v_max − v_O)` (negative
+//!   when that leader is faster than `v_max`, which raises `K`).
 //! - **No passing on the right** (`avoidOvertakeRight`, LC2013's "VARIANT_20"): above
 //!   60 km/h, with a leader `N` on the lane to the left and
 //!   `ΔV = max(v_max − v_max,N, v − v_N) > 0`, the vehicle's next speed is capped by its
-//!   follow speed behind `N`, floored at `max(v − b·Δt, v_N − 10 km/h)` and, while
-//!   `P_L ≤ 0.2`, at `v_N`; the cap also caps `v_cur` in the left comparison. If the follow
+//!   follow speed behind `N` if reaching it needs at most `b` (else by
+//!   `max(v − b·Δt, v_N − 10 km/h)`; `canOvertakeRight`), raised to `v_N` while
+//!   `P_L < 0.2`; the cap also caps `v_cur` in the left comparison. If the follow
 //!   speed at the gap `g_N − 8·ΔV` is below the cap, `P_L` grows by `Δt·ΔV/max(v_max, 10)`
 //!   (the overtaking impulse). The cap is not applied while the vehicle wants right.
 //! - **Safety**: the gap to the new leader must be at least the vehicle's own secure gap
@@ -64,6 +68,10 @@ const KMH: f64 = 1.0 / 3.6;
 /// Floor of the speed a relative gain is normalised by (SUMO LC2013
 /// `RELGAIN_NORMALIZATION_MIN_SPEED`) [m/s].
 pub const RELGAIN_MIN_SPEED: f64 = 10.0;
+
+/// A relative gain must exceed this for a left change (SUMO `NUMERICAL_EPS` in LC2013's
+/// left speed-gain request) [-].
+pub const RELGAIN_EPS: f64 = 0.001;
 
 /// Factor on an automated vehicle's equilibrium gap that gives its secure gap (Plexe's CC
 /// model, `MSCFModel_CC::getSecureGap`: `0.8·(2 + 1.2·v)` in ACC mode) [-].
@@ -355,15 +363,27 @@ impl Evaluation<'_, '_> {
             p.acceptance_factor * (self.v_max / (p.speed_limit_kmh * KMH)) * self.v.max(1.0);
         let l = &self.limits;
         let brake_gap = v_max * (l.headway_s + v_max / (2.0 * l.decel));
-        let mut t_free = t_acc.min((p.look_ahead_m - brake_gap).max(0.0) / v_max);
+        // SUMO 1.28 `MSLCM_LC2013::_wantsChange`, keep-right branch: one free distance
+        // (`fullSpeedGap`) is cut first behind the right-lane leader, then behind the own
+        // leader, and each cut divides the distance left so far by its closing speed
+        let mut free_gap = (p.look_ahead_m - brake_gap).max(0.0);
+        let mut t_free = t_acc.min(free_gap / v_max);
         if let Some(r) = self.seen(t.leader.as_ref()).filter(|r| r.speed < v_max) {
             let secure = self.s.follow.secure_gap(self.s.vehicle, v_max, r.speed);
-            t_free = t_free.min((r.gap - secure).max(0.0) / (v_max - r.speed));
+            free_gap = free_gap.min(r.gap - secure).max(0.0);
+            t_free = t_free.min(free_gap / (v_max - r.speed));
         }
         if self.avoids_passing_right() {
             let own = self.seen(self.s.leader.as_ref());
-            if let Some(o) = own.filter(|o| o.desired_speed < v_max && o.speed < v_max) {
-                t_free = t_free.min((o.gap - l.min_gap).max(0.0) / (v_max - o.speed));
+            if let Some(o) = own.filter(|o| o.desired_speed < v_max) {
+                // SUMO takes this cut whatever the leader's speed: a leader driving faster
+                // than v_max gives a negative time, which moves K back up (no cut at equal
+                // speeds, where SUMO would divide by zero)
+                free_gap = free_gap.min(o.gap - l.min_gap);
+                let closing = v_max - o.speed;
+                if closing != 0.0 {
+                    t_free = t_free.min(free_gap / closing);
+                }
             }
         }
         acc.keep_right -= self.dt * p.right_threshold * (t_free / t_acc) / p.keep_right_time_s;
@@ -386,10 +406,18 @@ impl Evaluation<'_, '_> {
                 let [follow, follow_closer] =
                     s.follow
                         .next_speeds(me, self.v, [Some(radar(n)), Some(closer)]);
-                let floor =
-                    (self.v - self.limits.decel * self.dt).max(n.speed - p.stay_behind_kmh * KMH);
-                let mut v_cap = follow.max(floor);
-                if acc.speed_gain_left <= p.speed_gain_threshold {
+                // SUMO 1.28 `MSAbstractLaneChangeModel::canOvertakeRight`: the follow speed
+                // if it needs at most the comfortable deceleration, else the comfortable
+                // floor, at least the left leader's speed less `HELP_OVERTAKE`
+                let slowest = (self.v - self.limits.decel * self.dt).max(0.0);
+                let mut v_cap = if follow >= slowest {
+                    follow
+                } else {
+                    slowest.max(n.speed - p.stay_behind_kmh * KMH)
+                };
+                // `_wantsChange`: raised to the leader's speed while `P_L` is below its
+                // threshold (strictly)
+                if acc.speed_gain_left < p.speed_gain_threshold {
                     v_cap = v_cap.max(n.speed);
                 }
                 v_cur_bound = v_cap;
@@ -410,7 +438,8 @@ impl Evaluation<'_, '_> {
         } else {
             acc.speed_gain_left += self.dt * r;
         }
-        acc.speed_gain_left > p.speed_gain_threshold && (r > 0.0 || impulse)
+        // SUMO 1.28 `_wantsChange`: the gain must exceed `NUMERICAL_EPS`
+        acc.speed_gain_left > p.speed_gain_threshold && (r > RELGAIN_EPS || impulse)
     }
 }
 
@@ -756,6 +785,126 @@ mod tests {
             ..situation(&Humans::new(&[25.0, 36.0, 30.0]), 0, 25.0)
         });
         assert_eq!(m.speed_cap(me), None);
+    }
+
+    /// The bumper gap behind a leader at `v_l` at which EIDM's safe speed is `v` (the
+    /// inverse of [`eidm_safe_speed`], plus the 2.5 m standstill gap).
+    fn gap_for_safe_speed(v: f64, v_l: f64) -> f64 {
+        let c = 2.0 * (2.6f64 * 4.5).sqrt();
+        (v * v + v * (c - v_l)) / ((1.0 + 4.5 / 5.2f64).sqrt() * c) + 2.5
+    }
+
+    #[test]
+    fn a_left_change_needs_a_gain_above_one_per_mille() {
+        let humans = Humans::new(&[30.0, 20.0, 30.0]);
+        let me = VehicleId::from_index(0);
+        // build P_L above its threshold behind a slow leader with the left lane blocked
+        let blocked = Situation {
+            left: Some(TargetLane {
+                lane: 1,
+                leader: None,
+                follower: Some(neighbour(2, 1.0, 30.0, 30.0)),
+            }),
+            ..behind_slow_leader(&humans)
+        };
+        let mut m = model();
+        assert_eq!(first_change(&mut m, &blocked, 30), None);
+        assert!(m.accumulators(me).speed_gain_left > 0.2);
+        // an own leader at 20 m/s whose safe speed is `v_cur`, the left lane empty
+        // (v_tgt = v_max = 30): r = (30 − v_cur)/30
+        let with_gain = |v_cur: f64| Situation {
+            leader: Some(neighbour(1, gap_for_safe_speed(v_cur, 20.0), 20.0, 20.0)),
+            left: Some(empty(1)),
+            ..situation(&humans, 0, 15.0)
+        };
+        // r = 0.0005: P_L grows but no change; r = 0.002: change
+        let v_small = 30.0 * (1.0 - 0.0005);
+        assert!(
+            (eidm_safe_speed(
+                humans.0[0].params(),
+                gap_for_safe_speed(v_small, 20.0) - 2.5,
+                20.0
+            ) - v_small)
+                .abs()
+                < 1e-9
+        );
+        assert_eq!(first_change(&mut m, &with_gain(v_small), 10), None);
+        let v_large = 30.0 * (1.0 - 0.002);
+        assert_eq!(
+            first_change(&mut m, &with_gain(v_large), 1),
+            Some((1, Direction::Left))
+        );
+    }
+
+    #[test]
+    fn a_built_up_overtaking_wish_keeps_the_follow_speed_when_it_needs_no_hard_braking() {
+        // 20 m/s (above 60 km/h), desired 30; the left leader 60 m ahead at 30 m/s but
+        // desiring only 25: ΔV = max(30 − 25, 20 − 30) = 5 > 0 (no passing on the right)
+        let humans = Humans::new(&[30.0, 25.0, 30.0]);
+        let me = VehicleId::from_index(0);
+        let s = Situation {
+            left: Some(TargetLane {
+                lane: 1,
+                leader: Some(neighbour(1, 60.0, 30.0, 25.0)),
+                follower: Some(neighbour(2, 1.0, 30.0, 30.0)),
+            }),
+            ..situation(&humans, 0, 20.0)
+        };
+        let leader = Some(RadarTarget {
+            gap: 60.0,
+            speed: 30.0,
+        });
+        let follow = humans.next_speed(me, 20.0, leader);
+        // following the faster leader needs no braking, and is below v_N − 10 km/h
+        assert!(
+            (20.0 - 4.5 * DT..30.0 - 10.0 / 3.6).contains(&follow),
+            "{follow}"
+        );
+        let mut m = model();
+        m.decide(&s);
+        // while P_L is below its threshold the cap is raised to the leader's speed
+        assert_eq!(m.speed_cap(me), Some(30.0));
+        // the impulse (the follow speed 8·ΔV = 40 m closer is lower) builds P_L; the
+        // blocked left lane keeps the vehicle where it is
+        while m.accumulators(me).speed_gain_left < 0.2 {
+            assert_eq!(m.decide(&s), Decision::Stay);
+        }
+        m.decide(&s);
+        // then the cap is the follow speed itself (SUMO's canOvertakeRight), not v_N − 10 km/h
+        assert_eq!(m.speed_cap(me), Some(follow));
+    }
+
+    #[test]
+    fn keep_right_cuts_the_free_distance_behind_both_leaders_in_turn() {
+        // 30 m/s in the middle lane; an own leader desiring 25 m/s, now at 28 m/s, 102.5 m
+        // ahead (100 m net); a right-lane leader at 29 m/s whose gap is 20 m more than the
+        // secure gap at v_max = 30
+        let humans = Humans::new(&[30.0, 25.0, 29.0]);
+        let me = VehicleId::from_index(0);
+        let secure = humans.secure_gap(me, 30.0, 29.0);
+        let at = |own_speed: f64| Situation {
+            leader: Some(neighbour(1, 102.5, own_speed, 25.0)),
+            right: Some(TargetLane {
+                lane: 0,
+                leader: Some(neighbour(2, secure + 20.0, 29.0, 29.0)),
+                follower: None,
+            }),
+            ..situation(&humans, 1, 30.0)
+        };
+        let t_acc = 7.0 * (30.0 / (100.0 / 3.6)) * 30.0;
+        // by hand: the right leader leaves d = 20 m and T_free = 20/(30 − 29) = 20 s; the
+        // own leader cuts d to min(20, 100) = 20 m and T_free to 20/(30 − 28) = 10 s
+        let mut m = model();
+        m.decide(&at(28.0));
+        let k = m.accumulators(me).keep_right;
+        let expected = -DT * 2.0 * (10.0 / t_acc) / 5.0;
+        assert!((k - expected).abs() < 1e-12, "{k} vs {expected}");
+        // an own leader faster than v_max gives a negative time: K moves up
+        let mut m = model();
+        m.decide(&at(31.0));
+        let k = m.accumulators(me).keep_right;
+        let expected = DT * 2.0 * ((20.0 / 1.0) / t_acc) / 5.0;
+        assert!((k - expected).abs() < 1e-12, "{k} vs {expected}");
     }
 
     #[test]
