@@ -64,6 +64,14 @@ enum VehicleController {
 }
 
 impl VehicleController {
+    /// V0's driver (V0 always runs the built-in one).
+    fn as_leader_mut(&mut self) -> Option<&mut vehicles::LeaderDriver> {
+        match self {
+            Self::Builtin(c) => c.as_leader_mut(),
+            Self::Custom(_) => None,
+        }
+    }
+
     fn get(&self) -> &dyn Controller {
         match self {
             Self::Builtin(c) => c,
@@ -337,6 +345,52 @@ impl PlatoonSimulation {
     /// Current states, V0 first.
     pub fn states(&self) -> &[VehicleState] {
         &self.states
+    }
+
+    /// Current bumper-to-bumper gaps to the predecessor \[m\], V0 first (NaN for V0), as
+    /// [`Trace::gaps`] holds them.
+    ///
+    /// ```
+    /// use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
+    /// let setup = PlatoonSetup::new(ScenarioKind::Braking);
+    /// let sim = PlatoonSimulation::new(&setup, &"-AA".parse()?)?;
+    /// let gaps = sim.gaps();
+    /// assert!(gaps[0].is_nan());
+    /// // ACC's equilibrium gap s0 + H v at the cruising speed
+    /// let acc = setup.controllers.acc;
+    /// let expected = acc.standstill_m + acc.headway_s * setup.cruise_speed();
+    /// assert!((gaps[1] - expected).abs() < 1e-9);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn gaps(&self) -> Vec<f64> {
+        (0..self.states.len())
+            .map(|i| if i == 0 { f64::NAN } else { self.gap(i) })
+            .collect()
+    }
+
+    /// Gives V0 a new instruction now (a fixed acceleration, a CC set point, …): it acts
+    /// from the next control tick until the scenario's next instruction for V0, if any
+    /// (braking's deceleration at t0, the sinusoid's set-point updates, a leader profile's
+    /// segments). This is how a caller steps a run like SUMO's TraCI, changing V0's speed
+    /// between [`PlatoonSimulation::run_until`] calls. The run stays deterministic: the
+    /// same instructions at the same instants give the same run.
+    ///
+    /// ```
+    /// use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
+    /// use mixplat::vehicles::LeaderMode;
+    /// let mut setup = PlatoonSetup::new(ScenarioKind::Braking);
+    /// setup.start_s = 100.0; // the scenario's braking comes late
+    /// let mut sim = PlatoonSimulation::new(&setup, &"-AA".parse()?)?;
+    /// sim.run_until(1.0);
+    /// sim.set_leader_mode(LeaderMode::FixedAcceleration(-1.0));
+    /// sim.run_until(2.0);
+    /// assert!(sim.states()[0].speed < setup.cruise_speed() - 0.5);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn set_leader_mode(&mut self, mode: LeaderMode) {
+        if let Some(leader) = self.controllers[0].as_leader_mut() {
+            leader.mode = mode;
+        }
     }
 
     fn rebuild_listeners(&mut self) {
@@ -637,13 +691,7 @@ impl PlatoonSimulation {
             Event::BeaconDelivery { receiver, beacon } => {
                 self.beacons.deliver(receiver.index(), beacon);
             }
-            Event::Own(mode) => {
-                if let VehicleController::Builtin(c) = &mut self.controllers[0] {
-                    if let Some(leader) = c.as_leader_mut() {
-                        leader.mode = mode;
-                    }
-                }
-            }
+            Event::Own(mode) => self.set_leader_mode(mode),
             Event::ControlTick => {
                 let computed = match self.decide(now, now >= t0, &mut p.commands, &mut p.deltas) {
                     Ok(computed) => computed,

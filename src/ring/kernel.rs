@@ -595,6 +595,18 @@ impl RingSimulation {
         self.kind[vehicle.index()]
     }
 
+    /// Lane changes of a vehicle so far (what [`VehicleRecord::lane_changes`] reports
+    /// at the end of the run).
+    pub fn lane_changes_of(&self, vehicle: VehicleId) -> u32 {
+        self.lane_stats.changes_of(vehicle.index())
+    }
+
+    /// The run's lane changes so far (what [`RingOutcome::lane_changes`] reports at the
+    /// end of the run).
+    pub fn lane_change_stats(&self) -> LaneChangeStats {
+        self.lane_changes
+    }
+
     /// The vehicles of a lane, rear to front by ring position.
     pub fn lane_order(&self, lane: usize) -> Vec<VehicleId> {
         self.lanes[lane]

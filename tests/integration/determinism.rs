@@ -30,6 +30,47 @@ fn same_seed_gives_identical_csv() {
     );
 }
 
+/// V0's instruction changed between `run_until` calls acts from the next tick: a lower
+/// CC set point brings V0 down at the CC's deceleration bound (less the powertrain lag)
+/// and the platoon settles at the new speed, each follower at its law's equilibrium gap;
+/// `gaps()` reads what the trace would.
+#[test]
+fn a_leader_instruction_between_steps_changes_the_run() {
+    use mixplat::vehicles::LeaderMode;
+    use mixplat::PlatoonSimulation;
+    let setup = PlatoonSetup {
+        start_s: 1000.0, // no scenario instruction within the test
+        ..PlatoonSetup::new(ScenarioKind::Braking)
+    };
+    let v = setup.cruise_speed();
+    let mut sim = PlatoonSimulation::new(&setup, &"-AA".parse().unwrap()).unwrap();
+    sim.run_until(1.0);
+    assert!(
+        (sim.states()[0].speed - v).abs() < 1e-9,
+        "cruising until told"
+    );
+    sim.set_leader_mode(LeaderMode::Cruise {
+        desired_speed: v - 5.0,
+    });
+    sim.run_until(2.0);
+    let drop = v - sim.states()[0].speed;
+    let bound = setup.controllers.acc.cc.max_decel;
+    assert!(
+        drop > 0.5 && drop < bound,
+        "one second later: {drop} m/s slower"
+    );
+    sim.run_until(120.0);
+    let acc = setup.controllers.acc;
+    let gaps = sim.gaps();
+    for (i, s) in sim.states().iter().enumerate() {
+        assert!((s.speed - (v - 5.0)).abs() < 1e-6, "V{i} at {}", s.speed);
+    }
+    assert!(gaps[0].is_nan());
+    for &g in &gaps[1..] {
+        assert!((g - (acc.standstill_m + acc.headway_s * (v - 5.0))).abs() < 1e-4);
+    }
+}
+
 /// Cutting a run into `run_until` pieces (irregular horizons, some between ticks, some
 /// repeated) and finishing it gives the same outcome, bit for bit, as one `run()`: with
 /// delayed, lossy beacons in flight across the cuts, GSBL's δ recorded and the trace on.

@@ -65,6 +65,56 @@ fn single_lane_leader_is_the_next_vehicle_ahead_across_the_wrap() {
     assert!(sim.time_s() >= 40.0 - 1e-9);
 }
 
+/// The lane changes counted so far are the lane switches a step-by-step watcher sees
+/// (at most one per vehicle and step), left plus right, and what the outcome reports.
+#[test]
+fn lane_changes_so_far_are_the_switches_seen_between_steps() {
+    let mobil = RingSetup {
+        lane_change: LaneChangeSpec::mobil_default(),
+        ..small(Composition::Eidm, 30.0)
+    };
+    // LC2013: two far-apart speed classes, the fast drivers stuck behind slow ones
+    let lc2013 = RingSetup {
+        speed_classes_kmh: vec![80.0, 130.0],
+        warmup_s: 0.0,
+        measure_s: 30.0,
+        ..small(Composition::Eidm, 60.0)
+    };
+    for setup in [mobil, lc2013] {
+        lane_changes_so_far(&setup);
+    }
+}
+
+fn lane_changes_so_far(setup: &RingSetup) {
+    let mut sim = RingSimulation::new(setup).unwrap();
+    let n = sim.vehicle_count();
+    let ids: Vec<VehicleId> = (0..n).map(VehicleId::from_index).collect();
+    let mut lanes: Vec<usize> = ids.iter().map(|&v| sim.lane(v)).collect();
+    let mut seen = vec![0u32; n];
+    let mut t = 0.0;
+    while !sim.is_finished() {
+        t += setup.dt_s;
+        sim.run_until(t);
+        for (k, &v) in ids.iter().enumerate() {
+            let lane = sim.lane(v);
+            if lane != lanes[k] {
+                seen[k] += 1;
+                lanes[k] = lane;
+            }
+            assert_eq!(sim.lane_changes_of(v), seen[k], "vehicle {k} at t = {t}");
+        }
+    }
+    let stats = sim.lane_change_stats();
+    let total: u32 = seen.iter().sum();
+    assert!(total > 0, "a dense EIDM ring changes lanes");
+    assert_eq!(u64::from(total), stats.left + stats.right);
+    let outcome = sim.finish();
+    assert_eq!(outcome.lane_changes, stats);
+    for (k, record) in outcome.vehicles.iter().enumerate() {
+        assert_eq!(record.lane_changes, seen[k]);
+    }
+}
+
 #[test]
 fn vehicle_count_is_conserved_and_every_vehicle_is_in_exactly_one_lane() {
     for composition in [Composition::Eidm, MIX8] {
