@@ -1,0 +1,322 @@
+"""mixplat from Python: the mixed-platoon simulator's experiments, a step API like
+SUMO's TraCI, and control laws written in Python.
+
+Whole experiments go through the library's own TOML loader and runners, so a scenario
+is a TOML file or a dict of the same keys (see ``scenarios/`` and ``docs/model.md``):
+
+>>> import mixplat
+>>> res = mixplat.study(n=3, scenario="braking", alphabet="PL", seed=1)
+>>> sorted(res.tables)
+['configs', 'vehicles']
+>>> len(res.configs["config"])
+4
+
+Tables are pandas DataFrames when pandas is installed, else dicts of numpy arrays (or
+of lists without numpy). Errors in the input raise :class:`MixplatError` (a
+``ValueError``) whose ``key`` names the field, with the message ``mixplat validate``
+prints.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Dict, Mapping, Optional
+
+from . import _native
+from ._native import (
+    Beacon,
+    ConfigError,
+    ControlInputs,
+    EgoState,
+    MixplatError,
+    RadarTarget,
+    RunError,
+    SetupError,
+)
+
+try:  # optional: tables as numpy arrays
+    import numpy as _np
+except ImportError:  # pragma: no cover - exercised only without numpy
+    _np = None
+
+try:  # optional: tables as DataFrames
+    import pandas as _pd
+except ImportError:  # pragma: no cover - exercised only without pandas
+    _pd = None
+
+__all__ = [
+    "Beacon",
+    "ConfigError",
+    "ControlInputs",
+    "EgoState",
+    "MixplatError",
+    "Platoon",
+    "RadarTarget",
+    "Result",
+    "Ring",
+    "RunError",
+    "SetupError",
+    "resolve",
+    "ring",
+    "run",
+    "study",
+]
+
+
+def _table(columns: Dict[str, list]) -> Any:
+    """A column table as a DataFrame, else a dict of numpy arrays, else of lists."""
+    if _pd is not None:
+        return _pd.DataFrame(columns)
+    return _arrays(columns)
+
+
+def _arrays(columns: Dict[str, list]) -> Dict[str, Any]:
+    if _np is None:
+        return dict(columns)
+    return {name: _np.asarray(values) for name, values in columns.items()}
+
+
+class Result:
+    """What :func:`run` (and :func:`study`, :func:`ring`) returns.
+
+    Attributes:
+        kind: the scenario's ``kind`` (``"braking"``, ``"ring"``, ``"campaign"``, …).
+        name: its ``name``.
+        report: the text ``mixplat run`` prints (the study's table, the ring's runs…).
+        files: the files written into ``out`` (empty without ``out``).
+        tables: every CSV the run produced, by name (``configs``, ``vehicles``,
+            ``runs``, ``volatility``, ``trace``, ``worst_cases``, …); also readable as
+            attributes (``result.configs``).
+    """
+
+    def __init__(self, raw: Mapping[str, Any]):
+        self.kind: str = raw["kind"]
+        self.name: str = raw["name"]
+        self.report: str = raw["report"]
+        self.files = list(raw["files"])
+        self.tables: Dict[str, Any] = {k: _table(v) for k, v in raw["tables"].items()}
+
+    def __getattr__(self, name: str) -> Any:
+        tables = self.__dict__.get("tables", {})
+        if name in tables:
+            return tables[name]
+        raise AttributeError(
+            f"{type(self).__name__} of kind {self.__dict__.get('kind')!r} has no table "
+            f"{name!r} (tables: {', '.join(sorted(tables))})"
+        )
+
+    def __repr__(self) -> str:
+        return f"<mixplat.Result kind={self.kind!r} name={self.name!r} tables={sorted(self.tables)}>"
+
+
+def _scenario(scenario: Any) -> Any:
+    if isinstance(scenario, Mapping):
+        return dict(scenario)
+    return os.fspath(scenario)
+
+
+def run(scenario: Any, out: Optional[os.PathLike] = None) -> Result:
+    """Runs a scenario as ``mixplat run`` (or ``mixplat sweep`` for campaigns) does.
+
+    Args:
+        scenario: a path to a TOML file, or a dict of the same keys (``{"kind":
+            "braking", "n": 4, "alphabet": "PLG", "controllers": {"acc": {...}}}``).
+        out: the folder for the outputs (CSV files and figures, as the command line
+            writes them); ``None`` runs in a scratch folder, draws no figure and keeps
+            nothing but the returned tables.
+
+    Raises:
+        ConfigError: the loader rejected the scenario (``key`` names the field).
+        RunError: a run could not complete.
+    """
+    target = None if out is None else os.fspath(out)
+    return Result(_native.run(_scenario(scenario), target))
+
+
+def resolve(scenario: Any) -> str:
+    """The scenario validated and with every key spelled out, as TOML text (what
+    ``mixplat validate --resolved`` prints)."""
+    return _native.resolve(_scenario(scenario))
+
+
+def _with_scenario(doc: Dict[str, Any], scenario: Any) -> None:
+    """``scenario``: the kind (``"braking"``), or the manoeuvre's table with its kind
+    (``{"kind": "braking", "deceleration": 6.0}``, as the set-up spells it)."""
+    if isinstance(scenario, str):
+        doc["kind"] = scenario
+        return
+    table = dict(scenario)
+    if "kind" not in table:
+        raise SetupError("`scenario`: a scenario table needs its `kind` (\"braking\" or \"sinusoidal\")")
+    doc["kind"] = table.pop("kind")
+    if table:
+        doc["scenario"] = table
+
+
+def _with_comm(doc: Dict[str, Any], comm: Any) -> None:
+    if comm is None:
+        return
+    if isinstance(comm, str):
+        table = dict(doc.get("comm", {}))
+        table["mode"] = comm
+        doc["comm"] = table
+    else:
+        doc["comm"] = dict(comm)
+
+
+def study(
+    n: int = 4,
+    scenario: str = "braking",
+    alphabet: str = "PLG",
+    comm: Any = "plexe",
+    seed: int = 1,
+    configs: Optional[list] = None,
+    out: Optional[os.PathLike] = None,
+    **keys: Any,
+) -> Result:
+    """The single-platoon study: every configuration of ``n`` vehicles over
+    ``alphabet`` (or just ``configs``) with their homogeneous baselines, in the
+    ``scenario`` (``"braking"`` or ``"sinusoidal"``, or the manoeuvre's table with its
+    kind: ``{"kind": "braking", "deceleration": 6.0}``). Any other key of an experiment
+    file may be given (``cruise_speed_kmh=90``, ``controllers={"acc": {"headway_s":
+    1.0}}``…). ``comm`` is the mode (``"plexe"``, ``"perfect"``) or the whole ``[comm]``
+    table. Tables: ``configs`` and ``vehicles`` (the CSV files of the same names)."""
+    doc: Dict[str, Any] = {"seed": seed, **keys}
+    _with_scenario(doc, scenario)
+    if configs is not None:
+        doc["configs"] = list(configs)
+    else:
+        doc["n"] = n
+        doc["alphabet"] = alphabet
+    _with_comm(doc, comm)
+    return run(doc, out)
+
+
+def ring(composition: str = "acc", out: Optional[os.PathLike] = None, **keys: Any) -> Result:
+    """One ring-road run (``kind = "ring"``): ``composition`` (``"acc"``, ``"eidm"``, or
+    a platoon follower law with ``n`` and ``r``) and any key of a ring file
+    (``density_per_km=20``, ``length_m=1000``, ``lane_change={"model": "mobil"}``…).
+    Tables: ``runs`` and ``volatility`` (and ``trace`` with ``output={"trace": True}``)."""
+    return run({"kind": "ring", "composition": composition, **keys}, out)
+
+
+class Platoon:
+    """One single-platoon run stepped like SUMO's TraCI.
+
+    >>> p = mixplat.Platoon("-PLG", scenario="braking", comm="plexe", seed=1)
+    >>> p.run_until(5.0)
+    >>> p.state()["v"]        # speeds, V0 first
+    >>> p.set_leader_speed(20.0)
+    >>> metrics = p.finish()
+
+    ``scenario`` is the kind or the manoeuvre's table with its kind
+    (``{"kind": "braking", "deceleration": 6.0}``). ``laws={2: law}`` runs a Python law
+    for follower 2 (an object with
+    ``data_needs()`` and ``desired_acceleration(inputs)``, see :class:`ControlInputs`);
+    an exception inside it stops the run and is raised from ``run_until`` / ``finish``.
+    Any other key of an experiment file may be given (``cruise_speed_kmh=90``…).
+    Stepping changes nothing: any sequence of ``run_until`` calls, then ``finish()``,
+    gives the run of :func:`run`, bit for bit.
+    """
+
+    def __init__(
+        self,
+        config: str,
+        scenario: str = "braking",
+        comm: Any = "plexe",
+        seed: int = 1,
+        laws: Optional[Mapping[int, Any]] = None,
+        **keys: Any,
+    ):
+        doc: Dict[str, Any] = {"configs": [config], "seed": seed, **keys}
+        _with_scenario(doc, scenario)
+        _with_comm(doc, comm)
+        self._sim = _native.Platoon(doc, None if laws is None else dict(laws))
+
+    @property
+    def config(self) -> str:
+        """The configuration, V0 first."""
+        return self._sim.config
+
+    @property
+    def time(self) -> float:
+        """Time of the last event run [s]."""
+        return self._sim.time
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run is over (end rule, collision or failed law)."""
+        return self._sim.finished
+
+    def run_until(self, t: float) -> None:
+        """Runs every event up to and including ``t`` [s] (a control tick at t moves the
+        vehicles to t + dt). Releases the GIL unless a Python law runs; Ctrl-C stops it."""
+        self._sim.run_until(float(t))
+
+    def state(self) -> Dict[str, Any]:
+        """``{x, v, a, u, gap}``: position, speed, acceleration, command and gap to the
+        predecessor (NaN for V0) per vehicle, V0 first, as numpy arrays (lists without
+        numpy)."""
+        return _arrays(self._sim.state())
+
+    def set_leader_acceleration(self, acceleration: float) -> None:
+        """V0 commands ``acceleration`` [m/s²] from the next tick on (until the
+        scenario's next instruction for V0, e.g. braking's start)."""
+        self._sim.set_leader_acceleration(float(acceleration))
+
+    def set_leader_speed(self, speed: float) -> None:
+        """V0's cruise control holds ``speed`` [m/s] from the next tick on (until the
+        scenario's next instruction for V0)."""
+        self._sim.set_leader_speed(float(speed))
+
+    def finish(self) -> Dict[str, Any]:
+        """Runs what is left; the run's metrics: ``end_time_s``, ``steps``,
+        ``max_total_gap``, ``collision`` (None or a dict) and a ``vehicles`` table
+        (``max_abs_acc``, ``max_acc``, ``min_gap`` over the metric window, beacons and
+        data ages, GSBL's δ)."""
+        raw = self._sim.finish()
+        raw["vehicles"] = _table(raw["vehicles"])
+        return raw
+
+    def run(self) -> Dict[str, Any]:
+        """The whole run at once: :meth:`finish`."""
+        return self.finish()
+
+
+class Ring:
+    """One ring-road run stepped from Python: ``Ring(composition="eidm",
+    density_per_km=30, length_m=2000)`` (any key of a ``kind = "ring"`` file)."""
+
+    def __init__(self, composition: str = "acc", **keys: Any):
+        self._sim = _native.Ring({"kind": "ring", "composition": composition, **keys})
+
+    @property
+    def time(self) -> float:
+        """Current simulated time [s]."""
+        return self._sim.time
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run is over."""
+        return self._sim.finished
+
+    def run_until(self, t: float) -> None:
+        """Runs every event up to and including ``t`` [s]; releases the GIL."""
+        self._sim.run_until(float(t))
+
+    def state(self) -> Dict[str, Any]:
+        """``{x, lane, v, gap, kind, lane_changes}`` per vehicle id: ring position in
+        [0, L), lane (0 rightmost), speed, gap to the vehicle ahead in its lane (inf when
+        alone), law letter, lane changes so far."""
+        return _arrays(self._sim.state())
+
+    def lane_changes(self) -> Dict[str, int]:
+        """Lane changes of the run so far: ``{left, right, evaluations}``."""
+        return self._sim.lane_changes()
+
+    def finish(self) -> Dict[str, Any]:
+        """Runs what is left; the outcome: throughput, mean speed, volatility, lane
+        changes and a ``vehicles`` table."""
+        raw = self._sim.finish()
+        raw["vehicles"] = _table(raw["vehicles"])
+        return raw
