@@ -20,7 +20,7 @@ prints.
 from __future__ import annotations
 
 import os
-from typing import Any, Dict, Mapping, Optional
+from typing import Any, Dict, Mapping, Optional, Protocol
 
 from . import _native
 from ._native import (
@@ -46,6 +46,7 @@ except ImportError:  # pragma: no cover - exercised only without pandas
 
 __all__ = [
     "Beacon",
+    "Controller",
     "ConfigError",
     "ControlInputs",
     "EgoState",
@@ -61,6 +62,30 @@ __all__ = [
     "run",
     "study",
 ]
+
+
+class Controller(Protocol):
+    """What ``Platoon(..., laws={i: law})`` accepts: any object with these methods
+    (``equilibrium_gap`` and the ``letter`` attribute are optional).
+
+    - ``data_needs()``: the data the law reads, names among ``radar``,
+      ``predecessor_beacon``, ``leader_beacon``, ``follower_beacon`` (a list of names or
+      a dict of booleans); only those beacons reach it.
+    - ``desired_acceleration(inputs)``: the acceleration [m/s²] for this tick from a
+      :class:`ControlInputs` (the simulator bounds it, then the powertrain lags it).
+    - ``equilibrium_gap(speed)``: the gap [m] it holds at a constant speed, where the run
+      starts it (default: the gap of the built-in law its letter names).
+    - ``letter``: one character broadcast in its beacons (default ``?``); the egoLeader
+      election still follows the configuration string.
+
+    An exception raised inside stops the run; ``run_until`` / ``finish`` raise it.
+    """
+
+    def data_needs(self) -> Any:
+        """The data the law reads."""
+
+    def desired_acceleration(self, inputs: ControlInputs) -> float:
+        """The acceleration for this tick [m/s²]."""
 
 
 def _table(columns: Dict[str, list]) -> Any:
@@ -204,10 +229,16 @@ class Platoon:
     """One single-platoon run stepped like SUMO's TraCI.
 
     >>> p = mixplat.Platoon("-PLG", scenario="braking", comm="plexe", seed=1)
-    >>> p.run_until(5.0)
-    >>> p.state()["v"]        # speeds, V0 first
+    >>> p.run_until(4.0)
+    >>> (p.state()["v"] * 3.6).round(6).tolist()   # speeds, V0 first [km/h]
+    [100.0, 100.0, 100.0, 100.0]
     >>> p.set_leader_speed(20.0)
+    >>> p.run_until(4.5)
+    >>> bool(p.state()["v"][0] < 100 / 3.6)
+    True
     >>> metrics = p.finish()
+    >>> metrics["collision"] is None
+    True
 
     ``scenario`` is the kind or the manoeuvre's table with its kind
     (``{"kind": "braking", "deceleration": 6.0}``). ``laws={2: law}`` runs a Python law
