@@ -316,10 +316,16 @@ class Platoon:
 
 class Ring:
     """One ring-road run stepped from Python: ``Ring(composition="eidm",
-    density_per_km=30, length_m=2000)`` (any key of a ``kind = "ring"`` file)."""
+    density_per_km=30, length_m=2000)`` (any key of a ``kind = "ring"`` file).
 
-    def __init__(self, composition: str = "acc", **keys: Any):
-        self._sim = _native.Ring({"kind": "ring", "composition": composition, **keys})
+    ``laws``: a callable asked once for every automated vehicle (single ACC vehicles and
+    platoon members) with ``{"id", "kind", "platoon", "index", "desired_speed"}``; it
+    returns a Python law (see :class:`Controller`) to run instead of the built-in one, or
+    None. The vehicle keeps its kind (its letter in the outputs) and its start."""
+
+    def __init__(self, composition: str = "acc", laws: Any = None, **keys: Any):
+        doc = {"kind": "ring", "composition": composition, **keys}
+        self._sim = _native.Ring(doc, laws)
 
     @property
     def time(self) -> float:

@@ -1,7 +1,7 @@
 """Type stubs of the mixplat package (see the docstrings in ``__init__.py``)."""
 
 import os
-from typing import Any, Dict, List, Mapping, Optional, Protocol, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Protocol, Union
 
 Table = Any  # a pandas.DataFrame, else Dict[str, numpy.ndarray], else Dict[str, list]
 Scenario = Union[str, "os.PathLike[str]", Mapping[str, Any]]
@@ -118,7 +118,12 @@ class Platoon:
     def run(self) -> Dict[str, Any]: ...
 
 class Ring:
-    def __init__(self, composition: str = ..., **keys: Any) -> None: ...
+    def __init__(
+        self,
+        composition: str = ...,
+        laws: Optional[Callable[[Dict[str, Any]], Optional[Controller]]] = ...,
+        **keys: Any,
+    ) -> None: ...
     @property
     def time(self) -> float: ...
     @property

@@ -1,17 +1,19 @@
 //! The step API of one ring-road run (`mixplat.Ring`), over `RingSimulation::run_until`
 //! / `finish`.
 
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use mixplat::config_file::ScenarioFile;
-use mixplat::ring::kernel::RingOutcome;
+use mixplat::ring::kernel::{AutomatedVehicle, RingOutcome};
 use mixplat::ring::RingSimulation;
 use mixplat::sim_core::VehicleId;
+use mixplat::vehicles::{Controller, EquilibriumGap};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert;
 use crate::errors;
+use crate::law::{take_error, ErrorSlot, PythonLaw};
 use crate::platoon::SLICE_S;
 
 /// One ring run, stepped from Python.
@@ -19,6 +21,9 @@ use crate::platoon::SLICE_S;
 pub struct Ring {
     /// `None` once finished.
     sim: Mutex<Option<RingSimulation>>,
+    /// Some vehicle runs a Python law (the run then holds the GIL).
+    python_laws: bool,
+    errors: ErrorSlot,
 }
 
 fn finished_error() -> PyErr {
@@ -35,9 +40,12 @@ impl Ring {
 
 #[pymethods]
 impl Ring {
-    /// `scenario`: a `kind = "ring"` file in the TOML schema, as a dict.
+    /// `scenario`: a `kind = "ring"` file in the TOML schema, as a dict; `laws`: a
+    /// callable asked once per automated vehicle (`{id, kind, platoon, index,
+    /// desired_speed}`) for a Python law to run instead of its built-in one, or None.
     #[new]
-    fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (scenario, laws = None))]
+    fn new(py: Python<'_>, scenario: &Bound<'_, PyAny>, laws: Option<Py<PyAny>>) -> PyResult<Self> {
         let file = convert::load(scenario)?;
         let ScenarioFile::Ring(ring) = file else {
             return Err(errors::invalid(
@@ -54,9 +62,24 @@ impl Ring {
             ));
         }
         let setup = ring.campaign.jobs[0].setup(&ring.campaign.base);
-        let sim = RingSimulation::new(&setup).map_err(|e| errors::setup_error(&e))?;
+        let errors_slot: ErrorSlot = Arc::new(Mutex::new(None));
+        let mut python_laws = false;
+        let sim = match &laws {
+            None => RingSimulation::new(&setup),
+            Some(factory) => RingSimulation::with_controllers(&setup, |vehicle| {
+                let law = law_for(py, factory, vehicle, &errors_slot);
+                python_laws |= law.is_some();
+                law
+            }),
+        }
+        .map_err(|e| errors::setup_error(&e))?;
+        if let Some(e) = take_error(&errors_slot) {
+            return Err(e);
+        }
         Ok(Self {
             sim: Mutex::new(Some(sim)),
+            python_laws,
+            errors: errors_slot,
         })
     }
 
@@ -84,7 +107,14 @@ impl Ring {
         let sim = guard.as_mut().ok_or_else(finished_error)?;
         while !sim.is_finished() && sim.time_s() < t {
             let next = (sim.time_s() + SLICE_S).min(t);
-            py.detach(|| sim.run_until(next));
+            if self.python_laws {
+                sim.run_until(next);
+            } else {
+                py.detach(|| sim.run_until(next));
+            }
+            if let Some(e) = take_error(&self.errors) {
+                return Err(e);
+            }
             py.check_signals()?;
             if next >= t {
                 break;
@@ -135,17 +165,55 @@ impl Ring {
 
     /// Runs what is left and returns the run's outcome.
     fn finish<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let sim = self.lock()?.take().ok_or_else(finished_error)?;
-        let outcome = py.detach(|| {
-            let mut sim = sim;
+        let mut sim = self.lock()?.take().ok_or_else(finished_error)?;
+        let outcome = if self.python_laws {
             sim.run_until(f64::INFINITY);
             sim.finish()
-        });
+        } else {
+            py.detach(|| {
+                sim.run_until(f64::INFINITY);
+                sim.finish()
+            })
+        };
+        if let Some(e) = take_error(&self.errors) {
+            return Err(e);
+        }
         if let Some(failure) = &outcome.failure {
             return Err(errors::RunError::new_err(failure.to_string()));
         }
         outcome_dict(py, &outcome)
     }
+}
+
+/// The factory's law for one automated vehicle (None: its built-in law); an exception
+/// is kept in `slot`.
+fn law_for(
+    py: Python<'_>,
+    factory: &Py<PyAny>,
+    vehicle: &AutomatedVehicle,
+    slot: &ErrorSlot,
+) -> Option<Box<dyn Controller + Send>> {
+    let answer = (|| -> PyResult<Option<Box<dyn Controller + Send>>> {
+        let info = PyDict::new(py);
+        info.set_item("id", vehicle.id.index())?;
+        info.set_item("kind", vehicle.kind.letter().to_string())?;
+        info.set_item("platoon", vehicle.platoon.map(|(p, _)| p))?;
+        info.set_item("index", vehicle.platoon.map(|(_, i)| i))?;
+        info.set_item("desired_speed", vehicle.desired_speed)?;
+        let law = factory.bind(py).call1((info,))?;
+        if law.is_none() {
+            return Ok(None);
+        }
+        // the ring places vehicles itself: the gap is never asked for
+        let law = PythonLaw::new(&law, EquilibriumGap::Gap(f64::NAN), slot.clone())?;
+        Ok(Some(Box::new(law)))
+    })();
+    answer.unwrap_or_else(|e| {
+        if let Ok(mut kept) = slot.lock() {
+            kept.get_or_insert(e);
+        }
+        None
+    })
 }
 
 /// A ring run's outcome: scalars, lane changes, a per-vehicle table.

@@ -138,3 +138,49 @@ def test_a_law_without_the_protocol_is_refused():
 
     with pytest.raises(mixplat.SetupError, match="unknown need `lidar`"):
         mixplat.Platoon("-AA", laws={1: BadNeeds()})
+
+
+def test_python_acc_laws_on_the_ring_give_the_builtin_ring_run():
+    keys = dict(density_per_km=20.0, length_m=1000.0, warmup_s=10.0, measure_s=20.0, dt_s=0.1)
+    asked = []
+
+    def laws(vehicle):
+        asked.append(vehicle)
+        return PythonAcc(ACC, vehicle["desired_speed"])
+
+    builtin = mixplat.Ring("acc", controllers={"acc": ACC}, **keys)
+    python = mixplat.Ring("acc", laws=laws, controllers={"acc": ACC}, **keys)
+    n = len(builtin.state()["x"])
+    assert [v["id"] for v in asked] == list(range(n)), "every automated vehicle, by id"
+    assert all(v["kind"] == "A" and v["platoon"] is None for v in asked)
+    for t in (5.0, 15.0, 30.0):
+        builtin.run_until(t)
+        python.run_until(t)
+        a, b = builtin.state(), python.state()
+        for key in ("x", "v"):
+            np.testing.assert_allclose(b[key], a[key], rtol=0, atol=1e-12, err_msg=key)
+        np.testing.assert_array_equal(b["lane"], a["lane"])
+    a, b = builtin.finish(), python.finish()
+    assert b["throughput_vph"] == a["throughput_vph"]
+
+
+def test_an_exception_in_a_ring_law_or_its_factory_surfaces():
+    class Late:
+        def data_needs(self):
+            return ["radar"]
+
+        def desired_acceleration(self, inputs):
+            if inputs.time_s > 2.0:
+                raise RuntimeError("law gave up")
+            return 0.0
+
+    keys = dict(density_per_km=20.0, length_m=1000.0, warmup_s=1.0, measure_s=5.0, dt_s=0.1)
+    r = mixplat.Ring("acc", laws=lambda v: Late() if v["id"] == 3 else None, **keys)
+    with pytest.raises(RuntimeError, match="law gave up"):
+        r.run_until(5.0)
+
+    def factory(vehicle):
+        raise KeyError("no law for this one")
+
+    with pytest.raises(KeyError, match="no law"):
+        mixplat.Ring("acc", laws=factory, **keys)
