@@ -4,9 +4,10 @@
     python python/benches/step_rates.py [--repeat 3] [--n 8]
 
 1. ``mixplat.study(n=N)``: the braking study of every configuration of N over P, L, G
-   with its baselines (what ``braking_4cars --n N`` runs), through ``mixplat.run``;
-   with ``--example PATH`` the Rust example binary is timed alternately on the same
-   study (``PATH --n N --out DIR``).
+   with its baselines (what ``braking_4cars --n N`` runs), through ``mixplat.run``, with
+   the tables only and with ``out=DIR`` (the CSV files and the figure, as the example
+   writes them); with ``--example PATH`` the Rust example binary is timed alternately
+   on the same study (``PATH --n N --out DIR``).
 2. One ``-PLP`` braking run: whole (``Platoon.run()``) and stepped from Python every
    0.1 s (``run_until`` + ``state()`` per step, as a TraCI client would).
 3. ``-AAA`` braking with V2 running a Python ACC law (and the same run all built-in):
@@ -73,23 +74,32 @@ def main():
 
     updates, configs = study_updates(args.n)
     print(f"study N = {args.n}: {configs} configurations + baselines, {updates:.3e} vehicle-updates")
-    py_times, rust_times = [], []
+    py_times, py_file_times, rust_times = [], [], []
     for _ in range(args.repeat):
         started = time.perf_counter()
         mixplat.study(n=args.n)
         py_times.append(time.perf_counter() - started)
+        with tempfile.TemporaryDirectory() as out:
+            started = time.perf_counter()
+            mixplat.study(n=args.n, out=out)
+            py_file_times.append(time.perf_counter() - started)
         if args.example:
             with tempfile.TemporaryDirectory() as out:
                 started = time.perf_counter()
                 subprocess.run([args.example, "--n", str(args.n), "--out", out],
                                check=True, stdout=subprocess.DEVNULL)
                 rust_times.append(time.perf_counter() - started)
-    py = statistics.median(py_times)
-    print(f"  mixplat.study from Python: {py:.3f} s median of {py_times} = {updates / py:.3e} vehicle-updates/s")
+    def show(what, times):
+        median = statistics.median(times)
+        print(f"  {what}: {median:.3f} s (median of {', '.join(f'{t:.3f}' for t in times)}) "
+              f"= {updates / median:.3e} vehicle-updates/s")
+        return median
+
+    show("mixplat.study from Python, tables only", py_times)
+    py = show("mixplat.study from Python, out=DIR (CSVs + figure, as the example)", py_file_times)
     if rust_times:
-        rust = statistics.median(rust_times)
-        print(f"  Rust example (process, files): {rust:.3f} s median of {rust_times} = "
-              f"{updates / rust:.3e} vehicle-updates/s; Python/Rust = {py / rust:.3f}")
+        rust = show("Rust example (its process, CSVs + figure)", rust_times)
+        print(f"  Python / Rust wall time = {py / rust:.3f}")
 
     n = 4
     steps = mixplat.Platoon("-PLP").run()["steps"]
