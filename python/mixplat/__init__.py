@@ -150,6 +150,10 @@ def run(scenario: Any, out: Optional[os.PathLike] = None) -> Result:
             writes them); ``None`` runs in a scratch folder, draws no figure and keeps
             nothing but the returned tables.
 
+    The run releases the GIL (other Python threads go on); it cannot be cut short, so
+    Ctrl-C takes effect when it returns (the step API looks at Ctrl-C every 10
+    simulated seconds). Same scenario, same seed: the same tables, bit for bit.
+
     Raises:
         ConfigError: the loader rejected the scenario (``key`` names the field).
         RunError: a run could not complete.

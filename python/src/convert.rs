@@ -43,7 +43,10 @@ fn to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
             .collect::<PyResult<Vec<_>>>()?;
         return Ok(toml::Value::Array(items));
     }
-    // numpy scalars and other numbers
+    // numpy scalars and other numbers: integers first (they have `__index__`)
+    if let Ok(i) = value.extract::<i64>() {
+        return Ok(toml::Value::Integer(i));
+    }
     if let Ok(f) = value.extract::<f64>() {
         return Ok(toml::Value::Float(f));
     }

@@ -65,3 +65,13 @@ def test_a_controller_for_v0_or_a_missing_vehicle_is_refused():
 def test_a_missing_file_is_an_os_error():
     with pytest.raises(FileNotFoundError):
         mixplat.run("no/such/scenario.toml")
+
+
+def test_numpy_scalars_are_numbers_of_their_kind():
+    import numpy as np
+
+    res = mixplat.study(n=np.int64(3), alphabet="PL", cruise_speed_kmh=np.float64(90.0))
+    assert len(res.configs) == 4
+    with pytest.raises(ValueError) as err:
+        mixplat.study(n=np.float64(3.0))
+    assert err.value.key == "n"
