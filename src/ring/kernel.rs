@@ -254,8 +254,11 @@ pub struct RingSimulation {
     /// Scratch: the order of a sweep.
     sweep_order: Vec<u32>,
     /// During a sweep over lanes sorted by position: per lane, the latest insertion index
-    /// searched there (where the next search starts walking); `None` outside such a sweep.
-    sweep_cursors: Option<Vec<usize>>,
+    /// searched there (where the next search starts walking); only read while
+    /// [`Self::sweep_walks`].
+    sweep_cursors: Vec<usize>,
+    /// Whether [`Self::sweep_cursors`] is in use (a sweep over sorted lanes is running).
+    sweep_walks: bool,
     wrapped: Vec<u32>,
     just_wrapped: Vec<bool>,
     /// Beacons among the platoon members: who listens to whom, inboxes, channel,
@@ -440,7 +443,8 @@ impl RingSimulation {
             lane_change_steps: lane_change_period.or(sweep_period).unwrap_or(1),
             lane_change_sweep: sweep_period.is_some(),
             sweep_order: Vec::with_capacity(n),
-            sweep_cursors: None,
+            sweep_cursors: Vec::new(),
+            sweep_walks: false,
             wrapped: Vec::new(),
             just_wrapped: vec![false; n],
             beacons,
@@ -673,15 +677,16 @@ impl RingSimulation {
     }
 
     /// The first index of `lane` whose vehicle is not behind position `p` (a binary
-    /// search). During a sweep over sorted lanes ([`Self::sweep_cursors`]) a walk from the
+    /// search). During a sweep over sorted lanes ([`Self::sweep_walks`]) a walk from the
     /// lane's previous answer instead: on a sorted lane that index is unique, so both find
     /// the same one, and the sweep's positions fall slowly, so the walk is short.
     fn insertion_index(&mut self, lane: usize, p: f64) -> usize {
         let ord = &self.lanes[lane];
         let pos = &self.pos;
-        let Some(cursors) = self.sweep_cursors.as_mut() else {
+        if !self.sweep_walks {
             return ord.partition_point(|&j| pos[j as usize] < p);
-        };
+        }
+        let cursors = &mut self.sweep_cursors;
         let behind = |j: u32| pos[j as usize] < p;
         let mut k = cursors[lane].min(ord.len());
         while k > 0 && !behind(ord[k - 1]) {
@@ -861,27 +866,42 @@ impl RingSimulation {
             })
         };
         // Jacobi: every law reads the start-of-step state (odometer, speed, gaps), then
-        // each vehicle is moved; nobody reads a moved neighbour within the step.
+        // each vehicle is moved; nobody reads a moved neighbour within the step. Every
+        // column is cut to n up front, so the loop indexes without bounds checks.
+        let (gaps, lead_speeds, lengths) = (&self.gap[..n], &self.lead_speed[..n], &self.len[..n]);
+        let (pos, odometer) = (&mut self.pos[..n], &mut self.odo[..n]);
+        let (speeds, accels, commands) = (
+            &mut self.speed[..n],
+            &mut self.accel[..n],
+            &mut self.command[..n],
+        );
+        let (drivers, platoon, just_wrapped) = (
+            &mut self.drivers[..n],
+            &self.platoon[..n],
+            &mut self.just_wrapped[..n],
+        );
+        let (left_gaps, left_speeds) = (&self.left_gap[..], &self.left_speed[..]);
+        // the lane-change model's speed cap applies (an upper bound on every command)
+        let capping = self.speed_caps && self.lane_change.is_some();
         for i in 0..n {
-            let g = self.gap[i];
+            let g = gaps[i];
             let radar = (g <= range).then_some(RadarTarget {
                 gap: g,
-                speed: self.lead_speed[i],
+                speed: lead_speeds[i],
             });
-            let v = self.speed[i];
+            let v = speeds[i];
             let ego = EgoState {
-                position: self.odo[i],
+                position: odometer[i],
                 speed: v,
-                acceleration: self.accel[i],
-                command: self.command[i],
-                length: self.len[i],
+                acceleration: accels[i],
+                command: commands[i],
+                length: lengths[i],
             };
-            // the lane-change model's speed cap: an upper bound on an automated command
             let cap = match &self.lane_change {
-                Some(model) if self.speed_caps => model.speed_cap(VehicleId::from_index(i)),
+                Some(model) if capping => model.speed_cap(VehicleId::from_index(i)),
                 _ => None,
             };
-            let (odo, speed, accel, command) = match &mut self.drivers[i] {
+            let (odo, speed, accel, command) = match &mut drivers[i] {
                 Driver::Human(e) => {
                     let inputs = ControlInputs {
                         time_s,
@@ -893,16 +913,13 @@ impl RingSimulation {
                         follower: None,
                     };
                     let a = match &self.lane_change {
-                        Some(model) if self.speed_caps => {
-                            let cap = model.speed_cap(VehicleId::from_index(i));
-                            e.desired_acceleration_capped(&inputs, cap)
-                        }
+                        Some(_) if capping => e.desired_acceleration_capped(&inputs, cap),
                         Some(model) if self.no_passing_right => {
                             let advice = model.advice(
                                 v,
-                                (self.left_gap[i] <= range).then_some(RadarTarget {
-                                    gap: self.left_gap[i],
-                                    speed: self.left_speed[i],
+                                (left_gaps[i] <= range).then_some(RadarTarget {
+                                    gap: left_gaps[i],
+                                    speed: left_speeds[i],
                                 }),
                             );
                             e.desired_acceleration_advised(&inputs, advice)
@@ -915,7 +932,7 @@ impl RingSimulation {
                 }
                 Driver::Builtin(c) => automated_step(
                     c,
-                    self.platoon[i].is_some().then(|| self.beacons.inbox(i)),
+                    platoon[i].is_some().then(|| self.beacons.inbox(i)),
                     &self.lag,
                     (time_s, dt_s, max_accel),
                     ego,
@@ -924,7 +941,7 @@ impl RingSimulation {
                 ),
                 Driver::Automated(c) => automated_step(
                     &mut **c,
-                    self.platoon[i].is_some().then(|| self.beacons.inbox(i)),
+                    platoon[i].is_some().then(|| self.beacons.inbox(i)),
                     &self.lag,
                     (time_s, dt_s, max_accel),
                     ego,
@@ -932,28 +949,26 @@ impl RingSimulation {
                     |raw| capped(finite(i, raw), cap, v, dt_s),
                 ),
             };
-            let old = self.pos[i];
-            let mut p = old + (odo - self.odo[i]);
+            let old = pos[i];
+            let mut p = old + (odo - odometer[i]);
             if p >= l {
                 p -= l;
                 self.wrapped.push(i as u32);
-                self.just_wrapped[i] = true;
+                just_wrapped[i] = true;
             }
-            self.pos[i] = p;
-            self.odo[i] = odo;
-            self.speed[i] = speed;
-            self.accel[i] = accel;
-            self.command[i] = command;
+            pos[i] = p;
+            odometer[i] = odo;
+            speeds[i] = speed;
+            accels[i] = accel;
+            commands[i] = command;
         }
         if !self.wrapped.is_empty() {
-            let mut lanes_hit: Vec<usize> = self
-                .wrapped
-                .iter()
-                .map(|&i| self.lane[i as usize])
-                .collect();
-            lanes_hit.sort_unstable();
-            lanes_hit.dedup();
-            for q in lanes_hit {
+            // each lane a vehicle wrapped on, in lane order (no list built: a step
+            // allocates nothing)
+            for q in 0..self.lanes.len() {
+                if !self.wrapped.iter().any(|&i| self.lane[i as usize] == q) {
+                    continue;
+                }
                 let ord = &mut self.lanes[q];
                 let c = ord
                     .iter()
@@ -1090,12 +1105,15 @@ impl RingSimulation {
             ord.windows(2)
                 .all(|w| pos[w[0] as usize] <= pos[w[1] as usize])
         });
-        self.sweep_cursors = sorted.then(|| self.lanes.iter().map(Vec::len).collect());
+        // the cursors' buffer is reused from sweep to sweep: a step allocates nothing
+        self.sweep_cursors.clear();
+        self.sweep_cursors.extend(self.lanes.iter().map(Vec::len));
+        self.sweep_walks = sorted;
         self.now = at;
         for &i in &order {
             self.evaluate_lane_change(i as usize, at);
         }
-        self.sweep_cursors = None;
+        self.sweep_walks = false;
         self.sweep_order = order;
     }
 
