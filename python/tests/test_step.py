@@ -133,3 +133,28 @@ def test_a_long_step_releases_the_gil():
         worker.join()
     assert elapsed > 0.05, "a step long enough to tell"
     assert during > 1000, f"the other thread counted only {during} during {elapsed:.2f} s"
+
+
+def test_ctrl_c_interrupts_a_long_step_and_the_run_goes_on():
+    import signal
+
+    r = mixplat.Ring("eidm", density_per_km=30.0, length_m=4000.0, warmup_s=0.0, measure_s=36000.0)
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.2)
+        started = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            r.run_until(36000.0)
+        elapsed = time.perf_counter() - started
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    stopped_at = r.time
+    assert 0.0 < stopped_at < 36000.0 and elapsed < 5.0
+    assert not r.finished
+    r.run_until(stopped_at + 10.0)
+    assert r.time == pytest.approx(stopped_at + 10.0)
