@@ -201,6 +201,7 @@ def study(
     seed: int = 1,
     configs: Optional[list] = None,
     out: Optional[os.PathLike] = None,
+    laws: Any = None,
     **keys: Any,
 ) -> Result:
     """The single-platoon study: every configuration of ``n`` vehicles over
@@ -209,7 +210,13 @@ def study(
     kind: ``{"kind": "braking", "deceleration": 6.0}``). Any other key of an experiment
     file may be given (``cruise_speed_kmh=90``, ``controllers={"acc": {"headway_s":
     1.0}}``…). ``comm`` is the mode (``"plexe"``, ``"perfect"``) or the whole ``[comm]``
-    table. Tables: ``configs`` and ``vehicles`` (the CSV files of the same names)."""
+    table. Tables: ``configs`` and ``vehicles`` (the CSV files of the same names).
+
+    ``laws``: a callable ``laws(config, vehicle)`` asked for every follower of every run
+    (the baselines too) that returns a Python law (see :class:`Controller`) to run there
+    instead of the built-in one, or None; e.g. ``lambda c, i: MyLaw() if c[i] == "A"
+    else None`` studies a new law in the ACC's place. The runs still spread over the
+    cores, taking the GIL in turn for the Python calls."""
     doc: Dict[str, Any] = {"seed": seed, **keys}
     _with_scenario(doc, scenario)
     if configs is not None:
@@ -218,6 +225,9 @@ def study(
         doc["n"] = n
         doc["alphabet"] = alphabet
     _with_comm(doc, comm)
+    if laws is not None:
+        target = None if out is None else os.fspath(out)
+        return Result(_native.study_with_laws(doc, laws, target))
     return run(doc, out)
 
 

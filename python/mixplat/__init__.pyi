@@ -90,6 +90,7 @@ def study(
     seed: int = ...,
     configs: Optional[List[str]] = ...,
     out: Optional["os.PathLike[str]"] = ...,
+    laws: Optional[Callable[[str, int], Optional[Controller]]] = ...,
     **keys: Any,
 ) -> Result: ...
 def ring(composition: str = ..., out: Optional["os.PathLike[str]"] = ..., **keys: Any) -> Result: ...

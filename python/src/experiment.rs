@@ -3,15 +3,19 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 use mixplat::campaign::sweep::run_sweep;
 use mixplat::campaign::SweepOptions;
 use mixplat::config_file::{self, RingFigure, ScenarioFile};
+use mixplat::platoon::study::{self, UserLaws};
+use mixplat::vehicles::Controller;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert::{self, csv_columns};
 use crate::errors;
+use crate::law::{builtin_gap, take_error, ErrorSlot, PythonLaw};
 
 /// What a finished run left in its folder, before its tables are read.
 struct Done {
@@ -202,4 +206,77 @@ pub fn resolve(scenario: &Bound<'_, PyAny>) -> PyResult<String> {
     let file = convert::load(scenario)?;
     file.to_toml()
         .map_err(|e| errors::RunError::new_err(e.to_string()))
+}
+
+/// The study of an experiment (a dict in the TOML schema) with Python laws: `laws(config,
+/// vehicle)` is asked for every follower of every run (baselines included) and returns
+/// a law to run there, or None for the built-in one. Returns what [`run`] returns, with
+/// the tables `configs` and `vehicles`.
+#[pyfunction]
+#[pyo3(signature = (scenario, laws, out = None))]
+pub fn study_with_laws<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    laws: Py<PyAny>,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ScenarioFile::Experiment(exp) = convert::load(scenario)? else {
+        return Err(errors::invalid(
+            "kind",
+            "a study with Python laws needs `kind = \"braking\"` or `\"sinusoidal\"`".to_owned(),
+        ));
+    };
+    let slot: ErrorSlot = Arc::new(Mutex::new(None));
+    let user_laws = {
+        let (setup, slot) = (exp.setup.clone(), slot.clone());
+        UserLaws::new(move |config, vehicle| {
+            Python::attach(|py| -> PyResult<Option<Box<dyn Controller + Send>>> {
+                let law = laws.bind(py).call1((config.to_string(), vehicle))?;
+                if law.is_none() {
+                    return Ok(None);
+                }
+                let gap = builtin_gap(&setup, config, vehicle);
+                Ok(Some(Box::new(PythonLaw::new(&law, gap, slot.clone())?)))
+            })
+            .unwrap_or_else(|e| {
+                if let Ok(mut kept) = slot.lock() {
+                    kept.get_or_insert(e);
+                }
+                // the run goes on with the built-in law; its error is raised after
+                None
+            })
+        })
+    };
+    // the runs call the laws from the pool's threads: they take the GIL in turn
+    let outcome = py.detach(|| -> Result<_, RunFailure> {
+        let result = study::run_study_with_laws(&exp.setup, &exp.configs, &user_laws)?;
+        let written = match &out {
+            Some(dir) => mixplat::output::write_study_outputs(dir, std::slice::from_ref(&result))?,
+            None => Vec::new(),
+        };
+        let configs = mixplat::output::configs_csv(&result.configs)?;
+        let vehicles = mixplat::output::vehicles_csv(&result.configs)?;
+        Ok((
+            mixplat::output::format_table(&result),
+            written,
+            configs,
+            vehicles,
+        ))
+    });
+    if let Some(e) = take_error(&slot) {
+        return Err(e);
+    }
+    let (report, written, configs, vehicles) =
+        outcome.map_err(|e| errors::run_error(e.as_ref()))?;
+    let tables = PyDict::new(py);
+    tables.set_item("configs", csv_columns(py, &configs, "configs.csv")?)?;
+    tables.set_item("vehicles", csv_columns(py, &vehicles, "vehicles.csv")?)?;
+    let result = PyDict::new(py);
+    result.set_item("kind", exp.setup.scenario.kind().to_string())?;
+    result.set_item("name", exp.name)?;
+    result.set_item("report", report)?;
+    let files: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+    result.set_item("files", PyList::new(py, files)?)?;
+    result.set_item("tables", tables)?;
+    Ok(result)
 }

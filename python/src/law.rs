@@ -10,7 +10,11 @@
 use std::sync::{Arc, Mutex};
 
 use mixplat::net_models::Beacon as LibBeacon;
-use mixplat::vehicles::{ControlInputs as LibInputs, Controller, DataNeeds, EquilibriumGap};
+use mixplat::vehicles::{
+    BuiltinController, Configuration, ControlInputs as LibInputs, Controller, DataNeeds,
+    EquilibriumGap,
+};
+use mixplat::PlatoonSetup;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
@@ -153,6 +157,15 @@ fn inputs(py: Python<'_>, i: &LibInputs<'_>) -> PyResult<ControlInputs> {
         leader: beacon(py, i.leader, i.time_s)?,
         follower: beacon(py, i.follower, i.time_s)?,
     })
+}
+
+/// The gap the built-in law of `config`'s letter for `vehicle` holds at the cruising
+/// speed: where a Python law without `equilibrium_gap` starts.
+pub fn builtin_gap(setup: &PlatoonSetup, config: &Configuration, vehicle: usize) -> EquilibriumGap {
+    let v = setup.cruise_speed();
+    let role = config.roles(setup.election)[vehicle];
+    BuiltinController::for_kind(config.kind(vehicle), role, &setup.controllers, v)
+        .equilibrium_gap(v)
 }
 
 /// The names `data_needs()` may use, with the field each sets.

@@ -21,6 +21,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_function(wrap_pyfunction!(experiment::run, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::resolve, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::study_with_laws, m)?)?;
     m.add_class::<platoon::Platoon>()?;
     m.add_class::<ring::Ring>()?;
     law::register(m)?;

@@ -4,14 +4,14 @@
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use mixplat::metrics::RunSummary;
-use mixplat::vehicles::{BuiltinController, Controller, LeaderMode};
+use mixplat::vehicles::LeaderMode;
 use mixplat::{PlatoonSimulation, RunOutcome};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert;
 use crate::errors;
-use crate::law::{take_error, ErrorSlot, PythonLaw};
+use crate::law::{builtin_gap, take_error, ErrorSlot, PythonLaw};
 
 /// Simulated seconds run between two looks at Ctrl-C (cutting a run changes nothing).
 pub const SLICE_S: f64 = 10.0;
@@ -89,8 +89,6 @@ impl Platoon {
         let errors_slot: ErrorSlot = Arc::new(Mutex::new(None));
         let mut python_laws = false;
         if let Some(laws) = laws {
-            let roles = config.roles(setup.election);
-            let v = setup.cruise_speed();
             for (k, law) in laws.iter() {
                 let vehicle: usize = k.extract().map_err(|_| {
                     errors::invalid("laws", format!("`laws`: a follower index, got {k}"))
@@ -99,13 +97,8 @@ impl Platoon {
                     let e = mixplat::SetupError::NoSuchFollower(vehicle);
                     return Err(errors::setup_error(&e));
                 }
-                let builtin = BuiltinController::for_kind(
-                    config.kind(vehicle),
-                    roles[vehicle],
-                    &setup.controllers,
-                    v,
-                );
-                let law = PythonLaw::new(&law, builtin.equilibrium_gap(v), errors_slot.clone())?;
+                let gap = builtin_gap(&setup, config, vehicle);
+                let law = PythonLaw::new(&law, gap, errors_slot.clone())?;
                 sim.replace_controller(vehicle, Box::new(law))
                     .map_err(|e| errors::setup_error(&e))?;
                 if let Some(e) = take_error(&errors_slot) {

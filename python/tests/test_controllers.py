@@ -184,3 +184,43 @@ def test_an_exception_in_a_ring_law_or_its_factory_surfaces():
 
     with pytest.raises(KeyError, match="no law"):
         mixplat.Ring("acc", laws=factory, **keys)
+
+
+def test_a_study_with_python_acc_laws_in_the_acc_places_equals_the_builtin_study():
+    desired = CRUISE_KMH * (1 / 3.6) + MARGIN_MPS
+    asked = set()
+
+    def laws(config, vehicle):
+        asked.add((config, vehicle))
+        return PythonAcc(ACC, desired) if config[vehicle] == "A" else None
+
+    keys = dict(
+        configs=["-PAL", "-ALA", "-LLA"],
+        scenario={"kind": "braking", "follower_margin_mps": MARGIN_MPS},
+        cruise_speed_kmh=CRUISE_KMH,
+        controllers={"acc": ACC},
+    )
+    builtin = mixplat.study(**keys)
+    python = mixplat.study(laws=laws, **keys)
+    assert ("-AAA", 1) in asked, "the ACC baseline runs with the laws too"
+    assert ("-PAL", 2) in asked
+    for table in ("configs", "vehicles"):
+        a, b = builtin.tables[table], python.tables[table]
+        assert list(a.columns) == list(b.columns)
+        for column in a.columns:
+            if a[column].dtype == np.float64:
+                np.testing.assert_allclose(b[column], a[column], rtol=0, atol=1e-12, err_msg=column)
+            else:
+                assert a[column].tolist() == b[column].tolist(), column
+
+
+def test_an_exception_in_a_study_law_surfaces():
+    class Broken:
+        def data_needs(self):
+            return ["radar"]
+
+        def desired_acceleration(self, inputs):
+            raise ValueError("broken law")
+
+    with pytest.raises(ValueError, match="broken law"):
+        mixplat.study(configs=["-PA"], laws=lambda c, i: Broken() if c[i] == "A" else None)
