@@ -109,3 +109,29 @@ def test_an_unknown_table_names_the_tables():
     res = mixplat.study(n=3, alphabet="PL")
     with pytest.raises(AttributeError, match="tables: configs, vehicles"):
         res.runs
+
+
+def test_a_campaign_file_runs_its_grid():
+    res = mixplat.run(REPO / "scenarios" / "smoke_sweep.toml")
+    assert res.kind == "campaign"
+    configs = res.configs
+    # seeds 1, 2 × comm plexe, perfect (seed outside comm), 4 configurations of N = 3 over P, L
+    assert len(configs) == 16
+    assert configs["config"].tolist()[:4] == ["-PP", "-PL", "-LP", "-LL"]
+    seed1_perfect, seed2_perfect = configs.iloc[4:8], configs.iloc[12:16]
+    # perfect communication draws nothing from the seed: both seeds give the same runs
+    pd.testing.assert_frame_equal(
+        seed1_perfect.reset_index(drop=True), seed2_perfect.reset_index(drop=True)
+    )
+    worst = res.worst_cases
+    assert len(worst) == 4 * 3, "worst Δa, worst Δd, best η per group"
+    assert set(worst["comm"]) == {"plexe", "perfect"}
+
+
+def test_a_library_experiment_runs_from_its_kind():
+    res = mixplat.run({"kind": "ego_leader"})
+    gaps = res.gaps
+    assert gaps.columns[0] == "time_s"
+    columns = [c for c in gaps.columns if c != "time_s"]
+    assert (gaps[columns] > 0).all().all(), "no collision with or without the election"
+    assert not gaps["gap_v3_election"].equals(gaps["gap_v3_no_election"])
