@@ -498,7 +498,7 @@ mod tests {
         assert!(o.vehicles.iter().all(|v| v.lane == lanes[v.id.index()]));
         // with MOBIL the same ring changes lanes (the test above can fail)
         let o = RingSimulation::new(&RingSetup {
-            lane_change: LaneChangeSpec::default(),
+            lane_change: LaneChangeSpec::mobil_default(),
             ..setup
         })
         .unwrap()
