@@ -13,6 +13,24 @@ fn color(k: usize) -> RGBColor {
     PALETTE[k % PALETTE.len()]
 }
 
+/// Shade of the densities beyond a panel's first collision: a grey no series uses.
+const COLLIDED_SHADE: RGBColor = RGBColor(120, 120, 120);
+
+/// Font sizes, readable when a three-panel figure is scaled to one column of a paper.
+const CAPTION_FONT: u32 = 26;
+const AXIS_DESC_FONT: u32 = 20;
+const TICK_FONT: u32 = 17;
+const LEGEND_FONT: u32 = 17;
+
+/// A tick label without float noise or a pointless `.0`: `20000`, `0.05`, `0.3` (at most
+/// six decimals, trailing zeros dropped).
+fn tick_label(v: &f64) -> String {
+    let v = if v.abs() < 1e-9 { 0.0 } else { *v };
+    let text = format!("{v:.6}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    text.to_owned()
+}
+
 fn plot_err(path: &std::path::Path) -> impl Fn(String) -> OutputError + '_ {
     move |message| OutputError::Plot {
         path: path.to_path_buf(),
@@ -22,8 +40,9 @@ fn plot_err(path: &std::path::Path) -> impl Fn(String) -> OutputError + '_ {
 
 /// The throughput figure: one panel per (N, R), throughput (mean over seeds, non-collided
 /// runs) against density for every composition (eidm and acc in every panel), the
-/// free-flow line (dashed) and a vertical red mark at every density where a run of that
-/// panel collided. Written atomically.
+/// free-flow line (dashed, and dashed in the legend) and, from the first density where a
+/// run of that panel collided on, a grey shaded region (its own legend entry). Written
+/// atomically.
 pub fn write_throughput_svg(
     path: &std::path::Path,
     rows: &[RunRow],
@@ -53,8 +72,8 @@ fn throughput_svg(rows: &[RunRow], panels: &[(usize, f64)]) -> Result<String, St
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let mut svg = String::new();
     {
-        let width = 620 * panels.len().max(1) as u32;
-        let root = SVGBackend::with_string(&mut svg, (width, 480)).into_drawing_area();
+        let width = 640 * panels.len().max(1) as u32;
+        let root = SVGBackend::with_string(&mut svg, (width, 500)).into_drawing_area();
         root.fill(&WHITE).map_err(|x| e(&x))?;
         let areas = root.split_evenly((1, panels.len().max(1)));
         let x_max = rows.iter().map(|r| r.density).fold(10.0, f64::max) * 1.05;
@@ -69,29 +88,54 @@ fn throughput_svg(rows: &[RunRow], panels: &[(usize, f64)]) -> Result<String, St
             };
             let panel: Vec<&RunRow> = rows.iter().filter(in_panel).collect();
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("N = {n}, R = {r}"), ("sans-serif", 20))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
+                .caption(format!("N = {n}, R = {r}"), ("sans-serif", CAPTION_FONT))
+                .margin(14)
+                .x_label_area_size(52)
+                .y_label_area_size(78)
                 .build_cartesian_2d(0.0..x_max, 0.0..y_max)
                 .map_err(|x| e(&x))?;
             chart
                 .configure_mesh()
                 .x_desc("density D [veh/km]")
                 .y_desc("throughput [veh/h]")
+                .x_label_formatter(&tick_label)
+                .y_label_formatter(&tick_label)
+                .label_style(("sans-serif", TICK_FONT))
+                .axis_desc_style(("sans-serif", AXIS_DESC_FONT))
+                .light_line_style(BLACK.mix(0.04))
                 .draw()
                 .map_err(|x| e(&x))?;
-            for d in panel.iter().filter(|r| r.collided).map(|r| r.density) {
+            let first_collision = panel
+                .iter()
+                .filter(|r| r.collided)
+                .map(|r| r.density)
+                .min_by(f64::total_cmp);
+            if let Some(d) = first_collision {
                 chart
-                    .draw_series(LineSeries::new([(d, 0.0), (d, y_max)], RED.stroke_width(1)))
-                    .map_err(|x| e(&x))?;
+                    .draw_series([Rectangle::new(
+                        [(d, 0.0), (x_max, y_max)],
+                        COLLIDED_SHADE.mix(0.25).filled(),
+                    )])
+                    .map_err(|x| e(&x))?
+                    .label("a run collided")
+                    .legend(|(x, y)| {
+                        Rectangle::new(
+                            [(x, y - 6), (x + 18, y + 6)],
+                            COLLIDED_SHADE.mix(0.25).filled(),
+                        )
+                    });
             }
             let ff = mean_by_density(&panel, |r| Some(r.free_flow_vph));
             chart
                 .draw_series(DashedLineSeries::new(ff, 6, 4, BLACK.stroke_width(1)))
                 .map_err(|x| e(&x))?
                 .label("free flow")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+                .legend(|(x, y)| {
+                    // dashed as the line is: two dashes
+                    EmptyElement::at((x, y))
+                        + PathElement::new([(0, 0), (7, 0)], BLACK)
+                        + PathElement::new([(11, 0), (18, 0)], BLACK)
+                });
             for (k, comp) in COMPOSITIONS.iter().enumerate() {
                 let of: Vec<&RunRow> = panel
                     .iter()
@@ -108,7 +152,10 @@ fn throughput_svg(rows: &[RunRow], panels: &[(usize, f64)]) -> Result<String, St
                     .map_err(|x| e(&x))?
                     .label(*comp)
                     .legend(move |(x, y)| {
-                        PathElement::new([(x, y), (x + 16, y)], c.stroke_width(2))
+                        // a line with its marker, as drawn
+                        EmptyElement::at((x, y))
+                            + PathElement::new([(0, 0), (18, 0)], c.stroke_width(2))
+                            + Circle::new((9, 0), 3, c.filled())
                     });
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
@@ -117,7 +164,8 @@ fn throughput_svg(rows: &[RunRow], panels: &[(usize, f64)]) -> Result<String, St
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.8))
+                .label_font(("sans-serif", LEGEND_FONT))
+                .background_style(WHITE.mix(0.9))
                 .border_style(BLACK)
                 .draw()
                 .map_err(|x| e(&x))?;
@@ -154,8 +202,8 @@ fn box_stats(mut v: Vec<f64>) -> Option<[f64; 5]> {
     Some([lo, q1, q2, q3, hi])
 }
 
-/// Box plots of volatility: one panel per density, one box per composition. Written
-/// atomically.
+/// Box plots of volatility: one panel per density (titled with the density and the
+/// platoons' N and R), one labelled box per composition. Written atomically.
 pub fn write_volatility_svg(
     path: &std::path::Path,
     rows: &[VolatilityRow],
@@ -164,14 +212,26 @@ pub fn write_volatility_svg(
     write_atomic(path, svg.as_bytes())
 }
 
+/// `, N = 8, R = 0.5` when the platoon rows share one shape, else nothing.
+fn platoon_shape(rows: &[VolatilityRow]) -> String {
+    let mut shapes: Vec<(usize, f64)> = rows.iter().filter_map(|r| Some((r.n?, r.r?))).collect();
+    shapes.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    shapes.dedup();
+    match shapes[..] {
+        [(n, r)] => format!(", N = {n}, R = {}", tick_label(&r)),
+        _ => String::new(),
+    }
+}
+
 fn volatility_svg(rows: &[VolatilityRow]) -> Result<String, String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let mut ds: Vec<f64> = rows.iter().map(|r| r.density).collect();
     ds.sort_by(f64::total_cmp);
     ds.dedup();
+    let shape = platoon_shape(rows);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (560 * ds.len().max(1) as u32, 460))
+        let root = SVGBackend::with_string(&mut svg, (600 * ds.len().max(1) as u32, 480))
             .into_drawing_area();
         root.fill(&WHITE).map_err(|x| e(&x))?;
         let areas = root.split_evenly((1, ds.len().max(1)));
@@ -190,10 +250,13 @@ fn volatility_svg(rows: &[VolatilityRow]) -> Result<String, String> {
                 .collect();
             let y_max = stats.iter().map(|s| s.1[4]).fold(0.01, f64::max) * 1.1;
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("D = {d} veh/km"), ("sans-serif", 20))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
+                .caption(
+                    format!("D = {} veh/km{shape}", tick_label(&d)),
+                    ("sans-serif", CAPTION_FONT),
+                )
+                .margin(14)
+                .x_label_area_size(52)
+                .y_label_area_size(78)
                 .build_cartesian_2d(-0.5..5.5, 0.0..y_max)
                 .map_err(|x| e(&x))?;
             chart
@@ -208,6 +271,10 @@ fn volatility_svg(rows: &[VolatilityRow]) -> Result<String, String> {
                         String::new()
                     }
                 })
+                .y_label_formatter(&tick_label)
+                .label_style(("sans-serif", TICK_FONT))
+                .axis_desc_style(("sans-serif", AXIS_DESC_FONT))
+                .x_desc("composition")
                 .y_desc("volatility σ/|mean| of speed")
                 .draw()
                 .map_err(|x| e(&x))?;
@@ -253,5 +320,42 @@ mod tests {
         let rows = crate::output::fixtures::run_rows();
         let svg = throughput_svg(&rows, &[(8, 0.5)]).unwrap();
         assert!(svg.contains("N = 8, R = 0.5"));
+    }
+
+    #[test]
+    fn collisions_shade_the_densities_beyond_the_first_one() {
+        let mut rows = crate::output::fixtures::run_rows();
+        for r in &mut rows {
+            r.collided = false;
+        }
+        let clean = throughput_svg(&rows, &[(8, 0.5)]).unwrap();
+        assert!(!clean.contains("a run collided"));
+        let first = rows.iter().map(|r| r.density).fold(f64::INFINITY, f64::min);
+        for r in rows.iter_mut().filter(|r| r.density == first) {
+            r.collided = true;
+            r.throughput_vph = None;
+        }
+        let svg = throughput_svg(&rows, &[(8, 0.5)]).unwrap();
+        assert!(svg.contains("a run collided"));
+        // the shade is a grey no series uses
+        let shade = format!(
+            "#{:02X}{:02X}{:02X}",
+            COLLIDED_SHADE.0, COLLIDED_SHADE.1, COLLIDED_SHADE.2
+        );
+        assert!(
+            svg.to_uppercase().contains(&shade),
+            "no {shade} in the figure"
+        );
+        assert!(!PALETTE.contains(&COLLIDED_SHADE));
+    }
+
+    #[test]
+    fn tick_labels_have_no_float_noise() {
+        assert_eq!(tick_label(&20000.0), "20000");
+        assert_eq!(tick_label(&0.0), "0");
+        assert_eq!(tick_label(&-1e-12), "0");
+        assert_eq!(tick_label(&(0.1 + 0.2)), "0.3");
+        assert_eq!(tick_label(&0.05), "0.05");
+        assert_eq!(tick_label(&1.5), "1.5");
     }
 }
