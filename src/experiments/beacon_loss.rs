@@ -24,9 +24,10 @@
 //!   `lost_share` the lost fraction of the beacons addressed to the followers,
 //!   `max_age_s` the largest data age of any follower \[s\], `delta_rms` the largest
 //!   per-vehicle RMS of GSBL's δ_i [m/s²] (0 without GSBL), `collision_time_s` empty if
-//!   none;
+//!   none, `delta_d` and `delta_a` empty for a collided run (it has no metrics);
 //! - `summary.csv`: per (configuration, scenario, channel) the means over the seeds and
-//!   the collision share;
+//!   the collision share (the means of Δd(c) and Δa(c) over the seeds that did not
+//!   collide, empty when all did);
 //! - `figure_beacon_loss.svg`: mean Δd(c) and collision share vs Bernoulli loss, one line
 //!   per configuration, for each scenario; the Gilbert–Elliott setting as a diamond at its
 //!   stationary loss.
@@ -44,7 +45,7 @@ use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::{Configuration, ControllerKind};
 
 use super::experiment::ExperimentError;
-use crate::metrics::{config_metrics, ConfigMetrics};
+use crate::metrics::{config_metrics, worst_first, ConfigMetrics};
 use crate::output::{csv_text, write_files, OutputError, PALETTE};
 use crate::par::prelude::*;
 use crate::platoon::study::{run_study, Scorer};
@@ -204,23 +205,26 @@ fn worst_configurations(
     for (kind, label, key) in criteria {
         let mut ranked: Vec<&ConfigMetrics> = studies[&kind]
             .iter()
-            .filter(|m| key(m).is_finite() && !homogeneous(&m.config))
+            .filter(|m| (m.collided || key(m).is_finite()) && !homogeneous(&m.config))
             .collect();
-        ranked.sort_by(|a, b| key(a).total_cmp(&key(b)));
+        ranked.sort_by(|a, b| worst_first(a, b, key));
         let m = ranked
             .into_iter()
             .find(|m| picks.iter().all(|p| p.config != m.config))
             .ok_or_else(|| ExperimentError::Result("no configuration left to pick".into()))?;
-        let why = format!(
-            "{label} ({:.3}{}{})",
-            key(m),
-            if label.contains("Δa") {
-                " m/s²"
-            } else {
-                " m"
-            },
-            if m.collided { ", collided" } else { "" }
-        );
+        let why = if m.collided {
+            format!("{label} (collided)")
+        } else {
+            format!(
+                "{label} ({:.3}{})",
+                key(m),
+                if label.contains("Δa") {
+                    " m/s²"
+                } else {
+                    " m"
+                }
+            )
+        };
         progress(&format!("picked {}: {why}", m.config));
         picks.push(Pick {
             config: m.config.clone(),
@@ -243,6 +247,16 @@ struct Row {
     lost_share: f64,
     max_age_s: f64,
     delta_rms: f64,
+}
+
+/// A metric's CSV cell: empty when undefined (NaN: the run collided, or every seed did),
+/// else [`num`].
+fn metric(column: &str, v: f64) -> Result<String, ExperimentError> {
+    if v.is_nan() {
+        Ok(String::new())
+    } else {
+        num(column, v)
+    }
 }
 
 /// A CSV number: shortest round-trip, never NaN or infinite.
@@ -270,7 +284,9 @@ fn run_one(
     Ok((metrics, out))
 }
 
-/// Mean over the seeds of one (configuration, scenario, channel).
+/// Mean over the seeds of one (configuration, scenario, channel): Δd(c) and Δa(c) over
+/// the seeds that did not collide (a collided run has no metrics; NaN when every seed
+/// collided), the channel's figures over all seeds.
 #[derive(Debug, Clone, Copy, Default)]
 struct Cell {
     runs: usize,
@@ -294,16 +310,20 @@ fn summarise(rows: &[Row]) -> BTreeMap<(usize, ScenarioKind, usize), Cell> {
         let c = cells.entry((r.pick, r.scenario, r.channel)).or_default();
         c.runs += 1;
         c.collided += usize::from(r.collision_time_s.is_some());
-        c.delta_d += r.delta_d;
-        c.delta_a += r.delta_a;
+        if r.collision_time_s.is_none() {
+            c.delta_d += r.delta_d;
+            c.delta_a += r.delta_a;
+        }
         c.lost_share += r.lost_share;
         c.max_age_s += r.max_age_s;
         c.delta_rms += r.delta_rms;
     }
     for c in cells.values_mut() {
         let k = c.runs as f64;
-        c.delta_d /= k;
-        c.delta_a /= k;
+        // 0 / 0 = NaN: every seed collided
+        let clean = (c.runs - c.collided) as f64;
+        c.delta_d /= clean;
+        c.delta_a /= clean;
         c.lost_share /= k;
         c.max_age_s /= k;
         c.delta_rms /= k;
@@ -392,6 +412,7 @@ fn render_figure(
                                 .get(&(p, *kind, c))
                                 .map(|cell| (channels[c].loss, value(cell)))
                         })
+                        .filter(|(_, y)| y.is_finite())
                         .collect();
                     chart.draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))?;
                     chart.draw_series(line.iter().map(|&pt| Circle::new(pt, 3, color.filled())))?;
@@ -399,7 +420,10 @@ fn render_figure(
                         if ch.name == "bernoulli" {
                             continue;
                         }
-                        if let Some(cell) = cells.get(&(p, *kind, c)) {
+                        if let Some(cell) = cells
+                            .get(&(p, *kind, c))
+                            .filter(|cell| value(cell).is_finite())
+                        {
                             // spread the diamonds a little so they do not hide each other
                             let x = ch.loss + (p as f64 - 2.5) * 0.006;
                             let y = value(cell);
@@ -613,8 +637,8 @@ fn runs_csv(rows: &[Row], picks: &[Pick], channels: &[Channel]) -> Result<String
             ch.name.to_string(),
             num("loss", ch.loss)?,
             r.seed.to_string(),
-            num("delta_d", r.delta_d)?,
-            num("delta_a", r.delta_a)?,
+            metric("delta_d", r.delta_d)?,
+            metric("delta_a", r.delta_a)?,
             r.collision_time_s.is_some().to_string(),
             match r.collision_time_s {
                 Some(t) => num("collision_time_s", t)?,
@@ -659,8 +683,8 @@ fn summary_csv(
                     num("loss", ch.loss)?,
                     cell.runs.to_string(),
                     num("collision_share", cell.collision_share())?,
-                    num("mean_delta_d", cell.delta_d)?,
-                    num("mean_delta_a", cell.delta_a)?,
+                    metric("mean_delta_d", cell.delta_d)?,
+                    metric("mean_delta_a", cell.delta_a)?,
                     num("mean_lost_share", cell.lost_share)?,
                     num("mean_max_age_s", cell.max_age_s)?,
                     num("mean_delta_rms", cell.delta_rms)?,
@@ -699,7 +723,11 @@ fn readable_summary(cells: &Cells, picks: &[Pick], channels: &[Channel], seeds: 
                 let _ = write!(
                     line,
                     " {:>13}",
-                    format!("{:.2} ({})", cell.delta_d, cell.collided)
+                    if cell.delta_d.is_nan() {
+                        format!("n/a ({})", cell.collided)
+                    } else {
+                        format!("{:.2} ({})", cell.delta_d, cell.collided)
+                    }
                 );
                 if ch.name == "bernoulli" && cell.collided > 0 && first.is_none() {
                     first = Some(ch.loss);

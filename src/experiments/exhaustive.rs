@@ -54,7 +54,7 @@ use super::experiment::ExperimentError;
 use crate::analysis::{
     config_from_index, kinds_from_index, Domain, LinearModel, ModelParams, Screen, ScreenWork,
 };
-use crate::metrics::ConfigMetrics;
+use crate::metrics::{worst_first, ConfigMetrics};
 use crate::output::{configs_csv, write_atomic};
 use crate::par::prelude::*;
 use crate::platoon::scenario::MAX_VEHICLES;
@@ -656,15 +656,18 @@ fn simulate(
                 let mut starts: Vec<&ConfigMetrics> = top_result
                     .configs
                     .iter()
-                    .filter(|m| !metric.of(m).is_nan())
+                    .filter(|m| m.collided || !metric.of(m).is_nan())
                     .collect();
-                starts.sort_by(|a, b| metric.of(a).total_cmp(&metric.of(b)));
+                starts.sort_by(|a, b| worst_first(a, b, |m| metric.of(m)));
                 let mut best: Option<ConfigMetrics> = None;
                 for start in starts.into_iter().take(params.refine_starts.max(1)) {
                     let (m, runs) =
                         local_search(&scorer, start.clone(), metric, letters, params.refine)?;
                     simulated += runs;
-                    if best.as_ref().is_none_or(|b| metric.of(&m) < metric.of(b)) {
+                    if best
+                        .as_ref()
+                        .is_none_or(|b| worst_first(&m, b, |x| metric.of(x)).is_lt())
+                    {
                         best = Some(m);
                     }
                 }
@@ -714,12 +717,10 @@ fn simulate(
     Ok(summary)
 }
 
-/// The configuration with the lowest value (NaN last); `None` for no rows.
+/// The worst configuration on `f` ([`worst_first`]: a collided one first, NaN last);
+/// `None` for no rows.
 fn worst(rows: &[ConfigMetrics], f: impl Fn(&ConfigMetrics) -> f64) -> Option<&ConfigMetrics> {
-    rows.iter().min_by(|a, b| {
-        let (x, y) = (f(a), f(b));
-        x.is_nan().cmp(&y.is_nan()).then(x.total_cmp(&y))
-    })
+    rows.iter().min_by(|a, b| worst_first(a, b, &f))
 }
 
 /// Spearman rank correlation of two equally long series (ties by position).
@@ -794,12 +795,12 @@ fn local_search(
             .collect::<Result<_, _>>()?;
         let Some(best) = scored
             .into_iter()
-            .filter(|m| !metric.of(m).is_nan())
-            .min_by(|a, b| metric.of(a).total_cmp(&metric.of(b)))
+            .filter(|m| m.collided || !metric.of(m).is_nan())
+            .min_by(|a, b| worst_first(a, b, |m| metric.of(m)))
         else {
             break;
         };
-        if metric.of(&best) < metric.of(&current) {
+        if worst_first(&best, &current, |m| metric.of(m)).is_lt() {
             current = best;
         } else {
             break;

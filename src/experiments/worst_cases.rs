@@ -598,11 +598,17 @@ fn draw_distribution(
             });
         let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
         let pad = ((hi - lo) * 0.08).max(1e-3);
+        let collided = rows.iter().filter(|m| m.collided).count();
         let mut chart = ChartBuilder::on(panel)
             .caption(
                 format!(
-                    "{title}, {scenario} scenario, N = {n}: {} configurations",
-                    rows.len()
+                    "{title}, {scenario} scenario, N = {n}: {} configurations{}",
+                    rows.len(),
+                    if collided > 0 {
+                        format!(", {collided} collided (red ×, no value)")
+                    } else {
+                        String::new()
+                    }
                 ),
                 ("sans-serif", 20),
             )
@@ -627,23 +633,30 @@ fn draw_distribution(
             .label_style(("sans-serif", 15))
             .draw()?;
         let jitter = |i: usize| ((i as f64 * 0.618_033_988_75).fract() - 0.5) * 0.6;
-        let point = |i: usize, m: &ConfigMetrics| {
-            let color = if m.collided {
-                RED.mix(0.8)
-            } else {
-                BLUE.mix(0.45)
-            };
-            Circle::new(
-                (g_count(&m.config) as f64 + jitter(i), key(m)),
-                2,
-                color.filled(),
-            )
-        };
         chart.draw_series(
             rows.iter()
                 .enumerate()
                 .filter(|(_, m)| key(m).is_finite())
-                .map(|(i, m)| point(i, m)),
+                .map(|(i, m)| {
+                    Circle::new(
+                        (g_count(&m.config) as f64 + jitter(i), key(m)),
+                        2,
+                        BLUE.mix(0.45).filled(),
+                    )
+                }),
+        )?;
+        // a collided configuration has no value: a red cross on the panel's lower edge
+        chart.draw_series(
+            rows.iter()
+                .enumerate()
+                .filter(|(_, m)| m.collided)
+                .map(|(i, m)| {
+                    Cross::new(
+                        (g_count(&m.config) as f64 + jitter(i), lo - pad),
+                        5,
+                        RED.stroke_width(2),
+                    )
+                }),
         )?;
         // median of each group
         for g in 0..=groups {

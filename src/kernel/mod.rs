@@ -23,6 +23,22 @@ pub use observer::{Finish, Observer, StepView, Tick};
 use net_models::Beacon;
 use sim_core::{EventQueue, Phase, SimTime, VehicleId};
 
+/// The largest control and integration step either kernel accepts \[s\] (`dt_s` of a
+/// platoon or ring set-up is in (0, `MAX_STEP_S`]): one law evaluation per step and no
+/// sub-stepping, so a coarser step reacts too late to be a model of the vehicles
+/// (docs/model.md, *Time*).
+pub const MAX_STEP_S: f64 = 0.25;
+
+/// Checks a set-up's `dt_s`: finite, > 0 and at most [`MAX_STEP_S`].
+pub fn check_step(dt_s: f64) -> Result<(), sim_core::FieldError> {
+    sim_core::error::ensure(
+        dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_STEP_S,
+        "dt_s",
+        dt_s,
+        "in (0, 0.25] s",
+    )
+}
+
 /// The phases of one instant, in the order they run.
 ///
 /// | phase | event | what it does |

@@ -238,9 +238,53 @@ impl Baselines {
     }
 }
 
+/// Orders two configurations from worst to best on `key`, a metric where lower is worse
+/// (Δa(c), Δd(c)): a collided configuration comes before every other (ties between two
+/// collided ones are equal, so a stable sort keeps their order), then the defined values
+/// from the lowest up, then the undefined ones (NaN: compared with a collided baseline).
+///
+/// Every worst-case ranking uses it, so a crash is always listed as a worst case; a
+/// "best" pick skips collided and undefined rows ([`is_defined`]).
+pub fn worst_first(
+    a: &ConfigMetrics,
+    b: &ConfigMetrics,
+    key: impl Fn(&ConfigMetrics) -> f64,
+) -> std::cmp::Ordering {
+    let rank = |m: &ConfigMetrics| {
+        if m.collided {
+            0
+        } else if key(m).is_nan() {
+            2
+        } else {
+            1
+        }
+    };
+    rank(a).cmp(&rank(b)).then_with(|| {
+        if a.collided {
+            std::cmp::Ordering::Equal
+        } else {
+            key(a).total_cmp(&key(b))
+        }
+    })
+}
+
+/// Whether `value` of `m` is a defined metric: `m` did not collide and the value is not
+/// NaN (a metric against a collided baseline). Only defined values can be a "best".
+pub fn is_defined(m: &ConfigMetrics, value: f64) -> bool {
+    !m.collided && !value.is_nan()
+}
+
 /// Computes the metrics of `run` against `baselines` (docs/model.md, *Single-platoon scenarios*).
 ///
 /// Ties in the argmin go to the vehicle nearest the front.
+///
+/// A collided run stopped at the crash, so comparing it with complete runs means nothing:
+/// every metric of a collided configuration is NaN (Δa, Δa⁺, Δd per vehicle and of the
+/// configuration, η, and each follower's max |a|); only each follower's minimum gap is
+/// kept, the crash included (below 0 for the vehicle that hit its predecessor), and the
+/// argmin vehicles name that vehicle. A metric compared with a collided baseline (the
+/// all-ACC run for Δa, Δa⁺, η; the homogeneous run of V_i's law for Δd(c,i)) is NaN too,
+/// and so is the configuration's minimum over vehicles when one of them is.
 pub fn config_metrics(
     run: &RunSummary,
     baselines: &Baselines,
@@ -260,6 +304,8 @@ pub fn config_metrics(
         }
     };
     check(&baselines.acc)?;
+    let collided = run.collision.is_some();
+    let acc_collided = baselines.acc.collision.is_some();
     let mut vehicles = Vec::with_capacity(n - 1);
     for i in 1..n {
         let kind = run.config.kind(i);
@@ -270,18 +316,26 @@ pub fn config_metrics(
         check(star)?;
         let own = &run.vehicles[i];
         let reference = &baselines.acc.vehicles[i];
+        let own_comfort = defined(collided, own.max_abs_acc);
         vehicles.push(VehicleMetrics {
             vehicle: i,
             controller: kind,
-            delta_a: reference.max_abs_acc - own.max_abs_acc,
-            delta_a_peak: reference.max_acc - own.max_acc,
-            delta_d: own.min_gap - star.vehicles[i].min_gap,
-            max_abs_acc: own.max_abs_acc,
+            delta_a: defined(acc_collided, reference.max_abs_acc) - own_comfort,
+            delta_a_peak: defined(acc_collided, reference.max_acc) - defined(collided, own.max_acc),
+            delta_d: defined(collided, own.min_gap)
+                - defined(star.collision.is_some(), star.vehicles[i].min_gap),
+            max_abs_acc: own_comfort,
             min_gap: own.min_gap,
             comm: run.comm.get(i).copied().unwrap_or_default(),
         });
     }
     let argmin = |f: fn(&VehicleMetrics) -> f64| {
+        if let Some(c) = run.collision {
+            return (f64::NAN, c.rear.index());
+        }
+        if let Some(v) = vehicles.iter().find(|v| f(v).is_nan()) {
+            return (f64::NAN, v.vehicle);
+        }
         vehicles
             .iter()
             .fold(None::<&VehicleMetrics>, |best, v| match best {
@@ -303,10 +357,20 @@ pub fn config_metrics(
         delta_a_peak_vehicle,
         delta_d,
         delta_d_vehicle,
-        eta: baselines.acc.max_total_gap / run.max_total_gap,
-        collided: run.collision.is_some(),
+        eta: defined(acc_collided, baselines.acc.max_total_gap)
+            / defined(collided, run.max_total_gap),
+        collided,
         vehicles,
     })
+}
+
+/// `value`, or NaN when it comes from a collided run (`collided`).
+fn defined(collided: bool, value: f64) -> f64 {
+    if collided {
+        f64::NAN
+    } else {
+        value
+    }
 }
 
 /// Streaming reduction of a run's samples over the metric window into per-vehicle peaks,
@@ -367,8 +431,8 @@ impl MetricWindow {
     }
 
     /// The samples of one instant: like [`MetricWindow::observe`], with the realised
-    /// accelerations read from `states`.
-    fn observe_view(&mut self, view: &StepView<'_>) {
+    /// accelerations read from `states` (whether or not the window has started).
+    pub(crate) fn observe_view(&mut self, view: &StepView<'_>) {
         let mut total = 0.0;
         for (i, v) in self.vehicles.iter_mut().enumerate() {
             let a = view.states[i].acceleration;

@@ -7,7 +7,9 @@
 //! - [`Schema::header`] joins the names;
 //! - [`Schema::write`] formats rows, one loop over the columns (numbers in Rust's shortest
 //!   round-trip `f64` formatting; a NaN or infinite number is an error naming the file,
-//!   the column and the row);
+//!   the column and the row, except that an undefined metric of `configs.csv` and
+//!   `vehicles.csv` (NaN: the configuration or its baseline collided, see
+//!   `docs/model.md`, *Metrics of a collided run*) is an empty cell, read back as NaN);
 //! - [`Schema::reader`] checks the file's header against the names and reads every cell
 //!   **by its column name**, so the position of a column in the file does not matter; a
 //!   header with a missing, unknown or repeated column is an error naming the file and
@@ -49,6 +51,9 @@ pub(crate) enum Cell {
     Num(f64),
     /// An empty cell (an absent optional value).
     Empty,
+    /// A metric that may be undefined: NaN is an empty cell (read back as NaN), a
+    /// finite number is written as [`Cell::Num`], an infinite one is an error.
+    Metric(f64),
 }
 
 impl Cell {
@@ -151,6 +156,31 @@ macro_rules! num_column {
     };
 }
 
+/// Parses a metric's cell: empty is NaN (an undefined metric, see [`Cell::Metric`]).
+pub(crate) fn parse_metric(text: &str) -> Result<f64, String> {
+    if text.is_empty() {
+        Ok(f64::NAN)
+    } else {
+        parse_cell(text)
+    }
+}
+
+/// A column `$name` holding the metric `$field` (a path like `metrics.delta_d`): a finite
+/// number, or an empty cell for an undefined one (NaN: a collided configuration or
+/// baseline), read back with [`parse_metric`].
+macro_rules! metric_column {
+    ($name:literal, $($field:ident).+) => {
+        $crate::output::csv::Column::new(
+            $name,
+            |r| $crate::output::csv::Cell::Metric(r.$($field).+),
+            |r, s| {
+                r.$($field).+ = $crate::output::csv::parse_metric(s)?;
+                Ok(())
+            },
+        )
+    };
+}
+
 /// A column `$name` holding the field `$field` written with `Display` and read back with
 /// `FromStr` (integers, booleans, letters, labels).
 macro_rules! text_column {
@@ -207,7 +237,7 @@ macro_rules! opt_num_column {
     };
 }
 
-pub(crate) use {num_column, opt_column, opt_num_column, text_column};
+pub(crate) use {metric_column, num_column, opt_column, opt_num_column, text_column};
 
 /// The ordered columns of one CSV file over rows of type `R`.
 pub struct Schema<R: 'static> {
@@ -322,7 +352,10 @@ impl<R> Schema<R> {
                 record.push(match (column.cell)(row) {
                     Cell::Text(text) => text,
                     Cell::Empty => String::new(),
-                    Cell::Num(x) => number(self.file, column.name, || (self.label)(row), x)?,
+                    Cell::Metric(x) if x.is_nan() => String::new(),
+                    Cell::Num(x) | Cell::Metric(x) => {
+                        number(self.file, column.name, || (self.label)(row), x)?
+                    }
                 });
             }
             records.push(record);
@@ -468,7 +501,8 @@ impl<R> Reader<'_, '_, R> {
                 let text = at.and_then(|at| self.record.get(at)).unwrap_or_default();
                 let implied = match (column.cell)(row) {
                     Cell::Text(t) => t,
-                    Cell::Num(x) => x.to_string(),
+                    Cell::Metric(x) if x.is_nan() => String::new(),
+                    Cell::Num(x) | Cell::Metric(x) => x.to_string(),
                     Cell::Empty => String::new(),
                 };
                 if implied != text {

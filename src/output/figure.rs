@@ -139,6 +139,40 @@ fn draw_hline(chart: &mut Chart<'_, '_>, y: f64, width: u32) -> Result<(), Strin
     Ok(())
 }
 
+/// The shade of a collided configuration's column (every metric undefined).
+fn collided_shade() -> RGBAColor {
+    RED.mix(0.18)
+}
+
+/// Shades the whole column of every collided configuration (it has no value to draw,
+/// docs/model.md, *Metrics of a collided run*) and names the shade in `legend`.
+fn shade_collided(
+    chart: &mut Chart<'_, '_>,
+    result: &StudyResult,
+    legend: &mut Vec<(String, Mark)>,
+) -> Result<(), String> {
+    let (y0, y1) = (chart.y_range().start, chart.y_range().end);
+    let columns: Vec<f64> = (0..result.configs.len())
+        .filter(|&j| result.configs[j].collided)
+        .map(|j| j as f64)
+        .collect();
+    if columns.is_empty() {
+        return Ok(());
+    }
+    chart
+        .draw_series(
+            columns.iter().map(|&x| {
+                Rectangle::new([(x - 0.45, y0), (x + 0.45, y1)], collided_shade().filled())
+            }),
+        )
+        .map_err(plot_err)?;
+    legend.push((
+        "collided (no value)".to_string(),
+        Mark::Bar(collided_shade()),
+    ));
+    Ok(())
+}
+
 /// Draws the configuration strings under the x axis (rotated to read downwards) and the
 /// legend right of the plotting area, both on the root area in backend pixels.
 fn draw_labels_and_legend(
@@ -195,7 +229,8 @@ fn draw_grouped_panel(
     let mut chart = build_panel(area, layout, values.len(), title, y_desc, y_range)?;
     let group = 0.8;
     let width = group / followers.max(1) as f64;
-    let mut legend = Vec::with_capacity(followers);
+    let mut legend = Vec::with_capacity(followers + 1);
+    shade_collided(&mut chart, result, &mut legend)?;
     for i in 0..followers {
         let color = Palette99::pick(i).mix(0.9);
         chart
@@ -214,7 +249,8 @@ fn draw_grouped_panel(
     draw_labels_and_legend(root, &chart, result, &legend)
 }
 
-/// The η panel: one bar per configuration (collided runs in red), reference line at 1.
+/// The η panel: one bar per configuration (collided ones shaded, without a bar),
+/// reference line at 1.
 fn draw_eta_panel(
     root: &Area<'_>,
     area: &Area<'_>,
@@ -226,7 +262,8 @@ fn draw_eta_panel(
     let y_desc = "η = L_max(ACC) / L_max(c)";
     let mut chart = build_panel(area, layout, result.configs.len(), title, y_desc, y_range)?;
     let ok = BLUE.mix(0.8);
-    let collided = RED.mix(0.8);
+    let mut legend = Vec::with_capacity(3);
+    shade_collided(&mut chart, result, &mut legend)?;
     chart
         .draw_series(
             result
@@ -235,20 +272,16 @@ fn draw_eta_panel(
                 .enumerate()
                 .filter(|(_, m)| m.eta.is_finite())
                 .map(|(j, m)| {
-                    let color = if m.collided { collided } else { ok };
                     Rectangle::new(
                         [(j as f64 - 0.35, 0.0), (j as f64 + 0.35, m.eta)],
-                        color.filled(),
+                        ok.filled(),
                     )
                 }),
         )
         .map_err(plot_err)?;
     draw_hline(&mut chart, 0.0, 1)?;
     draw_hline(&mut chart, 1.0, 2)?;
-    let mut legend = vec![("η_c".to_string(), Mark::Bar(ok))];
-    if result.configs.iter().any(|m| m.collided) {
-        legend.push(("collided".to_string(), Mark::Bar(collided)));
-    }
+    legend.insert(0, ("η_c".to_string(), Mark::Bar(ok)));
     legend.push(("η = 1 (all-ACC)".to_string(), Mark::Line(BLACK.to_rgba())));
     draw_labels_and_legend(root, &chart, result, &legend)
 }
@@ -311,7 +344,8 @@ fn render_figure(result: &StudyResult) -> Result<String, String> {
 /// Draws the study's SVG figure and writes it atomically to `path`: three stacked panels,
 /// (1) Δa(c,i) per configuration as grouped bars, one per vehicle (legend V1, V2, …),
 /// (2) Δd(c,i) likewise, (3) η_c per configuration with a reference line at η = 1
-/// (collided configurations in red). The x axis carries the configuration strings,
+/// (a collided configuration's column shaded in all three, without bars: its metrics are
+/// undefined). The x axis carries the configuration strings,
 /// rotated; the width grows with the number of configurations (1400 px for 27).
 pub fn write_figure_svg(path: &Path, result: &StudyResult) -> Result<(), OutputError> {
     let svg = render_figure(result).map_err(|message| OutputError::Plot {
@@ -348,7 +382,7 @@ mod tests {
             );
         }
         assert!(has_text(&svg, "V1") && has_text(&svg, "V2") && !has_text(&svg, "V3"));
-        assert!(has_text(&svg, "collided"));
+        assert!(has_text(&svg, "collided (no value)"));
         assert!(svg.contains("braking scenario, N = 3"));
         assert!(svg.contains("[m/s²]") && svg.contains("[m]"));
     }

@@ -23,6 +23,13 @@ pub(crate) fn metrics(
     collided: bool,
 ) -> ConfigMetrics {
     let config: Configuration = config.parse().unwrap();
+    // a collided configuration: V2 ran into V1, every metric undefined but the gaps
+    // (docs/model.md, *Metrics of a collided run*)
+    let (da, dd, eta) = if collided {
+        ([f64::NAN; 2], [f64::NAN; 2], f64::NAN)
+    } else {
+        (da, dd, eta)
+    };
     let vehicles: Vec<VehicleMetrics> = (1..config.len())
         .map(|i| VehicleMetrics {
             vehicle: i,
@@ -30,8 +37,12 @@ pub(crate) fn metrics(
             delta_a: da[i - 1],
             delta_a_peak: -da[i - 1],
             delta_d: dd[i - 1],
-            max_abs_acc: 2.5,
-            min_gap: 10.0 + i as f64,
+            max_abs_acc: if collided { f64::NAN } else { 2.5 },
+            min_gap: if collided && i == 2 {
+                -0.25
+            } else {
+                10.0 + i as f64
+            },
             comm: CommSummary {
                 beacons_lost: 3 * i as u64,
                 max_age_s: 0.09,
@@ -50,11 +61,15 @@ pub(crate) fn metrics(
         .collect();
     ConfigMetrics {
         scenario: ScenarioKind::Braking,
-        delta_a: da[0].min(da[1]),
+        delta_a: if collided { f64::NAN } else { da[0].min(da[1]) },
         delta_a_vehicle: if da[0] <= da[1] { 1 } else { 2 },
-        delta_a_peak: (-da[0]).min(-da[1]),
+        delta_a_peak: if collided {
+            f64::NAN
+        } else {
+            (-da[0]).min(-da[1])
+        },
         delta_a_peak_vehicle: if -da[0] <= -da[1] { 1 } else { 2 },
-        delta_d: dd[0].min(dd[1]),
+        delta_d: if collided { f64::NAN } else { dd[0].min(dd[1]) },
         delta_d_vehicle: if dd[0] <= dd[1] { 1 } else { 2 },
         eta,
         collided,

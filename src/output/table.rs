@@ -12,15 +12,25 @@ use crate::platoon::study::StudyResult;
 /// decimals (used by the `worst_cases` example and `mixplat sweep`).
 pub fn worst_case_line(m: &ConfigMetrics) -> String {
     format!(
-        "{:<17} Δa = {:>8.3} m/s² (V{:<2})  Δd = {:>8.3} m (V{:<2})  η = {:.3}{}",
+        "{:<17} Δa = {:>8} m/s² (V{:<2})  Δd = {:>8} m (V{:<2})  η = {}{}",
         m.config.to_string(),
-        m.delta_a,
+        metric(m.delta_a),
         m.delta_a_vehicle,
-        m.delta_d,
+        metric(m.delta_d),
         m.delta_d_vehicle,
-        m.eta,
+        metric(m.eta),
         if m.collided { "  COLLIDED" } else { "" }
     )
+}
+
+/// A metric with three decimals, `n/a` when undefined (NaN: a collided configuration or
+/// baseline, docs/model.md, *Metrics of a collided run*).
+fn metric(value: f64) -> String {
+    if value.is_nan() {
+        "n/a".to_owned()
+    } else {
+        format!("{value:.3}")
+    }
 }
 
 /// A readable fixed-width table of a study: a header line naming the scenario and N, a
@@ -69,7 +79,7 @@ pub fn format_table(result: &StudyResult) -> String {
             for i in 0..followers {
                 match m.vehicles.get(i) {
                     Some(v) => {
-                        let _ = write!(line, " {:>8.3}", value(v));
+                        let _ = write!(line, " {:>8}", metric(value(v)));
                     }
                     None => {
                         let _ = write!(line, " {:>8}", "");
@@ -77,14 +87,14 @@ pub fn format_table(result: &StudyResult) -> String {
                 }
             }
         }
-        let with_vehicle = |x: f64, v: usize| format!("{x:.3} (V{v})");
+        let with_vehicle = |x: f64, v: usize| format!("{} (V{v})", metric(x));
         let _ = write!(
             line,
-            " | {:>13} {:>13} {:>13} {:>8.3}",
+            " | {:>13} {:>13} {:>13} {:>8}",
             with_vehicle(m.delta_a, m.delta_a_vehicle),
             with_vehicle(m.delta_a_peak, m.delta_a_peak_vehicle),
             with_vehicle(m.delta_d, m.delta_d_vehicle),
-            m.eta
+            metric(m.eta)
         );
         if m.collided {
             line.push_str("  COLLIDED");
@@ -93,17 +103,24 @@ pub fn format_table(result: &StudyResult) -> String {
     }
     let rows = &result.configs;
     let mut summary = Vec::new();
+    let worst = |m: &ConfigMetrics, value: f64, unit: &str| {
+        if m.collided {
+            format!("{} (COLLIDED)", m.config)
+        } else {
+            format!("{} ({}{unit})", m.config, metric(value))
+        }
+    };
     if let Some(m) = extreme_by(rows, |m| m.delta_a, true) {
-        summary.push(format!("worst Δa(c): {} ({:.3} m/s²)", m.config, m.delta_a));
+        summary.push(format!("worst Δa(c): {}", worst(m, m.delta_a, " m/s²")));
     }
     if let Some(m) = extreme_by(rows, |m| m.delta_a_peak, true) {
         summary.push(format!(
-            "worst Δa⁺(c): {} ({:.3} m/s²)",
-            m.config, m.delta_a_peak
+            "worst Δa⁺(c): {}",
+            worst(m, m.delta_a_peak, " m/s²")
         ));
     }
     if let Some(m) = extreme_by(rows, |m| m.delta_d, true) {
-        summary.push(format!("worst Δd(c): {} ({:.3} m)", m.config, m.delta_d));
+        summary.push(format!("worst Δd(c): {}", worst(m, m.delta_d, " m")));
     }
     if let Some(m) = extreme_by(rows, |m| m.eta, false) {
         summary.push(format!("best η: {} ({:.3})", m.config, m.eta));

@@ -10,7 +10,7 @@
 //! | 1 | `BeaconSend(j)` | V_j broadcasts its state at t to the vehicles that listen to it |
 //! | 2 | `BeaconDelivery` | a delayed beacon reaches its receiver (zero delay: delivered at once) |
 //! | 3 | `Own(mode)` | V0's instruction changes (braking start, CC set-point update) |
-//! | 4 | `ControlTick` | every controller on the start-of-step state, then bounds, lag, integration → t + dt |
+//! | 4 | `ControlTick` | every controller on the start-of-step state, then bounds, lag, integration → t + dt; an overlap at t + dt is a collision: that state is sampled at once (window, observers, trace) and the run ends |
 //!
 //! So a beacon sent at t is used by the control tick at t (docs/model.md, *Communication*), and every vehicle is
 //! updated from the same start-of-step state (Jacobi, like SUMO's planMove/executeMove).
@@ -89,9 +89,9 @@ pub struct Trace {
     /// `gaps[k][i]`: gap of vehicle i to its predecessor at `time_s[k]` (NaN for V0).
     pub gaps: Vec<Vec<f64>>,
     /// `delta[k][i]`: GSBL's communication disturbance δ_i [m/s²] at the control tick at
-    /// `time_s[k]` (0 for vehicles that are not built-in GSBL). A run that ends on its end
-    /// rule has no tick at its last sample, so `delta` is then one entry shorter than
-    /// `time_s`.
+    /// `time_s[k]` (0 for vehicles that are not built-in GSBL). The last sample (the end
+    /// rule met, a collision, a controller failure) has no tick, so `delta` is one entry
+    /// shorter than `time_s`.
     pub delta: Vec<Vec<f64>>,
 }
 
@@ -595,23 +595,7 @@ impl PlatoonSimulation {
         let t0 = self.start;
         match event {
             Event::Sample => {
-                p.end_time = now;
-                for i in 1..self.states.len() {
-                    p.gaps[i] = self.gap(i);
-                }
-                let view = StepView {
-                    time: now,
-                    states: &self.states,
-                    gaps: &p.gaps,
-                    lanes: &[],
-                };
-                p.window.on_sample(&view);
-                self.observers.on_sample(&view);
-                if let Some(tr) = p.trace.as_mut() {
-                    tr.time_s.push(now.as_secs_f64());
-                    tr.states.push(self.states.clone());
-                    tr.gaps.push(p.gaps.clone());
-                }
+                self.sample(&mut p, now, false);
                 let mut over = false;
                 if now >= t0 {
                     let elapsed = (now.as_nanos() - t0.as_nanos()) as f64 * 1e-9;
@@ -677,8 +661,10 @@ impl PlatoonSimulation {
                 p.steps += 1;
                 let next = now + dt;
                 if let Some(c) = self.find_collision(next) {
+                    // the overlapping state is the run's last sample: the metrics, the
+                    // observers and the trace all see the crash (min gap < 0)
                     p.collision = Some(c);
-                    p.end_time = next;
+                    self.sample(&mut p, next, true);
                     p.finished = true;
                 } else {
                     self.schedule(next, Event::ControlTick);
@@ -686,6 +672,33 @@ impl PlatoonSimulation {
             }
         }
         self.progress = Some(p);
+    }
+
+    /// Samples the state at `now`: the gaps, the metric window, the observers and the
+    /// trace. The instant of a collision (`collision`) is part of the metric window even
+    /// before the window starts, so a crash always shows as a minimum gap below 0.
+    fn sample(&mut self, p: &mut Progress, now: SimTime, collision: bool) {
+        p.end_time = now;
+        for i in 1..self.states.len() {
+            p.gaps[i] = self.gap(i);
+        }
+        let view = StepView {
+            time: now,
+            states: &self.states,
+            gaps: &p.gaps,
+            lanes: &[],
+        };
+        if collision {
+            p.window.observe_view(&view);
+        } else {
+            p.window.on_sample(&view);
+        }
+        self.observers.on_sample(&view);
+        if let Some(tr) = p.trace.as_mut() {
+            tr.time_s.push(now.as_secs_f64());
+            tr.states.push(self.states.clone());
+            tr.gaps.push(p.gaps.clone());
+        }
     }
 
     /// The beacon V_j would broadcast at `now` (its current state, next sequence number).

@@ -212,7 +212,7 @@ pub struct PlatoonSetup {
     pub cruise_speed_kmh: f64,
     /// Manoeuvre start t0 \[s\]. Default 5.
     pub start_s: f64,
-    /// Control and integration step \[s\]. Default 0.01.
+    /// Control and integration step \[s\], in (0, 0.25]. Default 0.01.
     pub dt_s: f64,
     /// Vehicle length \[m\]. Default 4.
     pub length_m: f64,
@@ -276,7 +276,7 @@ impl PlatoonSetup {
     pub fn validate(&self) -> Result<(), SetupError> {
         positive("cruise_speed_kmh", self.cruise_speed_kmh)?;
         non_negative("start_s", self.start_s)?;
-        positive("dt_s", self.dt_s)?;
+        crate::kernel::check_step(self.dt_s)?;
         positive("length_m", self.length_m)?;
         positive("radar_range_m", self.radar_range_m)?;
         (self.powertrain.validate()).map_err(|e| e.under("powertrain"))?;

@@ -401,12 +401,7 @@ impl RingSetup {
             self.measure_s,
             "finite and > 0",
         )?;
-        check(
-            pos(self.dt_s) && self.dt_s <= 0.25,
-            "dt_s",
-            self.dt_s,
-            "in (0, 0.25]",
-        )?;
+        crate::kernel::check_step(self.dt_s)?;
         check(
             pos(self.radar_range_m),
             "radar_range_m",

@@ -4,6 +4,7 @@ mod analysis;
 mod channels;
 mod cli;
 mod cli_ring;
+mod collision;
 mod common;
 mod determinism;
 mod experiments_analysis;

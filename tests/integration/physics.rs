@@ -158,6 +158,16 @@ fn bad_setup_names_the_field() {
     setup.dt_s = f64::NAN;
     let e = PlatoonSimulation::new(&setup, &config("-P")).err().unwrap();
     assert!(e.to_string().contains("dt_s"), "{e}");
+    // a step coarser than the ring's bound is refused in a platoon too
+    let mut setup = PlatoonSetup::new(ScenarioKind::Braking);
+    setup.dt_s = 0.5;
+    let e = PlatoonSimulation::new(&setup, &config("-P")).err().unwrap();
+    assert!(
+        e.to_string().contains("dt_s") && e.to_string().contains("0.25"),
+        "{e}"
+    );
+    setup.dt_s = 0.25;
+    assert!(PlatoonSimulation::new(&setup, &config("-P")).is_ok());
     let mut setup = PlatoonSetup::new(ScenarioKind::Braking);
     setup.comm.offsets = Some(vec![3, 11]);
     let e = PlatoonSimulation::new(&setup, &config("-P")).err().unwrap();

@@ -2,13 +2,15 @@
 //!
 //! Header exactly
 //! `scenario,n,config,delta_a,delta_a_vehicle,delta_a_peak,delta_a_peak_vehicle,delta_d,delta_d_vehicle,eta,collided`;
-//! `n` is derived (the number of vehicles of `config`), `collided` is `true`/`false`.
+//! `n` is derived (the number of vehicles of `config`), `collided` is `true`/`false`. A
+//! metric cell is empty when the metric is undefined (NaN): every metric of a collided
+//! configuration, and those compared with a collided baseline.
 
 use serde::de::IntoDeserializer as _;
 use serde::Deserialize as _;
 
 use crate::metrics::ConfigMetrics;
-use crate::output::csv::{num_column, text_column, Cell, Column, Schema};
+use crate::output::csv::{metric_column, text_column, Cell, Column, Schema};
 use crate::output::OutputError;
 use crate::platoon::scenario::ScenarioKind;
 
@@ -27,13 +29,13 @@ pub const COLUMNS: &[Column<ConfigMetrics>] = &[
     ),
     Column::derived("n", |m| Cell::Text(m.n().to_string())),
     text_column!("config", config),
-    num_column!("delta_a", delta_a),
+    metric_column!("delta_a", delta_a),
     text_column!("delta_a_vehicle", delta_a_vehicle),
-    num_column!("delta_a_peak", delta_a_peak),
+    metric_column!("delta_a_peak", delta_a_peak),
     text_column!("delta_a_peak_vehicle", delta_a_peak_vehicle),
-    num_column!("delta_d", delta_d),
+    metric_column!("delta_d", delta_d),
     text_column!("delta_d_vehicle", delta_d_vehicle),
-    num_column!("eta", eta),
+    metric_column!("eta", eta),
     text_column!("collided", collided),
 ];
 
@@ -49,7 +51,8 @@ pub(crate) fn parse_scenario(s: &str) -> Result<ScenarioKind, String> {
 /// `configs.csv` content, one row per configuration, header first.
 ///
 /// Numbers use the shortest round-trip formatting (`0.5`, `-3`); `collided` is
-/// `true`/`false`. A NaN or infinite value is an error naming the column.
+/// `true`/`false`. An undefined metric (NaN) is an empty cell; an infinite value is an
+/// error naming the column.
 pub fn configs_csv(rows: &[ConfigMetrics]) -> Result<String, OutputError> {
     SCHEMA.write(rows, true)
 }
@@ -71,7 +74,9 @@ mod tests {
         assert_eq!(lines.len(), 4);
         assert_eq!(lines[1], "braking,3,-PL,0.5,1,-1,2,-3,2,3.05,false");
         assert_eq!(lines[2], "braking,3,-LP,-0.25,1,-0.125,2,0,2,1.5,false");
-        assert_eq!(lines[3], "braking,3,-GG,0,1,-0.75,2,-7.5,1,0.8,true");
+        // a collided configuration: every metric undefined (empty), the argmin vehicles
+        // name the one that crashed
+        assert_eq!(lines[3], "braking,3,-GG,,2,,2,,2,,true");
         assert_eq!(configs_csv(&[]).unwrap().lines().count(), 1);
     }
 
@@ -101,7 +106,13 @@ mod tests {
             m.vehicles.clear();
         }
         let text = configs_csv(&rows).unwrap();
-        assert_eq!(read_back(&text).unwrap(), rows);
+        // the clean rows read back equal; the collided one's metrics read back NaN
+        let back = read_back(&text).unwrap();
+        assert_eq!(back[..2], rows[..2]);
+        let m = &back[2];
+        assert!(m.collided && m.delta_a.is_nan() && m.delta_a_peak.is_nan());
+        assert!(m.delta_d.is_nan() && m.eta.is_nan() && m.delta_d_vehicle == 2);
+        assert_eq!(configs_csv(&back).unwrap(), text);
         // the same file with its columns in another order reads the same
         let swapped: String = text
             .lines()
@@ -112,7 +123,7 @@ mod tests {
             })
             .collect();
         assert!(swapped.starts_with("eta,n,config,"));
-        assert_eq!(read_back(&swapped).unwrap(), rows);
+        assert_eq!(configs_csv(&read_back(&swapped).unwrap()).unwrap(), text);
     }
 
     #[test]
@@ -170,25 +181,20 @@ mod tests {
     }
 
     #[test]
-    fn nan_and_infinity_are_errors_naming_the_column() {
+    fn an_undefined_metric_is_empty_and_infinity_an_error_naming_the_column() {
         let mut rows = study().configs;
+        // η against a collided all-ACC baseline: undefined, though -LP did not collide
         rows[1].eta = f64::NAN;
-        match configs_csv(&rows) {
-            Err(OutputError::NotANumber {
-                file,
-                column,
-                config,
-            }) => {
-                assert_eq!(
-                    (file, column, config.as_str()),
-                    ("configs.csv", "eta", "-LP")
-                );
-            }
-            other => panic!("expected NotANumber, got {other:?}"),
-        }
+        let text = configs_csv(&rows).unwrap();
+        assert_eq!(
+            text.lines().nth(2),
+            Some("braking,3,-LP,-0.25,1,-0.125,2,0,2,,false")
+        );
+        let mut rows = study().configs;
+        rows[1].eta = f64::INFINITY;
         let err = configs_csv(&rows).unwrap_err().to_string();
         assert!(
-            err.contains("`eta`") && err.contains("configs.csv"),
+            err.contains("`eta`") && err.contains("configs.csv") && err.contains("-LP"),
             "{err}"
         );
         let mut rows = study().configs;

@@ -12,7 +12,9 @@ use vehicles::{Configuration, ControllerKind};
 
 use crate::metrics::{CommSummary, ConfigMetrics, VehicleMetrics};
 use crate::output::csv::configs::parse_scenario;
-use crate::output::csv::{num_column, parse_cell, text_column, Cell, Column, Schema};
+use crate::output::csv::{
+    metric_column, num_column, parse_cell, text_column, Cell, Column, Schema,
+};
 use crate::output::OutputError;
 use crate::platoon::scenario::ScenarioKind;
 
@@ -92,11 +94,11 @@ pub const COLUMNS: &[Column<VehicleRow>] = &[
             Ok(())
         },
     ),
-    num_column!("delta_a", metrics.delta_a),
-    num_column!("delta_a_peak", metrics.delta_a_peak),
-    num_column!("delta_d", metrics.delta_d),
-    num_column!("max_abs_acc", metrics.max_abs_acc),
-    num_column!("min_gap", metrics.min_gap),
+    metric_column!("delta_a", metrics.delta_a),
+    metric_column!("delta_a_peak", metrics.delta_a_peak),
+    metric_column!("delta_d", metrics.delta_d),
+    metric_column!("max_abs_acc", metrics.max_abs_acc),
+    metric_column!("min_gap", metrics.min_gap),
     text_column!("beacons_lost", metrics.comm.beacons_lost),
     num_column!("max_age_s", metrics.comm.max_age_s),
     num_column!("delta_rms", metrics.comm.delta_rms),
@@ -132,11 +134,9 @@ mod tests {
         assert_eq!(lines[1], "braking,3,-PL,1,P,0.5,-0.5,-1,2.5,11,3,0.09,0,0");
         assert_eq!(lines[2], "braking,3,-PL,2,L,1,-1,-3,2.5,12,6,0.09,0,0");
         assert_eq!(lines[3], "braking,3,-LP,1,L,-0.25,0.25,2,2.5,11,3,0.09,0,0");
-        assert_eq!(
-            lines[5],
-            "braking,3,-GG,1,G,0,-0,-7.5,2.5,11,3,0.09,0.125,1.5"
-        );
-        assert!(lines[6].starts_with("braking,3,-GG,2,G,"));
+        // the collided -GG: no metric but the gaps, V2's below 0 (it hit V1)
+        assert_eq!(lines[5], "braking,3,-GG,1,G,,,,,11,3,0.09,0.125,1.5");
+        assert_eq!(lines[6], "braking,3,-GG,2,G,,,,,-0.25,6,0.09,0.125,1.5");
     }
 
     #[test]
@@ -154,7 +154,14 @@ mod tests {
             parsed.push(row);
         }
         assert!(reader.at_end().unwrap());
-        assert_eq!(parsed, expected);
+        // the clean rows read back equal; the collided -GG's undefined metrics read NaN
+        assert_eq!(parsed[..4], expected[..4]);
+        for row in &parsed[4..] {
+            let m = &row.metrics;
+            assert!(m.delta_a.is_nan() && m.delta_d.is_nan() && m.max_abs_acc.is_nan());
+            assert!(m.min_gap.is_finite());
+        }
+        assert_eq!(SCHEMA.write(&parsed, true).unwrap(), text);
         // bad numbers and letters are errors naming the column
         let mut fields: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
         fields[12] = "x";
@@ -178,14 +185,14 @@ mod tests {
     }
 
     #[test]
-    fn nan_is_an_error_naming_column_and_configuration() {
+    fn a_nan_outside_the_metrics_is_an_error_naming_column_and_configuration() {
         let mut rows = study().configs;
-        rows[0].vehicles[1].min_gap = f64::NAN;
+        rows[0].vehicles[1].min_gap = f64::NEG_INFINITY;
         match vehicles_csv(&rows) {
-            Err(OutputError::NotANumber { file, column, .. }) => {
+            Err(OutputError::Infinite { file, column, .. }) => {
                 assert_eq!((file, column), ("vehicles.csv", "min_gap"));
             }
-            other => panic!("expected NotANumber, got {other:?}"),
+            other => panic!("expected Infinite, got {other:?}"),
         }
         let mut rows = study().configs;
         rows[2].vehicles[0].comm.delta_rms = f64::NAN;

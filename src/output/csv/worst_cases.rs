@@ -2,7 +2,7 @@
 //! by each criterion of [`WORST_CASE_CRITERIA`] (worst Δa(c), worst Δd(c), best η_c).
 //! Written only (nothing reads it back).
 
-use crate::metrics::ConfigMetrics;
+use crate::metrics::{is_defined, worst_first, ConfigMetrics};
 
 /// A metric of a configuration's row (Δa(c), Δd(c), η_c…).
 pub type MetricKey = fn(&ConfigMetrics) -> f64;
@@ -15,25 +15,25 @@ pub const WORST_CASE_CRITERIA: [(&str, MetricKey, bool); 3] = [
     ("best_eta", |m| m.eta, false),
 ];
 
-/// The row with the extreme value of `key`: the lowest if `lowest`, else the highest
-/// (NaN ignored; ties to the first).
+/// The row with the extreme value of `key`: the lowest if `lowest` (a worst pick: a
+/// collided row before any other, [`worst_first`]), else the highest (a best pick: among
+/// the rows where `key` is defined, [`is_defined`]; a collided row is never a best).
+/// Ties go to the first.
 pub fn extreme_by<'a>(
     rows: impl IntoIterator<Item = &'a ConfigMetrics>,
     key: impl Fn(&ConfigMetrics) -> f64,
     lowest: bool,
 ) -> Option<&'a ConfigMetrics> {
+    if lowest {
+        return rows.into_iter().min_by(|a, b| worst_first(a, b, &key));
+    }
     let mut best: Option<&ConfigMetrics> = None;
     for m in rows {
         let v = key(m);
-        if v.is_nan() {
+        if !is_defined(m, v) {
             continue;
         }
-        let better = match best {
-            None => true,
-            Some(b) if lowest => v < key(b),
-            Some(b) => v > key(b),
-        };
-        if better {
+        if best.is_none_or(|b| v > key(b)) {
             best = Some(m);
         }
     }
@@ -46,7 +46,8 @@ pub const WORST_CASES_HEADER: &str =
 
 /// The cells of one `worst_cases.csv` row under [`WORST_CASES_HEADER`] (no line end):
 /// the selection (scenario, N, alphabet), the criterion and the picked row's
-/// configuration, Δa(c) and its vehicle, Δd(c) and its vehicle, η_c.
+/// configuration, Δa(c) and its vehicle, Δd(c) and its vehicle, η_c (an undefined
+/// metric, NaN, is an empty cell: the picked configuration collided).
 pub fn worst_case_cells(
     scenario: impl std::fmt::Display,
     n: usize,
@@ -56,26 +57,52 @@ pub fn worst_case_cells(
 ) -> String {
     format!(
         "{scenario},{n},{alphabet},{criterion},{},{},{},{},{},{}",
-        m.config, m.delta_a, m.delta_a_vehicle, m.delta_d, m.delta_d_vehicle, m.eta
+        m.config,
+        metric_cell(m.delta_a),
+        m.delta_a_vehicle,
+        metric_cell(m.delta_d),
+        m.delta_d_vehicle,
+        metric_cell(m.eta)
     )
 }
 
+/// A metric's cell: empty for an undefined one (NaN), else the shortest round-trip number.
+fn metric_cell(value: f64) -> String {
+    if value.is_nan() {
+        String::new()
+    } else {
+        value.to_string()
+    }
+}
+
 /// The picks of [`WORST_CASE_CRITERIA`] among `rows`, in the criteria's order: the row
-/// with the worst Δa(c), the one with the worst Δd(c) and the one with the best η_c (NaN
-/// ignored, ties to the first; a criterion without a finite-or-infinite value is left out).
+/// with the worst Δa(c), the one with the worst Δd(c) and the one with the best η_c
+/// ([`extreme_by`]: a collided configuration is always the worst, never the best; ties to
+/// the first; a criterion with no row to pick is left out), then every collided
+/// configuration not picked yet, under [`COLLIDED_CRITERION`].
 pub fn worst_cases<'a, I>(rows: I) -> Vec<(&'static str, &'a ConfigMetrics)>
 where
     I: IntoIterator<Item = &'a ConfigMetrics>,
     I::IntoIter: Clone,
 {
     let rows = rows.into_iter();
-    WORST_CASE_CRITERIA
+    let mut picks: Vec<(&'static str, &'a ConfigMetrics)> = WORST_CASE_CRITERIA
         .iter()
         .filter_map(|&(criterion, key, lowest)| {
             extreme_by(rows.clone(), key, lowest).map(|m| (criterion, m))
         })
-        .collect()
+        .collect();
+    for m in rows.filter(|m| m.collided) {
+        if picks.iter().all(|(_, p)| !std::ptr::eq(*p, m)) {
+            picks.push((COLLIDED_CRITERION, m));
+        }
+    }
+    picks
 }
+
+/// The criterion of a collided configuration that no other criterion picked: every
+/// collided configuration is listed as a worst case.
+pub const COLLIDED_CRITERION: &str = "collided";
 
 #[cfg(test)]
 mod tests {
@@ -90,18 +117,31 @@ mod tests {
             .iter()
             .map(|(c, m)| (*c, m.config.to_string()))
             .collect();
-        // Δa(c): -PL 0.5, -LP -0.25, -GG 0 → -LP; Δd(c): -1, 0, -7.5 → -GG; η: 3.05 → -PL
+        // -GG collided: the worst on both Δ criteria whatever the others' values, never
+        // the best η (3.05 → -PL)
         assert_eq!(
             picked,
             [
-                ("worst_delta_a", "-LP".to_owned()),
+                ("worst_delta_a", "-GG".to_owned()),
                 ("worst_delta_d", "-GG".to_owned()),
                 ("best_eta", "-PL".to_owned())
             ]
         );
         let (criterion, m) = picks[1];
         let cells = worst_case_cells(m.scenario, m.n(), "PLG", criterion, m);
-        assert_eq!(cells, "braking,3,PLG,worst_delta_d,-GG,0,1,-7.5,1,0.8");
+        assert_eq!(cells, "braking,3,PLG,worst_delta_d,-GG,,2,,2,");
+        // without the collided row: the lowest Δa(c) and Δd(c)
+        let clean = worst_cases(&rows[..2]);
+        let picked: Vec<String> = clean.iter().map(|(_, m)| m.config.to_string()).collect();
+        assert_eq!(picked, ["-LP", "-PL", "-PL"]);
+        // every collided row is listed, the ones no criterion picked as `collided`
+        let mut two = rows.clone();
+        two.push(two[2].clone());
+        two[3].config = "-LL".parse().unwrap();
+        let picks = worst_cases(&two);
+        assert_eq!(picks.len(), 4);
+        assert_eq!(picks[3].0, COLLIDED_CRITERION);
+        assert_eq!(picks[3].1.config.to_string(), "-LL");
         assert_eq!(
             cells.split(',').count(),
             WORST_CASES_HEADER.split(',').count()
