@@ -51,6 +51,9 @@ struct Cli {
     /// Output folder.
     #[arg(long, default_value = "results/beacon_loss")]
     out: PathBuf,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: mixplat::cli::RerunArgs,
     /// Number of vehicles N.
     #[arg(long, default_value_t = BeaconLossParams::default().n)]
     n: usize,
@@ -69,6 +72,6 @@ fn main() -> anyhow::Result<()> {
         n: cli.n,
         seeds: cli.seeds,
     };
-    pool.install(|| run_printing(&params, &cli.out))?;
+    pool.install(|| run_printing(&params, &cli.out, cli.rerun.fresh))?;
     Ok(())
 }

@@ -23,6 +23,9 @@ struct Cli {
     /// Output folder.
     #[arg(long, default_value = "results/ego_leader")]
     out: PathBuf,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: mixplat::cli::RerunArgs,
     /// Master seed (beacon phases).
     #[arg(long, default_value_t = EgoLeaderParams::default().seed)]
     seed: u64,
@@ -37,6 +40,6 @@ fn main() -> anyhow::Result<()> {
         seed: cli.seed,
         config: cli.config,
     };
-    run_printing(&params, &cli.out)?;
+    run_printing(&params, &cli.out, cli.rerun.fresh)?;
     Ok(())
 }

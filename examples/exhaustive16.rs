@@ -35,6 +35,9 @@ struct Cli {
     /// Output folder (checkpoint, CSVs, summary).
     #[arg(long, default_value = "results/exhaustive16")]
     out: PathBuf,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: mixplat::cli::RerunArgs,
     /// Number of vehicles N.
     #[arg(long, default_value_t = ExhaustiveParams::default().n)]
     n: usize,
@@ -96,6 +99,6 @@ fn main() -> anyhow::Result<()> {
         refine: cli.refine,
         refine_starts: cli.refine_starts,
     };
-    run_printing(&params, &cli.out)?;
+    run_printing(&params, &cli.out, cli.rerun.fresh)?;
     Ok(())
 }

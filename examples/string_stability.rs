@@ -21,6 +21,9 @@ struct Cli {
     /// Output folder for the SVG figures.
     #[arg(long, default_value = "results/string_stability")]
     out: PathBuf,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: mixplat::cli::RerunArgs,
     /// Configurations (default: the study's four topologies and the homogeneous N = 5).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     configs: Option<Vec<String>>,
@@ -45,6 +48,6 @@ fn main() -> anyhow::Result<()> {
         duration_s: cli.duration,
         points: cli.points,
     };
-    run_printing(&params, &cli.out)?;
+    run_printing(&params, &cli.out, cli.rerun.fresh)?;
     Ok(())
 }

@@ -65,6 +65,9 @@ struct Cli {
     /// Jobs per resumable chunk.
     #[arg(long, default_value_t = WorstCasesParams::default().chunk_size)]
     chunk_size: usize,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: mixplat::cli::RerunArgs,
 }
 
 fn scenario_kind(s: &str) -> anyhow::Result<ScenarioKind> {
@@ -96,6 +99,7 @@ fn main() -> anyhow::Result<()> {
     }
     let options = SweepOptions {
         shard: cli.shard,
+        fresh: cli.rerun.fresh,
         ..SweepOptions::default()
     };
     let outcome = pool.install(|| run_with(&params, &cli.out, &options, &mut |s| print!("{s}")))?;

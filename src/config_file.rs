@@ -1517,10 +1517,23 @@ pub struct ExperimentOutcome {
 /// written, and each is written atomically. With `output.trace`, each configuration is
 /// run once more (the same deterministic run) streaming `trace_<config>.csv` into a
 /// temporary file; the traces are renamed into place after the other outputs.
+///
+/// The folder follows the rerun policy ([`crate::campaign::rerun`]): one holding another
+/// experiment is refused unless `fresh`, which first removes the files that one wrote;
+/// `run.json` records this run and its files.
 pub fn run_experiment(
     exp: &Experiment,
     out: &Path,
+    fresh: bool,
 ) -> Result<ExperimentOutcome, crate::experiments::ExperimentError> {
+    let description = experiment_to_toml(exp)
+        .map_err(|e| crate::experiments::ExperimentError::Result(e.to_string()))?;
+    let folder = crate::campaign::rerun::RunFolder::claim(
+        out,
+        &exp.setup.scenario.kind().to_string(),
+        &description,
+        fresh,
+    )?;
     let result = study::run_study(&exp.setup, &exp.configs)?;
     let table = output::format_table(&result);
     let mut traces = Vec::new();
@@ -1559,6 +1572,7 @@ pub fn run_experiment(
         t.finish()?;
         written.push(t.path());
     }
+    folder.record()?;
     Ok(ExperimentOutcome {
         result,
         table,

@@ -3,7 +3,7 @@
 //! ```text
 //! mixplat run scenarios/braking_4cars.toml          # one experiment → results/braking_4cars/
 //! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss, string_stability, exhaustive, worst_cases)
-//! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--resume]
+//! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--fresh]
 //! mixplat merge results/wc-1 results/wc-2 --out results/wc
 //! mixplat topology -PGGP                             # connectivity matrices C and C′
 //! mixplat validate scenarios/*.toml                  # check files without running
@@ -19,6 +19,7 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
 use mixplat::campaign::sweep::{merge, run_sweep, Shard, SweepOptions};
+use mixplat::cli::RerunArgs;
 use mixplat::config_file::{self, ScenarioFile};
 use mixplat::output;
 use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
@@ -105,6 +106,9 @@ struct RunArgs {
     /// seeds 1..=`seeds`, nor for string_stability reports, which have no randomness).
     #[arg(long)]
     seed: Option<u64>,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: RerunArgs,
 }
 
 /// `mixplat sweep`.
@@ -123,10 +127,11 @@ struct SweepArgs {
     /// the shard folders afterwards with `mixplat merge`.
     #[arg(long)]
     shard: Option<Shard>,
-    /// Continue the sweep already in the output folder (reusing its finished chunks).
-    /// Without it, a folder that already holds a sweep is refused (shards sharing one
-    /// folder all pass --resume).
-    #[arg(long)]
+    /// `--fresh` (not with --shard).
+    #[command(flatten)]
+    rerun: RerunArgs,
+    /// Accepted for old scripts, no effect: the same campaign always resumes.
+    #[arg(long, hide = true)]
     resume: bool,
 }
 
@@ -202,7 +207,7 @@ fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path
             .set_seed(seed)
             .map_err(|why| format!("{}: {why}", args.scenario.display()))?;
     }
-    named.params.run_printing(out)?;
+    named.params.run_printing(out, args.rerun.fresh)?;
     Ok(())
 }
 
@@ -225,7 +230,11 @@ fn run(args: &RunArgs) -> Result<()> {
             ring.campaign.base.seed = seed;
             ring.campaign.jobs[0].seed = seed;
         }
-        let outcome = config_file::run_ring(&ring, &out, &SweepOptions::default())?;
+        let options = SweepOptions {
+            fresh: args.rerun.fresh,
+            ..SweepOptions::default()
+        };
+        let outcome = config_file::run_ring(&ring, &out, &options)?;
         print_ring(&outcome);
         return Ok(());
     }
@@ -240,7 +249,7 @@ fn run(args: &RunArgs) -> Result<()> {
     if let Some(seed) = args.seed {
         exp.setup.seed = seed;
     }
-    let outcome = config_file::run_experiment(&exp, &out)?;
+    let outcome = config_file::run_experiment(&exp, &out, args.rerun.fresh)?;
     put!("{}", outcome.table);
     for p in &outcome.written {
         say!("wrote {}", p.display());
@@ -275,20 +284,13 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         )
         .into());
     }
+    let options = SweepOptions {
+        shard: args.shard,
+        fresh: args.rerun.fresh,
+        ..SweepOptions::default()
+    };
     if let ScenarioFile::Ring(ring) = &file {
-        if !args.resume && out.join("ring.json").exists() {
-            return Err(format!(
-                "`{}` already holds a ring campaign: pass --resume to continue it, or choose \
-                 another --out",
-                out.display()
-            )
-            .into());
-        }
         let pool = thread_pool(args.threads)?;
-        let options = SweepOptions {
-            shard: args.shard,
-            ..SweepOptions::default()
-        };
         let started = Instant::now();
         let outcome = pool.install(|| config_file::run_ring(ring, &out, &options))?;
         say!(
@@ -315,19 +317,8 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         ScenarioFile::Campaign(c) => (c.sweep.clone(), Some(c)),
         other => (other.into_sweep()?, None),
     };
-    if !args.resume && out.join("sweep.json").exists() {
-        return Err(format!(
-            "`{}` already holds a sweep: pass --resume to continue it, or choose another --out",
-            out.display()
-        )
-        .into());
-    }
     let pool = thread_pool(args.threads)?;
     let started = Instant::now();
-    let options = SweepOptions {
-        shard: args.shard,
-        ..SweepOptions::default()
-    };
     let outcome = pool.install(|| run_sweep(&sweep, &out, &options))?;
     let wall = started.elapsed().as_secs_f64();
     say!(

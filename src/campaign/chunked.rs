@@ -80,6 +80,9 @@ pub(crate) trait ChunkedJob: Sync {
     fn chunk_jobs(&self, chunk: usize) -> Range<usize>;
     /// The manifest file of an output folder.
     fn manifest_path(&self, dir: &Path) -> PathBuf;
+    /// The final files a campaign of this kind may write into its folder (besides its
+    /// manifest and chunks): what a fresh start removes ([`clear_folder`]).
+    fn final_files(&self) -> &'static [&'static str];
     /// The hash of the job list, as the manifest records it.
     fn jobs_hash(&self) -> String;
     /// The hash recorded in `dir`'s manifest, `None` if there is no manifest to check.
@@ -173,7 +176,39 @@ pub(crate) fn claim_folder<J: ChunkedJob>(job: &J, dir: &Path) -> Result<(), Cam
     }
 }
 
-/// Runs (or resumes) `job` into `dir` (which must exist): claims the folder
+/// Removes what a campaign of `job`'s kind wrote in `dir`, if `dir` holds one (its
+/// manifest exists): the manifest, the chunk files (`chunks/<stem>-…`, the folder too
+/// once empty) and [`ChunkedJob::final_files`]. Anything else in `dir` stays.
+pub(crate) fn clear_folder<J: ChunkedJob>(job: &J, dir: &Path) -> Result<(), CampaignError> {
+    let manifest = job.manifest_path(dir);
+    if !manifest.exists() {
+        return Ok(());
+    }
+    let remove = |path: &Path| match fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(CampaignError::io(path)(e)),
+        _ => Ok(()),
+    };
+    let chunks = dir.join(CHUNKS_DIR);
+    if let Ok(entries) = fs::read_dir(&chunks) {
+        let stem = format!("{}-", J::KIND.chunk_stem());
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let name = name.trim_start_matches('.');
+            if name.starts_with(&stem) {
+                remove(&e.path())?;
+            }
+        }
+        // only if empty
+        let _ = fs::remove_dir(&chunks);
+    }
+    for f in job.final_files() {
+        remove(&dir.join(f))?;
+    }
+    remove(&manifest)
+}
+
+/// Runs (or resumes) `job` into `dir` (which must exist): with
+/// [`SweepOptions::fresh`] first clears it ([`clear_folder`]), claims the folder
 /// ([`claim_folder`]), removes stale temporaries (unsharded runs), reuses every valid
 /// chunk, then computes the missing chunks of this shard (at most
 /// [`SweepOptions::max_new_chunks`] of them) in parallel on the current rayon pool and
@@ -183,6 +218,12 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
     dir: &Path,
     options: &SweepOptions,
 ) -> Result<ChunkRun<J::Rows>, CampaignError> {
+    if options.fresh {
+        if options.shard.is_some() {
+            return Err(CampaignError::FreshShard);
+        }
+        clear_folder(job, dir)?;
+    }
     claim_folder(job, dir)?;
     if options.shard.is_none() {
         remove_stale_temporaries(dir);

@@ -81,6 +81,27 @@ pub enum CampaignError {
         /// Hash of the campaign being run.
         expected: String,
     },
+    /// The output folder holds the files of another study or experiment (its
+    /// `run.json`).
+    #[error(
+        "`{}` holds the results of another run ({found}, now {expected}): pass --fresh to \
+         replace them (only the files that run wrote are removed), or choose another --out",
+        dir.display()
+    )]
+    DifferentRun {
+        /// The output folder.
+        dir: PathBuf,
+        /// The kind of run its manifest records.
+        found: String,
+        /// The kind of run asked for.
+        expected: String,
+    },
+    /// `fresh` together with a shard: shards may share a folder, so none may clear it.
+    #[error(
+        "--fresh cannot be combined with --shard (the shards may share the folder): start \
+         the shards in an empty folder instead"
+    )]
+    FreshShard,
     /// A manifest that cannot be parsed.
     #[error("corrupt manifest `{path}`: {message}")]
     CorruptManifest {
@@ -185,12 +206,14 @@ fn different_jobs_message(kind: CampaignKind, dir: &Path, found: &str, expected:
     let dir = dir.display();
     match kind {
         CampaignKind::Sweep => format!(
-            "`{dir}` holds results of a different job list (hash {found}, this sweep is \
-             {expected}); use another output folder or delete it"
+            "`{dir}` holds a sweep of a different job list (hash {found}, this sweep is \
+             {expected}): pass --fresh to start over there (only that sweep's files are \
+             removed), or choose another --out"
         ),
         CampaignKind::RingCampaign => format!(
-            "`{dir}` holds another ring campaign (hash {found}, expected {expected}); use \
-             another --out"
+            "`{dir}` holds another ring campaign (hash {found}, this one is {expected}): \
+             pass --fresh to start over there (only that campaign's files are removed), or \
+             choose another --out"
         ),
     }
 }

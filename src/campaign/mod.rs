@@ -15,6 +15,7 @@ pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
 pub(crate) mod chunked;
 mod error;
 mod progress;
+pub mod rerun;
 pub mod ring;
 pub mod sweep;
 
@@ -119,6 +120,11 @@ pub struct SweepOptions {
     pub max_new_chunks: Option<usize>,
     /// Draw a progress bar on stderr when it is a terminal. Default true.
     pub progress: bool,
+    /// Start over: remove what a campaign of another (or the same) job list wrote in the
+    /// folder (its manifest, its chunks, its final files), then run; without it a folder
+    /// of another job list is refused and one of the same is resumed
+    /// ([`rerun`]). Not with a shard. Default false.
+    pub fresh: bool,
 }
 
 impl Default for SweepOptions {
@@ -127,6 +133,7 @@ impl Default for SweepOptions {
             shard: None,
             max_new_chunks: None,
             progress: true,
+            fresh: false,
         }
     }
 }

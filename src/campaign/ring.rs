@@ -313,6 +313,17 @@ impl ChunkedJob for RingCampaign {
         dir.join("ring.json")
     }
 
+    fn final_files(&self) -> &'static [&'static str] {
+        // with the figures and the trace a ring file's runner adds
+        &[
+            runs::FILE,
+            volatility::FILE,
+            "figure_throughput.svg",
+            "figure_volatility.svg",
+            "trace.csv",
+        ]
+    }
+
     fn jobs_hash(&self) -> String {
         self.hash()
     }

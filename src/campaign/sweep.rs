@@ -512,6 +512,15 @@ impl ChunkedJob for Sweep {
         dir.join(MANIFEST_FILE)
     }
 
+    fn final_files(&self) -> &'static [&'static str] {
+        // the campaign file's worst-case table (written by its runner) is the sweep's too
+        &[
+            schema::configs::FILE,
+            schema::vehicles::FILE,
+            "worst_cases.csv",
+        ]
+    }
+
     fn jobs_hash(&self) -> String {
         self.hash.clone()
     }

@@ -8,6 +8,7 @@ use clap::{Args, ValueEnum};
 use vehicles::topology::{parse_alphabet, AllConfigurations};
 use vehicles::Configuration;
 
+use crate::campaign::rerun::RunFolder;
 use crate::error::SetupError;
 use crate::experiments::ExperimentError;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, ScenarioKind};
@@ -30,12 +31,26 @@ impl From<CommArg> for CommMode {
     }
 }
 
+/// The rerun flag of every example and `mixplat` command that writes a folder (the
+/// policy of `crate::campaign::rerun`, README *Running again*).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Args)]
+pub struct RerunArgs {
+    /// Start over in the output folder: remove what an earlier run wrote there (only its
+    /// files), then run. Without it the same job resumes (or writes the same bytes again)
+    /// and a folder of another job is refused.
+    #[arg(long)]
+    pub fresh: bool,
+}
+
 /// Flags of the single-platoon examples.
 #[derive(Debug, Clone, Args)]
 pub struct SinglePlatoonArgs {
     /// Output folder (default `results/<example>/`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// `--fresh`.
+    #[command(flatten)]
+    pub rerun: RerunArgs,
     /// Master seed (beacon phases).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -107,7 +122,8 @@ pub struct ExampleOutcome {
 }
 
 /// Runs one single-platoon example end to end: the study of the flags' configurations,
-/// the printed table, and `configs.csv`, `vehicles.csv`, the SVG in the output folder.
+/// the printed table, and `configs.csv`, `vehicles.csv`, the SVG in the output folder
+/// (under the rerun policy, `--fresh`; `run.json` records the run).
 pub fn run_single_platoon_example(
     kind: ScenarioKind,
     example: &str,
@@ -115,10 +131,15 @@ pub fn run_single_platoon_example(
 ) -> Result<ExampleOutcome, ExperimentError> {
     let setup = args.setup(kind);
     let configs = args.configurations()?;
+    let out = args.out_dir(example);
+    let names: Vec<String> = configs.iter().map(ToString::to_string).collect();
+    let description = serde_json::json!({ "setup": &setup, "configs": names }).to_string();
+    let folder = RunFolder::claim(&out, example, &description, args.rerun.fresh)
+        .map_err(ExperimentError::Campaign)?;
     let result = crate::platoon::study::run_study(&setup, &configs)?;
     print!("{}", crate::output::format_table(&result));
-    let written =
-        crate::output::write_study_outputs(&args.out_dir(example), std::slice::from_ref(&result))?;
+    let written = crate::output::write_study_outputs(&out, std::slice::from_ref(&result))?;
+    folder.record().map_err(ExperimentError::Campaign)?;
     for p in &written {
         println!("wrote {}", p.display());
     }

@@ -83,6 +83,9 @@ pub struct RingArgs {
     /// Jobs per chunk file.
     #[arg(long)]
     pub chunk: Option<usize>,
+    /// `--fresh`.
+    #[command(flatten)]
+    pub rerun: crate::cli::RerunArgs,
 }
 
 /// The command line of a ring example that takes just the shared flags.
@@ -190,10 +193,11 @@ impl RingArgs {
         Ok(c)
     }
 
-    /// Sweep options (shard; progress bar on).
+    /// Sweep options (shard, `--fresh`; progress bar on).
     pub fn options(&self) -> SweepOptions {
         SweepOptions {
             shard: self.shard,
+            fresh: self.rerun.fresh,
             ..SweepOptions::default()
         }
     }

@@ -817,6 +817,11 @@ impl super::experiment::Experiment for ExhaustiveParams {
         ExhaustiveParams::validate(self)
     }
 
+    fn rerun_ignores(&self) -> &'static [&'static str] {
+        // a screen goes on in slices (`limit`) from its checkpoint
+        &["threads", "limit", "fresh"]
+    }
+
     fn describe(&self, name: &str) -> String {
         format!(
             "exhaustive screen `{name}`: N = {} over {{{}}}{}, top {} by predicted Δa and Δd{}; \

@@ -9,6 +9,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use sim_core::FieldError;
 
+use crate::campaign::rerun::RunFolder;
 use crate::campaign::CampaignError;
 use crate::error::SetupError;
 use crate::output::OutputError;
@@ -37,6 +38,13 @@ pub trait Experiment:
         Err(format!("a {} file has no seed", Self::KIND))
     }
 
+    /// The parameters that do not change what the experiment computes, left out when two
+    /// runs are compared for the rerun policy (`crate::campaign::rerun`): a folder holding
+    /// the same experiment up to these resumes. Default: `threads`.
+    fn rerun_ignores(&self) -> &'static [&'static str] {
+        &["threads"]
+    }
+
     /// Runs on the current rayon pool, writing only into `out`, each file atomically.
     /// `log` receives the progress text as it is known, in pieces printed verbatim (the
     /// example's output before [`Report::report`]).
@@ -60,9 +68,25 @@ pub trait Report: fmt::Debug {
 }
 
 /// Runs `params` as its example does: the log and then the report to stdout, then the
-/// check (what the thin example wrappers and `mixplat run` call).
-pub fn run_printing<E: Experiment>(params: &E, out: &Path) -> Result<E::Outcome, ExperimentError> {
+/// check (what the thin example wrappers and `mixplat run` call). The output folder
+/// follows the rerun policy (`crate::campaign::rerun`): a folder of the same experiment
+/// resumes, one of another is refused unless `fresh`, which first removes what that one
+/// wrote; `run.json` records the files written.
+pub fn run_printing<E: Experiment>(
+    params: &E,
+    out: &Path,
+    fresh: bool,
+) -> Result<E::Outcome, ExperimentError> {
+    let mut description =
+        serde_json::to_value(params).map_err(|e| ExperimentError::Result(e.to_string()))?;
+    if let Some(table) = description.as_object_mut() {
+        for key in params.rerun_ignores() {
+            table.remove(*key);
+        }
+    }
+    let folder = RunFolder::claim(out, E::KIND, &description.to_string(), fresh)?;
     let outcome = params.run(out, &mut |piece| print_piece(piece))?;
+    folder.record()?;
     print_piece(&outcome.report());
     outcome.check()?;
     Ok(outcome)

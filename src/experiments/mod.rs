@@ -141,10 +141,11 @@ macro_rules! experiments {
                 }
             }
 
-            /// Runs the experiment as its example does ([`run_printing`]).
-            pub fn run_printing(&self, out: &Path) -> Result<(), ExperimentError> {
+            /// Runs the experiment as its example does ([`run_printing`], `fresh`: start
+            /// over in `out`).
+            pub fn run_printing(&self, out: &Path, fresh: bool) -> Result<(), ExperimentError> {
                 match self {
-                    $(Self::$variant(p) => run_printing(p, out).map(drop),)+
+                    $(Self::$variant(p) => run_printing(p, out, fresh).map(drop),)+
                 }
             }
         }

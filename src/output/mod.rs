@@ -35,9 +35,10 @@ pub mod ring;
 pub mod table;
 pub mod trace;
 
-// The shared fixtures of the tests of the CSV, table and figure modules (and of `io`).
+// The shared fixtures of the tests of the CSV, table and figure modules (and of `io`,
+// and the rerun policy's temporary folders).
 #[cfg(all(test, any(feature = "files", feature = "plots")))]
-mod fixtures;
+pub(crate) mod fixtures;
 
 #[cfg(all(feature = "files", feature = "plots"))]
 use std::path::Path;

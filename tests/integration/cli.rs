@@ -92,7 +92,7 @@ fn braking_4cars_toml_reproduces_the_example_byte_for_byte() {
     let mine = TempDir::new("cli", "run");
     let theirs = TempDir::new("cli", "example");
     let exp = experiment("braking_4cars.toml");
-    let outcome = run_experiment(&exp, mine.path()).expect("runs");
+    let outcome = run_experiment(&exp, mine.path(), false).expect("runs");
     let args = ExampleCli::parse_from([
         "braking_4cars",
         "--out",
@@ -123,14 +123,15 @@ fn smoke_toml_writes_only_what_output_asks_for() {
     let dir = TempDir::new("cli", "smoke");
     let exp = experiment("smoke.toml");
     assert!(!exp.output.svg);
-    let outcome = run_experiment(&exp, dir.path()).expect("runs");
+    let outcome = run_experiment(&exp, dir.path(), false).expect("runs");
     assert_eq!(outcome.result.configs.len(), 2);
     let mut files: Vec<String> = fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     files.sort();
-    assert_eq!(files, ["configs.csv", "vehicles.csv"]);
+    // and the rerun manifest (README, *Running again*)
+    assert_eq!(files, ["configs.csv", "run.json", "vehicles.csv"]);
     let direct =
         mixplat::platoon::study::run_study(&PlatoonSetup::new(ScenarioKind::Braking), &exp.configs)
             .expect("study");
@@ -733,7 +734,7 @@ fn help_is_complete_for_every_subcommand() {
         assert!(help.contains("Usage: mixplat"), "{help}");
     }
     let help = mixplat_ok(&["sweep", "--help"]);
-    for flag in ["--threads", "--shard", "--resume", "--out"] {
+    for flag in ["--threads", "--shard", "--fresh", "--out"] {
         assert!(help.contains(flag), "sweep --help lists {flag}");
     }
 }
@@ -806,8 +807,9 @@ fn sweep_command_writes_worst_cases_and_guards_its_folder() {
     ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }
-    assert!(mixplat_fails(&["sweep", file, "--out", out]).contains("--resume"));
-    let resumed = mixplat_ok(&["sweep", file, "--out", out, "--resume"]);
+    // the same campaign resumes (the rerun policy, tested at every entry point in
+    // `rerun.rs`)
+    let resumed = mixplat_ok(&["sweep", file, "--out", out]);
     assert!(resumed.contains("(0 computed, 4 reused)"), "{resumed}");
     let merged = dir.path().join("merged");
     mixplat_ok(&["merge", out, "--out", merged.to_str().unwrap()]);
@@ -849,7 +851,7 @@ fn a_leader_profile_loads_runs_and_v0_follows_it() {
     assert!((profile.speed_at(41.0) - 5.0 / 3.6).abs() < 1e-12);
     exp.configs.truncate(2);
     let dir = TempDir::new("cli", "leader-profile");
-    let out = run_experiment(&exp, dir.path()).unwrap();
+    let out = run_experiment(&exp, dir.path(), false).unwrap();
     assert_eq!(out.result.configs.len(), 2);
     assert!(dir.path().join("configs.csv").exists());
     let (worst, end) = profile_tracking(&exp.setup, "-PLG", 3.0);

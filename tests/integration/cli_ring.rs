@@ -378,7 +378,8 @@ fn ring_commands_dispatch_guard_and_merge() {
     assert!(!a.exists());
     mixplat_ok(&["sweep", file, "--out", out]);
     assert!(a.join("runs.csv").exists());
-    assert!(mixplat_fails(&["sweep", file, "--out", out]).contains("--resume"));
+    let again = mixplat_ok(&["sweep", file, "--out", out]);
+    assert!(again.contains("(0 computed, "), "{again}");
     let merged = dir.path().join("m");
     let m = merged.to_str().unwrap();
     assert!(mixplat_fails(&["merge", out, "--out", m]).contains("--campaign"));
@@ -396,7 +397,7 @@ fn trace_output_streams_every_sample_and_matches_the_in_memory_trace() {
     let Ok(ScenarioFile::Experiment(exp)) = parse_str(text, "traced.toml") else {
         panic!("an experiment");
     };
-    let outcome = mixplat::config_file::run_experiment(&exp, dir.path()).unwrap();
+    let outcome = mixplat::config_file::run_experiment(&exp, dir.path(), false).unwrap();
     let path = dir.path().join("trace_-PLP.csv");
     assert_eq!(outcome.written.last(), Some(&path));
     let csv = fs::read_to_string(&path).unwrap();

@@ -12,6 +12,7 @@ mod experiments_registry;
 mod golden;
 mod kernel;
 mod physics;
+mod rerun;
 mod ring;
 mod sweep;
 mod user_law;
