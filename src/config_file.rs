@@ -94,8 +94,10 @@ use crate::platoon::PlatoonSimulation;
 
 pub mod experiments;
 pub mod ring;
+pub mod warnings;
 
 pub use experiments::{named_to_toml, NamedExperiment};
+pub use warnings::{load_file_warned, warnings};
 
 pub use ring::{
     ring_to_toml, run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunOutcome,
@@ -261,7 +263,55 @@ pub enum ConfigFileError {
         #[source]
         source: Box<CampaignError>,
     },
+    /// Several problems of one file, one per line of the message: the first is what
+    /// stopped reading it, each next one was found with the lines of the ones before
+    /// it left out ([`parse_str`]).
+    #[error("{}", join_lines(.0))]
+    Several(Vec<ConfigFileError>),
 }
+
+fn join_lines(errors: &[ConfigFileError]) -> String {
+    errors
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+impl ConfigFileError {
+    /// Where in a file the error is, if it names a place (the first error's, for
+    /// [`ConfigFileError::Several`]).
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            Self::Read { .. } => None,
+            Self::Syntax { at, .. }
+            | Self::UnknownKey { at, .. }
+            | Self::InvalidValue { at, .. }
+            | Self::OutOfRange { at, .. }
+            | Self::Ring { at, .. }
+            | Self::Param { at, .. }
+            | Self::MissingKind { at }
+            | Self::NotYetSupported { at, .. }
+            | Self::Campaign { at, .. } => Some(at),
+            Self::Several(errors) => errors.first().and_then(Self::location),
+        }
+    }
+
+    /// The errors it holds: itself, or each of [`ConfigFileError::Several`].
+    pub fn all(&self) -> &[ConfigFileError] {
+        match self {
+            Self::Several(errors) => errors,
+            one => std::slice::from_ref(one),
+        }
+    }
+}
+
+/// `PlatoonSetup::record_trace`: the in-memory trace of a library run, which a file
+/// cannot use (`[output] trace` writes one); not a key of a file.
+const INERT_TRACE_KEY: &str = "record_trace";
+
+/// Most problems [`parse_str`] reports for one file.
+pub const MAX_REPORTED_ERRORS: usize = 20;
 
 /// Which outputs `mixplat run` writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -572,7 +622,97 @@ pub fn load_file(path: &Path) -> Result<ScenarioFile, ConfigFileError> {
 
 /// Parses and validates the text of a file; `file` names it in errors and gives the
 /// default `name` (its stem).
+///
+/// Every problem of the file is reported at once (up to [`MAX_REPORTED_ERRORS`]): after
+/// the first, the file is read again with the offending line left out (blanked, so the
+/// other lines keep their numbers), and so on while each new problem names another
+/// line. It stops at a syntax error, at a problem without a line (which may follow from
+/// a line left out) and at a `[table]` header line. One problem is returned as itself,
+/// more as [`ConfigFileError::Several`].
 pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError> {
+    let first = match parse_once(text, file) {
+        Ok(parsed) => return Ok(parsed),
+        Err(e) => e,
+    };
+    let mut errors = vec![first];
+    let mut text = text.to_owned();
+    let mut left_out = Vec::new();
+    while errors.len() < MAX_REPORTED_ERRORS {
+        let last = &errors[errors.len() - 1];
+        if matches!(last, ConfigFileError::Syntax { .. }) {
+            break;
+        }
+        let Some((line, _)) = last.location().and_then(|l| l.line_column) else {
+            break;
+        };
+        if left_out.contains(&line) {
+            break;
+        }
+        let Some(blanked) = blank_line(&text, line) else {
+            break;
+        };
+        left_out.push(line);
+        text = blanked;
+        match parse_once(&text, file) {
+            Ok(_) => break,
+            Err(e) => {
+                // a problem at a line left out or at a `[table]` header, without a line, or
+                // saying what an earlier one said, may come from a line left out
+                let line = e.location().and_then(|l| l.line_column).map(|(l, _)| l);
+                let own_line =
+                    line.is_some_and(|l| !left_out.contains(&l) && blank_line(&text, l).is_some());
+                let syntax = matches!(e, ConfigFileError::Syntax { .. });
+                let said = |x: &ConfigFileError| without_location(x) == without_location(&e);
+                if !own_line || syntax || errors.iter().any(said) {
+                    break;
+                }
+                errors.push(e);
+            }
+        }
+    }
+    if errors.len() == 1 {
+        Err(errors.remove(0))
+    } else {
+        Err(ConfigFileError::Several(errors))
+    }
+}
+
+/// An error's message without its `file:line:col: ` prefix.
+fn without_location(e: &ConfigFileError) -> String {
+    let text = e.to_string();
+    match e.location() {
+        Some(at) => text
+            .strip_prefix(&format!("{at}: "))
+            .unwrap_or(&text)
+            .to_owned(),
+        None => text,
+    }
+}
+
+/// `text` with line `line` (1-based) replaced by spaces, `None` if there is no such line
+/// or it is a `[table]` header (leaving it out would move its keys to another table).
+fn blank_line(text: &str, line: usize) -> Option<String> {
+    let mut out = String::with_capacity(text.len());
+    let mut found = false;
+    for (k, l) in text.split_inclusive('\n').enumerate() {
+        if k + 1 == line {
+            if l.trim_start().starts_with('[') {
+                return None;
+            }
+            found = true;
+            out.extend(
+                l.chars()
+                    .map(|c| if c == '\n' || c == '\r' { c } else { ' ' }),
+            );
+        } else {
+            out.push_str(l);
+        }
+    }
+    found.then_some(out)
+}
+
+/// One reading of a file: the first problem stops it.
+fn parse_once(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError> {
     let root = DeTable::parse(text).map_err(|e| ConfigFileError::Syntax {
         at: location(text, file, e.span().map(|s| s.start)),
         message: e.message().trim().to_owned(),
@@ -768,6 +908,69 @@ fn span_of(root: &DeTable<'_>, dotted: &str) -> Option<(Range<usize>, bool)> {
     found
 }
 
+/// A serde message in a user's words: Rust's type names (`usize`, `f64`,
+/// `struct BrakingParams`, `a sequence`) become what a file writes (a whole number, a
+/// number, a table, a list).
+fn plain_words(message: &str) -> String {
+    // names of several words first, so that `a sequence` does not become `a a list`
+    const PHRASES: [(&str, &str); 5] = [
+        ("a sequence", "a list [..]"),
+        ("a map", "a table"),
+        ("a borrowed string", "a string"),
+        ("a tuple of size 2", "a pair [a, b]"),
+        ("a tuple", "a list [..]"),
+    ];
+    const WORDS: [(&str, &str); 11] = [
+        ("usize", "a whole number ≥ 0"),
+        ("u64", "a whole number ≥ 0"),
+        ("u32", "a whole number ≥ 0"),
+        ("u16", "a whole number ≥ 0"),
+        ("u8", "a whole number ≥ 0"),
+        ("i64", "a whole number"),
+        ("i32", "a whole number"),
+        ("f64", "a number"),
+        ("f32", "a number"),
+        ("sequence", "a list"),
+        ("map", "a table"),
+    ];
+    let mut text = message.to_owned();
+    for (rust, plain) in PHRASES {
+        text = text.replace(rust, plain);
+    }
+    let mut out = String::with_capacity(text.len());
+    let mut words = text.split(' ');
+    let mut first = true;
+    while let Some(word) = words.next() {
+        if !first {
+            out.push(' ');
+        }
+        first = false;
+        let bare = word.trim_end_matches([',', ';', ':']);
+        let tail = &word[bare.len()..];
+        // `struct X` / `enum X`: the table, or one of the names, X stands for
+        if bare == "struct" || bare == "enum" {
+            if let Some(name) = words.next() {
+                let name_bare = name.trim_end_matches([',', ';', ':']);
+                out.push_str(if bare == "struct" {
+                    "a table"
+                } else {
+                    "one of its names"
+                });
+                out.push_str(&name[name_bare.len()..]);
+                continue;
+            }
+        }
+        match WORDS.iter().find(|(rust, _)| *rust == bare) {
+            Some((_, plain)) => {
+                out.push_str(plain);
+                out.push_str(tail);
+            }
+            None => out.push_str(word),
+        }
+    }
+    out
+}
+
 /// Backticked words of a serde message, in order.
 fn backticked(message: &str) -> Vec<&str> {
     message.split('`').skip(1).step_by(2).collect()
@@ -838,7 +1041,7 @@ fn all_key_paths() -> Vec<String> {
         out.push(format!("grid.{g}"));
     }
     out.push(format!("scenario.{PROFILE_KEY}"));
-    out.retain(|p| p != "scenario.kind");
+    out.retain(|p| p != "scenario.kind" && p != INERT_TRACE_KEY);
     out.sort();
     out.dedup();
     out
@@ -893,7 +1096,7 @@ impl<'a> Doc<'a> {
             .and_then(|span| path_at(&DeValue::Table(self.root.clone()), span, ""))
             .unwrap_or_default();
         let at = self.at(span.as_ref().map(|s| s.start));
-        let message = e.message().trim().to_owned();
+        let message = plain_words(e.message().trim());
         let words = backticked(&message);
         if message.starts_with("unknown field") && !words.is_empty() {
             let unknown = words[0];
@@ -981,6 +1184,14 @@ impl<'a> Doc<'a> {
 
     /// The set-up keys of the root (everything but `file_keys`), as a [`PlatoonSetup`].
     fn base_setup(&self, file_keys: &[&str]) -> Result<PlatoonSetup, ConfigFileError> {
+        if let Some(v) = entry(self.root, INERT_TRACE_KEY) {
+            // a set-up field a file cannot use: its trace is kept in memory only
+            return Err(ConfigFileError::UnknownKey {
+                at: self.at(Some(v.span().start)),
+                key: INERT_TRACE_KEY.into(),
+                suggestion: Some("output.trace".into()),
+            });
+        }
         if let Some(v) = entry(self.root, PROFILE_KEY) {
             // a set-up field, but a file gives it in `[scenario]`
             return Err(ConfigFileError::UnknownKey {
@@ -1631,6 +1842,7 @@ fn take_scenario(setup: &mut toml::Table) -> Option<toml::Table> {
 /// configurations listed), which loads back to the same experiment.
 pub fn experiment_to_toml(exp: &Experiment) -> Result<String, toml::ser::Error> {
     let mut setup = toml::Table::try_from(&exp.setup)?;
+    setup.remove(INERT_TRACE_KEY);
     let kind = match exp.setup.scenario.kind() {
         ScenarioKind::Sinusoidal => FileKind::Sinusoidal,
         ScenarioKind::Braking => FileKind::Braking,
@@ -1685,6 +1897,7 @@ pub fn campaign_to_toml(campaign: &Campaign) -> Result<String, toml::ser::Error>
     // every group shares the set-up but for what the grid varies (which it lists)
     if let Some(first) = groups.first() {
         let mut setup = toml::Table::try_from(&first.setup)?;
+        setup.remove(INERT_TRACE_KEY);
         take_scenario(&mut setup);
         out.extend(setup);
     }
@@ -1694,6 +1907,100 @@ pub fn campaign_to_toml(campaign: &Campaign) -> Result<String, toml::ser::Error>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every problem of a file at once, each at its line, in plain words.
+    #[test]
+    fn every_problem_of_a_file_is_reported_in_plain_words() {
+        let text = "kind = \"braking\"\nconfigs = [\"-PL\"]\ncruise_speed_kmh = \"fast\"\nseed = -1\nvehicle_length_m = -3\n[scenario]\ndeceleration = [1]\n";
+        let e = parse_str(text, "t.toml").unwrap_err();
+        let lines: Vec<String> = e.all().iter().map(ToString::to_string).collect();
+        assert_eq!(lines.len(), 4, "{e}");
+        assert!(
+            lines[0].starts_with("t.toml:3:20: `cruise_speed_kmh`"),
+            "{e}"
+        );
+        assert!(lines[0].ends_with("expected a number"), "{e}");
+        assert!(
+            lines[1].starts_with("t.toml:4:8: `seed`") && lines[1].contains("a whole number ≥ 0"),
+            "{e}"
+        );
+        assert!(
+            lines[2].starts_with("t.toml:7:16: `scenario.deceleration`"),
+            "{e}"
+        );
+        assert!(
+            lines[3].starts_with("t.toml:5:20: invalid `vehicle_length_m` = -3"),
+            "{e}"
+        );
+        // one line per problem, the first problem's location is the error's
+        assert_eq!(e.to_string().lines().count(), 4);
+        assert_eq!(e.location().and_then(|l| l.line_column), Some((3, 20)));
+        for rust in ["usize", "u64", "f64", "struct", "sequence"] {
+            assert!(!e.to_string().contains(rust), "{rust}: {e}");
+        }
+        // a table given a number reads as a table, a list as a list
+        let e = parse_str("kind = \"braking\"\nconfigs = 5\nscenario = 3\n", "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("expected a list") || e.contains("expected a table"),
+            "{e}"
+        );
+        assert!(!e.contains("struct") && !e.contains("sequence"), "{e}");
+        // one problem is itself, not a list of one
+        let e = parse_str(
+            "kind = \"braking\"\nconfigs = [\"-PL\"]\nseed = -1\n",
+            "t.toml",
+        )
+        .unwrap_err();
+        assert!(matches!(e, ConfigFileError::InvalidValue { .. }), "{e:?}");
+        assert_eq!(e.all().len(), 1);
+    }
+
+    /// `record_trace` did nothing in a file: it is refused, pointing at `[output] trace`;
+    /// the vehicle length is `vehicle_length_m` (`length_m`, the ring's road length, is
+    /// still read as its old spelling).
+    #[test]
+    fn the_inert_trace_key_is_refused_and_the_vehicle_length_has_its_own_name() {
+        let e = parse_str(
+            "kind = \"braking\"\nconfigs = [\"-PL\"]\nrecord_trace = true\n",
+            "t.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("t.toml:3:16: unknown key `record_trace`"), "{e}");
+        assert!(e.contains("did you mean `output.trace`"), "{e}");
+        let Ok(ScenarioFile::Experiment(exp)) = parse_str(
+            "kind = \"braking\"\nconfigs = [\"-PL\"]\nlength_m = 5.0\n",
+            "t.toml",
+        ) else {
+            panic!("an experiment");
+        };
+        assert_eq!(exp.setup.vehicle_length_m, 5.0);
+        let resolved = experiment_to_toml(&exp).unwrap();
+        assert!(resolved.contains("vehicle_length_m = 5.0"), "{resolved}");
+        assert!(!resolved.contains("record_trace") && !resolved.contains("\nlength_m"));
+    }
+
+    #[test]
+    fn plain_words_name_what_a_file_writes() {
+        assert_eq!(
+            plain_words("invalid type: string \"x\", expected usize"),
+            "invalid type: string \"x\", expected a whole number ≥ 0"
+        );
+        assert_eq!(
+            plain_words("invalid type: integer `3`, expected struct BrakingParams"),
+            "invalid type: integer `3`, expected a table"
+        );
+        assert_eq!(
+            plain_words("invalid type: map, expected a sequence"),
+            "invalid type: a table, expected a list [..]"
+        );
+        assert_eq!(
+            plain_words("invalid value: integer `-1`, expected u64"),
+            "invalid value: integer `-1`, expected a whole number ≥ 0"
+        );
+    }
 
     #[test]
     fn edit_distance_basics() {

@@ -21,6 +21,7 @@ use clap::{Args, Parser, Subcommand};
 use mixplat::campaign::sweep::{merge, run_sweep, Shard, SweepOptions};
 use mixplat::cli::RerunArgs;
 use mixplat::config_file::{self, ScenarioFile};
+use mixplat::experiments::worst_cases::distribution_figures;
 use mixplat::output;
 use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
 use vehicles::Configuration;
@@ -184,8 +185,8 @@ type Result<T> = std::result::Result<T, Box<dyn Error>>;
 fn print_ring(outcome: &config_file::RingRunOutcome) {
     let c = &outcome.campaign;
     say!(
-        "{} chunks ({} computed, {} reused), {:.3e} vehicle-updates",
-        c.chunks_total,
+        "{} ({} computed, {} reused), {:.3e} vehicle-updates",
+        output::plural(c.chunks_total, "chunk"),
         c.chunks_computed,
         c.chunks_reused,
         c.vehicle_updates as f64
@@ -211,8 +212,17 @@ fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path
     Ok(())
 }
 
+/// Reads a file to run, printing its warnings on stderr.
+fn load_warned(path: &Path) -> Result<ScenarioFile> {
+    let (file, warnings) = config_file::load_file_warned(path)?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(file)
+}
+
 fn run(args: &RunArgs) -> Result<()> {
-    let file = config_file::load_file(&args.scenario)?;
+    let file = load_warned(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
     if let ScenarioFile::Named(named) = file {
         return run_named(args, named, &out);
@@ -273,7 +283,7 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 fn sweep(args: &SweepArgs) -> Result<()> {
-    let file = config_file::load_file(&args.campaign)?;
+    let file = load_warned(&args.campaign)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
     if let ScenarioFile::Named(named) = &file {
         return Err(format!(
@@ -294,9 +304,9 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         let started = Instant::now();
         let outcome = pool.install(|| config_file::run_ring(ring, &out, &options))?;
         say!(
-            "{} ring runs on {} threads: {:.2} s wall",
-            ring.campaign.jobs.len(),
-            pool.current_num_threads(),
+            "{} on {}: {:.2} s wall",
+            output::plural(ring.campaign.jobs.len(), "ring run"),
+            output::plural(pool.current_num_threads(), "thread"),
             started.elapsed().as_secs_f64()
         );
         print_ring(&outcome);
@@ -322,13 +332,13 @@ fn sweep(args: &SweepArgs) -> Result<()> {
     let outcome = pool.install(|| run_sweep(&sweep, &out, &options))?;
     let wall = started.elapsed().as_secs_f64();
     say!(
-        "{} jobs in {} chunks ({} computed, {} reused) on {} threads: {wall:.2} s wall, {} \
+        "{} in {} ({} computed, {} reused) on {}: {wall:.2} s wall, {} \
          simulations",
-        sweep.job_count(),
-        outcome.chunks_total,
+        output::plural(sweep.job_count(), "job"),
+        output::plural(outcome.chunks_total, "chunk"),
         outcome.chunks_computed,
         outcome.chunks_reused,
-        pool.current_num_threads(),
+        output::plural(pool.current_num_threads(), "thread"),
         outcome.simulations,
     );
     if let Some(rows) = &outcome.rows {
@@ -338,6 +348,11 @@ fn sweep(args: &SweepArgs) -> Result<()> {
             let path = out.join("worst_cases.csv");
             output::write_atomic(&path, config_file::worst_cases_csv(c, rows).as_bytes())?;
             files.push(path);
+            // the distribution figures, as the worst_cases example draws them
+            for (path, svg) in distribution_figures(c.sweep.groups(), rows, &out)? {
+                output::write_atomic(&path, svg.as_bytes())?;
+                files.push(path);
+            }
         }
         for p in &files {
             say!("wrote {}", p.display());
@@ -447,9 +462,17 @@ fn topology(args: &TopologyArgs) -> Result<()> {
 fn validate(args: &ValidateArgs) -> Result<()> {
     let mut failed = 0;
     for f in &args.files {
-        match config_file::load_file(f) {
-            Ok(file) => {
+        match config_file::load_file_warned(f) {
+            Ok((file, warnings)) => {
                 say!("ok   {}: {}", f.display(), file.describe());
+                for w in warnings {
+                    // on stderr next to --resolved's TOML
+                    if args.resolved {
+                        eprintln!("warning: {}: {w}", f.display());
+                    } else {
+                        say!("     warning: {w}");
+                    }
+                }
                 if args.resolved {
                     say!("{}", file.to_toml()?);
                 }

@@ -96,6 +96,9 @@ pub enum CampaignError {
         /// The kind of run asked for.
         expected: String,
     },
+    /// The output folder given is an existing file.
+    #[error("the output folder `{}` is a file: choose another --out", .0.display())]
+    NotAFolder(PathBuf),
     /// `fresh` together with a shard: shards may share a folder, so none may clear it.
     #[error(
         "--fresh cannot be combined with --shard (the shards may share the folder): start \
@@ -194,6 +197,15 @@ pub enum CampaignError {
 
 impl CampaignError {
     /// The [`CampaignError::Io`] of an I/O failure on `path`.
+    /// Creates the output folder `dir` (and its parents); an existing file there is
+    /// [`CampaignError::NotAFolder`].
+    pub(crate) fn create_folder(dir: &Path) -> Result<(), Self> {
+        if dir.is_file() {
+            return Err(Self::NotAFolder(dir.to_path_buf()));
+        }
+        std::fs::create_dir_all(dir).map_err(Self::io(dir))
+    }
+
     pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Self + '_ {
         move |source| Self::Io {
             path: path.to_path_buf(),

@@ -72,6 +72,7 @@ impl RunFolder {
         fresh: bool,
     ) -> Result<Self, CampaignError> {
         let hash = hash_of(description);
+        CampaignError::create_folder(dir)?;
         let path = dir.join(RUN_MANIFEST);
         let mut earlier = Vec::new();
         if let Some(found) = read_manifest(&path)? {

@@ -422,6 +422,7 @@ pub fn run_campaign(
     options: &SweepOptions,
 ) -> Result<CampaignOutcome, CampaignError> {
     campaign.validate()?;
+    CampaignError::create_folder(dir)?;
     fs::create_dir_all(dir.join(CHUNKS_DIR)).map_err(CampaignError::io(dir))?;
     let run = chunked::run_chunks(campaign, dir, options)?;
     let mut outcome = CampaignOutcome {
@@ -479,7 +480,7 @@ pub fn merge(
     let set = ShardSet::open(dirs)?;
     set.check_jobs(campaign)?;
     let chunks = set.chunks(campaign)?;
-    fs::create_dir_all(out).map_err(CampaignError::io(out))?;
+    CampaignError::create_folder(out)?;
     chunked::claim_folder(campaign, out)?;
     // the volatility file first, as a run writes them: a runs file never exists alone
     set.copy_chunks(&chunks, out, |dir, c| {

@@ -642,7 +642,7 @@ pub fn run_sweep(
     dir: &Path,
     options: &SweepOptions,
 ) -> Result<SweepOutcome, CampaignError> {
-    fs::create_dir_all(dir).map_err(CampaignError::io(dir))?;
+    CampaignError::create_folder(dir)?;
     let run = chunked::run_chunks(sweep, dir, options)?;
     let total = sweep.chunk_count();
     let mut rows = run.rows;
@@ -733,7 +733,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, CampaignError
     let total = sweep.chunk_count();
     set.check_jobs(&sweep)?;
     let chunks = set.chunks(&sweep)?;
-    fs::create_dir_all(out).map_err(CampaignError::io(out))?;
+    CampaignError::create_folder(out)?;
     chunked::claim_folder(&sweep, out)?;
     // vehicles first: a configs chunk never exists without its vehicles
     set.copy_chunks(&chunks, out, |dir, c| {

@@ -183,10 +183,10 @@ impl RingFile {
             )
         } else {
             format!(
-                "ring campaign `{}`: {} runs in {} chunks of {}, {} s + {} s at dt = {} s",
+                "ring campaign `{}`: {} in {} of {}, {} s + {} s at dt = {} s",
                 self.name,
-                self.campaign.jobs.len(),
-                self.campaign.chunk_count(),
+                crate::output::plural(self.campaign.jobs.len(), "run"),
+                crate::output::plural(self.campaign.chunk_count(), "chunk"),
                 self.campaign.chunk_size,
                 self.campaign.base.warmup_s,
                 self.campaign.base.measure_s,

@@ -496,8 +496,13 @@ impl BeaconLossOutcome {
         out.push_str(&self.summary);
         let _ = writeln!(
             out,
-            "\nstudy {:.2} s, loss sweep {} runs + {} baselines in {:.2} s, total {:.2} s on {} threads",
-            self.study_s, self.runs, self.baselines, self.sweep_s, self.total_s, self.threads
+            "\nstudy {:.2} s, loss sweep {} runs + {} baselines in {:.2} s, total {:.2} s on {}",
+            self.study_s,
+            self.runs,
+            self.baselines,
+            self.sweep_s,
+            self.total_s,
+            crate::output::plural(self.threads, "thread")
         );
         out
     }

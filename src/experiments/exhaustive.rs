@@ -70,6 +70,39 @@ pub const MAX_TOP: usize = 100_000;
 /// Largest [`ExhaustiveParams::sample`] (the sample is simulated).
 pub const MAX_SAMPLE: usize = 100_000;
 
+/// Most configurations one screen may cover (about 1.5 h at [`SCREEN_RATE`]); a larger
+/// search space needs [`ExhaustiveParams::limit`].
+pub const MAX_SCREEN: u64 = 10_000_000_000;
+
+/// Configurations the screen evaluates per second, as measured for the release build on
+/// 2 cores (all 14 348 907 of N = 16 over {P, L, G} in about 7 s): the basis of the time
+/// estimates of [`ExhaustiveParams`]'s description.
+pub const SCREEN_RATE: f64 = 2.0e6;
+
+/// The screen time of `configurations` at [`SCREEN_RATE`], in plain words.
+fn screen_time(configurations: u64) -> String {
+    let s = configurations as f64 / SCREEN_RATE;
+    let when = if s < 1.0 {
+        "under a second".to_owned()
+    } else if s < 120.0 {
+        format!("about {s:.0} s")
+    } else if s < 7200.0 {
+        format!("about {:.0} min", s / 60.0)
+    } else if s < 48.0 * 3600.0 {
+        format!("about {:.1} h", s / 3600.0)
+    } else if s < 730.0 * 86_400.0 {
+        format!("about {:.0} days", s / 86_400.0)
+    } else {
+        let years = s / (365.25 * 86_400.0);
+        if years < 1e6 {
+            format!("about {years:.0} years")
+        } else {
+            format!("about {years:.1e} years")
+        }
+    };
+    format!("{when} of screening on 2 cores")
+}
+
 /// Parameters of the exhaustive search. Plain data; check with [`Self::validate`]
 /// ([`run`] does).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -171,10 +204,33 @@ impl ExhaustiveParams {
             .ok()
             .and_then(|e| (letters.len() as u64).checked_pow(e))
             .ok_or_else(|| {
-                FieldError::new("n", self.n, "|alphabet|^(N−1) configurations within u64")
+                FieldError::new(
+                    "n",
+                    self.n,
+                    format!(
+                        "fewer vehicles: {} letters to the power N − 1 is more configurations \
+                         than can be numbered",
+                        letters.len()
+                    ),
+                )
             })?;
         if self.limit == Some(0) {
             return Err(FieldError::new("limit", 0, "at least 1 configuration"));
+        }
+        let screened = self.limit.map_or(total, |l| l.min(total));
+        if screened > MAX_SCREEN {
+            return Err(FieldError::new(
+                "limit",
+                self.limit
+                    .map_or_else(|| "none".to_owned(), |l| l.to_string()),
+                format!(
+                    "at most {MAX_SCREEN} configurations per screen (N = {} over {} letters has \
+                     {total}: {}); set `limit` to screen the first ones",
+                    self.n,
+                    letters.len(),
+                    screen_time(screened)
+                ),
+            ));
         }
         if self.threads == Some(0) {
             return Err(FieldError::new("threads", 0, "at least 1 worker"));
@@ -823,21 +879,32 @@ impl super::experiment::Experiment for ExhaustiveParams {
     }
 
     fn describe(&self, name: &str) -> String {
+        let screened = self
+            .search_space()
+            .map(|(_, total)| {
+                let k = self.limit.map_or(total, |l| l.min(total));
+                let which = if k < total {
+                    format!("the first {k} of {total}")
+                } else {
+                    format!("all {total}")
+                };
+                format!(": {which} configurations ({})", screen_time(k))
+            })
+            .unwrap_or_default();
         format!(
-            "exhaustive screen `{name}`: N = {} over {{{}}}{}, top {} by predicted Δa and Δd{}; \
+            "exhaustive screen `{name}`: N = {} over {{{}}}{screened}, top {} by predicted Δa and Δd{}; \
              resumable checkpoint every {} configurations",
             self.n,
             self.alphabet,
-            self.limit
-                .map(|l| format!(" (first {l} configurations)"))
-                .unwrap_or_default(),
             self.top,
             if self.no_sim {
                 String::new()
             } else {
                 format!(
-                    ", simulated with a {}-configuration random sample",
-                    self.sample
+                    ", simulated with a {}-configuration random sample ({} runs in both \
+                     scenarios)",
+                    self.sample,
+                    2 * (2 * self.top + self.sample)
                 )
             },
             self.chunk
@@ -869,6 +936,53 @@ impl super::experiment::Report for ExhaustiveOutcome {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::experiments::Experiment;
+
+    /// A search space beyond [`MAX_SCREEN`] needs a `limit` (and says how long it would
+    /// take); the description gives the count and the time.
+    #[test]
+    fn a_huge_search_needs_a_limit_and_says_how_long_it_takes() {
+        let huge = ExhaustiveParams {
+            n: 40,
+            ..ExhaustiveParams::default()
+        };
+        let e = huge.validate().unwrap_err().to_string();
+        // 3^39 configurations at 2 million a second: about 64 000 years
+        assert!(
+            e.contains("`limit`") && e.contains("4052555153018976267"),
+            "{e}"
+        );
+        assert!(e.contains("years"), "{e}");
+        let sliced = ExhaustiveParams {
+            limit: Some(1_000_000),
+            ..huge.clone()
+        };
+        assert!(sliced.validate().is_ok());
+        let d = Experiment::describe(&sliced, "x");
+        assert!(
+            d.contains("the first 1000000 of 4052555153018976267 configurations"),
+            "{d}"
+        );
+        assert!(d.contains("under a second"), "{d}");
+        let too_big = ExhaustiveParams {
+            limit: Some(MAX_SCREEN + 1),
+            ..huge
+        };
+        assert!(too_big.validate().is_err());
+        // 3^15 = 14 348 907 at 2 million a second
+        let d = Experiment::describe(&ExhaustiveParams::default(), "x");
+        assert!(d.contains("all 14348907 configurations (about 7 s"), "{d}");
+        // beyond what a u64 counts: plain words
+        let e = ExhaustiveParams {
+            n: 64,
+            ..ExhaustiveParams::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(!e.contains("u64") && e.contains("fewer vehicles"), "{e}");
+    }
 
     #[test]
     fn defaults_are_valid() {

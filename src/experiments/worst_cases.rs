@@ -412,11 +412,12 @@ pub fn run_with(
     let wall_s = started.elapsed().as_secs_f64();
     let threads = crate::par::current_num_threads();
     log(&format!(
-        "{jobs} jobs in {} chunks ({} computed, {} reused) on {threads} threads: {wall_s:.2} s \
+        "{jobs} jobs in {} ({} computed, {} reused) on {}: {wall_s:.2} s \
          wall, {} simulations ({:.0}/s), {:.3e} vehicle updates/s\n",
-        outcome.chunks_total,
+        crate::output::plural(outcome.chunks_total, "chunk"),
         outcome.chunks_computed,
         outcome.chunks_reused,
+        crate::output::plural(threads, "thread"),
         outcome.simulations,
         outcome.simulations as f64 / wall_s,
         outcome.vehicle_updates as f64 / wall_s,
@@ -464,19 +465,7 @@ pub fn run_with(
         out.join("worst_cases.csv"),
         worst_cases_csv(groups, &selections, false, rows),
     )];
-    for group in groups {
-        let (scenario, n) = (group.setup.scenario.kind(), group.n());
-        let picked: Vec<&ConfigMetrics> = rows
-            .iter()
-            .filter(|m| m.scenario == scenario && m.n() == n)
-            .collect();
-        let path = out.join(format!("distribution_{scenario}_n{n}.svg"));
-        let svg = distribution_svg(scenario, n, &picked).map_err(|message| OutputError::Plot {
-            path: path.clone(),
-            message,
-        })?;
-        files.push((path, svg));
-    }
+    files.extend(distribution_figures(groups, rows, out)?);
     done.written = vec![out.join("configs.csv"), out.join("vehicles.csv")];
     for (path, text) in files {
         write_atomic(&path, text.as_bytes())?;
@@ -557,6 +546,38 @@ fn g_count(c: &Configuration) -> usize {
         .iter()
         .filter(|k| **k == ControllerKind::Gsbl)
         .count()
+}
+
+/// The distribution figures of a finished campaign (the `worst_cases` example's and
+/// `mixplat sweep`'s on a campaign file), formatted, not written: for each (scenario, N)
+/// of `groups`, in order of first appearance, `distribution_<scenario>_n<N>.svg` in `out`
+/// over every row of that (scenario, N).
+pub fn distribution_figures(
+    groups: &[SweepGroup],
+    rows: &[ConfigMetrics],
+    out: &Path,
+) -> Result<Vec<(PathBuf, String)>, ExperimentError> {
+    let mut files = Vec::new();
+    let mut seen = Vec::new();
+    for group in groups {
+        let key = (group.setup.scenario.kind(), group.n());
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let (scenario, n) = key;
+        let picked: Vec<&ConfigMetrics> = rows
+            .iter()
+            .filter(|m| m.scenario == scenario && m.n() == n)
+            .collect();
+        let path = out.join(format!("distribution_{scenario}_n{n}.svg"));
+        let svg = distribution_svg(scenario, n, &picked).map_err(|message| OutputError::Plot {
+            path: path.clone(),
+            message,
+        })?;
+        files.push((path, svg));
+    }
+    Ok(files)
 }
 
 /// Strip plots of Δa(c), Δd(c), η_c over `rows` grouped by the number of G followers.

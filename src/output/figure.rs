@@ -166,6 +166,17 @@ fn shade_collided(
             }),
         )
         .map_err(plot_err)?;
+    // and says so at the top of the column
+    let label = TextStyle::from(("sans-serif", 15).into_font())
+        .pos(Pos::new(HPos::Center, VPos::Top))
+        .color(&RED);
+    chart
+        .draw_series(
+            columns
+                .iter()
+                .map(|&x| Text::new("COLLIDED", (x, y1), label.clone())),
+        )
+        .map_err(plot_err)?;
     legend.push((
         "collided (no value)".to_string(),
         Mark::Bar(collided_shade()),
@@ -383,6 +394,8 @@ mod tests {
         }
         assert!(has_text(&svg, "V1") && has_text(&svg, "V2") && !has_text(&svg, "V3"));
         assert!(has_text(&svg, "collided (no value)"));
+        // -GG collided: its column says so in each of the three panels
+        assert_eq!(svg.matches("\nCOLLIDED\n</text>").count(), 3);
         assert!(svg.contains("braking scenario, N = 3"));
         assert!(svg.contains("[m/s²]") && svg.contains("[m]"));
     }

@@ -58,7 +58,7 @@ pub use self::csv::worst_cases::{
 pub use self::figure::{write_figure_svg, PALETTE};
 pub use self::io::{write_atomic, write_files};
 #[cfg(feature = "files")]
-pub use self::table::{format_table, worst_case_line};
+pub use self::table::{format_table, plural, worst_case_line};
 #[cfg(all(feature = "files", feature = "plots"))]
 use crate::metrics::ConfigMetrics;
 #[cfg(all(feature = "files", feature = "plots"))]

@@ -23,6 +23,21 @@ pub fn worst_case_line(m: &ConfigMetrics) -> String {
     )
 }
 
+/// `n` and the noun, plural unless `n` is 1: `1 chunk`, `4 chunks`, `0 threads`.
+///
+/// ```
+/// use mixplat::output::plural;
+/// assert_eq!(plural(1, "chunk"), "1 chunk");
+/// assert_eq!(plural(2, "thread"), "2 threads");
+/// ```
+pub fn plural(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 /// A metric with three decimals, `n/a` when undefined (NaN: a collided configuration or
 /// baseline, docs/model.md, *Metrics of a collided run*).
 fn metric(value: f64) -> String {

@@ -243,7 +243,7 @@ impl PlatoonSimulation {
             })
             .collect();
         let mut sim = Self {
-            lengths: vec![setup.length_m; n],
+            lengths: vec![setup.vehicle_length_m; n],
             states: vec![VehicleState::default(); n],
             ego_leaders: config.ego_leaders(setup.election),
             ages: vec![AgeMeter::default(); n],

@@ -214,8 +214,10 @@ pub struct PlatoonSetup {
     pub start_s: f64,
     /// Control and integration step \[s\], in (0, 0.25]. Default 0.01.
     pub dt_s: f64,
-    /// Vehicle length \[m\]. Default 4.
-    pub length_m: f64,
+    /// Vehicle length \[m\]. Default 4. (A file's old spelling `length_m` is read too;
+    /// on the ring `length_m` is the road's length.)
+    #[serde(alias = "length_m")]
+    pub vehicle_length_m: f64,
     /// Radar range \[m\]. Default 250.
     pub radar_range_m: f64,
     /// Powertrain of every vehicle.
@@ -248,7 +250,7 @@ impl Default for PlatoonSetup {
             cruise_speed_kmh: 100.0,
             start_s: 5.0,
             dt_s: 0.01,
-            length_m: 4.0,
+            vehicle_length_m: 4.0,
             radar_range_m: 250.0,
             powertrain: PowertrainParams::default(),
             controllers: ControllerParams::default(),
@@ -277,7 +279,7 @@ impl PlatoonSetup {
         positive("cruise_speed_kmh", self.cruise_speed_kmh)?;
         non_negative("start_s", self.start_s)?;
         crate::kernel::check_step(self.dt_s)?;
-        positive("length_m", self.length_m)?;
+        positive("vehicle_length_m", self.vehicle_length_m)?;
         positive("radar_range_m", self.radar_range_m)?;
         (self.powertrain.validate()).map_err(|e| e.under("powertrain"))?;
         (self.controllers.validate()).map_err(|e| e.under("controllers"))?;

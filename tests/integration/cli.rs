@@ -804,6 +804,8 @@ fn sweep_command_writes_worst_cases_and_guards_its_folder() {
         "vehicles.csv",
         "worst_cases.csv",
         "sweep.json",
+        // as the worst_cases example draws them: one per (scenario, N)
+        "distribution_braking_n3.svg",
     ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }
@@ -1368,4 +1370,53 @@ fn beacon_loss_description_counts_the_sweep_runs() {
         "{}",
         file.describe()
     );
+}
+
+/// `validate` stops what would not finish, gives the size and the time of a screen,
+/// warns about what is probably a mistake and reports every problem of a file at once.
+#[test]
+fn validate_gives_sizes_warnings_and_every_problem() {
+    let dir = TempDir::new("cli", "validate-more");
+    fs::create_dir_all(dir.path()).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_owned()
+    };
+    let huge = write("huge.toml", "kind = \"exhaustive\"\nn = 40\n");
+    let sixteen = write("sixteen.toml", "kind = \"exhaustive\"\nn = 16\n");
+    let repeated = write(
+        "repeated.toml",
+        "kind = \"campaign\"\n[grid]\nscenarios = [\"braking\"]\nn = [3]\nalphabets = [\"PL\"]\nseeds = [1, 1]\n",
+    );
+    let bad = write(
+        "bad.toml",
+        "kind = \"braking\"\nconfigs = [\"-PL\"]\ndt_s = 0.5\nseed = \"one\"\n",
+    );
+    let out = mixplat(&["validate", &huge, &sixteen, &repeated, &bad]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success());
+    // 3^39 configurations: refused, with what it would cost
+    assert!(
+        stdout.contains("huge.toml: invalid `limit` = none"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("years of screening"), "{stdout}");
+    // 3^15 = 14 348 907 configurations at 2 million a second
+    assert!(
+        stdout.contains("all 14348907 configurations (about 7 s"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("warning: `grid.seeds` repeats 1"),
+        "{stdout}"
+    );
+    // both problems of bad.toml, each at its line, in plain words
+    assert!(stdout.contains("bad.toml:4:8: `seed`"), "{stdout}");
+    assert!(stdout.contains("a whole number ≥ 0"), "{stdout}");
+    assert!(
+        stdout.contains("bad.toml:3:8: invalid `dt_s` = 0.5"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("u64"), "{stdout}");
 }

@@ -241,3 +241,19 @@ fn the_ring_examples_flags() {
     let fresh = run("2", true).unwrap();
     assert_eq!((fresh.chunks_computed, fresh.chunks_reused), (1, 0));
 }
+
+/// An `--out` that is a file is named as such, for a study and a campaign alike.
+#[test]
+fn an_output_folder_that_is_a_file_is_named_as_such() {
+    let dir = TempDir::new("rerun", "a-file");
+    fs::create_dir_all(dir.path()).unwrap();
+    let out = file(dir.path(), "afile", "not a folder");
+    for (command, f) in [
+        ("run", "scenarios/smoke.toml"),
+        ("sweep", "scenarios/smoke_sweep.toml"),
+    ] {
+        let e = mixplat_fails(&[command, f, "--out", &out]);
+        assert!(e.contains("is a file: choose another --out"), "{e}");
+    }
+    assert_eq!(fs::read_to_string(&out).unwrap(), "not a folder");
+}
