@@ -65,7 +65,11 @@ struct Cli {
     threads: Option<usize>,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let pool = thread_pool(cli.threads)?;
     let params = BeaconLossParams {

@@ -15,7 +15,11 @@ struct Cli {
     args: SinglePlatoonArgs,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let outcome = run_single_platoon_example(ScenarioKind::Braking, "braking_4cars", &cli.args)?;
     let collided = outcome.result.collided_homogeneous();

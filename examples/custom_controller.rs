@@ -5,8 +5,10 @@
 //! example runs the braking scenario and checks that the custom car keeps its
 //! equilibrium gap before the manoeuvre and never collides.
 
-use mixplat::{PlatoonSetup, PlatoonSimulation, ScenarioKind};
-use vehicles::{ControlInputs, Controller, DataNeeds, EquilibriumGap};
+use mixplat::{
+    ControlInputs, Controller, DataNeeds, EquilibriumGap, PlatoonSetup, PlatoonSimulation,
+    ScenarioKind,
+};
 
 /// `u = k_g·(g − s₀ − h·v) + k_v·(v_p − v) + u~_{i−1}` (radar gap and speed, predecessor u by beacon).
 struct IntelligentTimeGap {
@@ -45,7 +47,11 @@ impl Controller for IntelligentTimeGap {
     }
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let mut setup = PlatoonSetup::new(ScenarioKind::Braking);
     setup.record_trace = true;
     let mut sim = PlatoonSimulation::new(&setup, &"-PAP".parse()?)?;

@@ -23,9 +23,10 @@ struct Cli {
     /// Output folder.
     #[arg(long, default_value = "results/ego_leader")]
     out: PathBuf,
-    /// `--fresh`.
-    #[command(flatten)]
-    rerun: mixplat::cli::RerunArgs,
+    /// Start over in the output folder: remove what an earlier run wrote there (README,
+    /// *Running again*).
+    #[arg(long)]
+    fresh: bool,
     /// Master seed (beacon phases).
     #[arg(long, default_value_t = EgoLeaderParams::default().seed)]
     seed: u64,
@@ -34,12 +35,16 @@ struct Cli {
     config: String,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let params = EgoLeaderParams {
         seed: cli.seed,
         config: cli.config,
     };
-    run_printing(&params, &cli.out, cli.rerun.fresh)?;
+    run_printing(&params, &cli.out, cli.fresh)?;
     Ok(())
 }

@@ -82,7 +82,11 @@ struct Cli {
     refine_starts: usize,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let params = ExhaustiveParams {
         n: cli.n,

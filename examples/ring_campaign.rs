@@ -26,7 +26,11 @@ struct Cli {
     merge: Option<Vec<std::path::PathBuf>>,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let args = &cli.ring;
     args.init_threads();

@@ -19,7 +19,11 @@ use mixplat::cli::ring::{RingCli, RingDefaults};
 use mixplat::output::ring as ring_output;
 use mixplat::ring::acc_capacity_vph;
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let args = &RingCli::parse_about("Ring throughput vs density for three (N, R) panels");
     args.init_threads();
     let defaults = RingDefaults::spec(vec![1], RingDefaults::coarse_base());

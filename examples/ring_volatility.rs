@@ -15,7 +15,11 @@ use mixplat::campaign::ring::run_campaign;
 use mixplat::cli::ring::{RingCli, RingDefaults};
 use mixplat::output::ring as ring_output;
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let args = &RingCli::parse_about("Ring volatility box plots");
     args.init_threads();
     let defaults = RingDefaults {

@@ -17,7 +17,11 @@ struct Cli {
     args: SinglePlatoonArgs,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let outcome =
         run_single_platoon_example(ScenarioKind::Sinusoidal, "sinusoidal_4cars", &cli.args)?;

@@ -21,9 +21,10 @@ struct Cli {
     /// Output folder for the SVG figures.
     #[arg(long, default_value = "results/string_stability")]
     out: PathBuf,
-    /// `--fresh`.
-    #[command(flatten)]
-    rerun: mixplat::cli::RerunArgs,
+    /// Start over in the output folder: remove what an earlier run wrote there (README,
+    /// *Running again*).
+    #[arg(long)]
+    fresh: bool,
     /// Configurations (default: the study's four topologies and the homogeneous N = 5).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     configs: Option<Vec<String>>,
@@ -38,7 +39,11 @@ struct Cli {
     points: usize,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let params = StringStabilityParams {
         configs: cli
@@ -48,6 +53,6 @@ fn main() -> anyhow::Result<()> {
         duration_s: cli.duration,
         points: cli.points,
     };
-    run_printing(&params, &cli.out, cli.rerun.fresh)?;
+    run_printing(&params, &cli.out, cli.fresh)?;
     Ok(())
 }

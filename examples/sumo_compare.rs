@@ -23,7 +23,11 @@ struct Cli {
     sumo_json: PathBuf,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let text = std::fs::read_to_string(&cli.sumo_json)
         .with_context(|| format!("reading {}", cli.sumo_json.display()))?;

@@ -31,7 +31,11 @@ const BOTH: [&str; 4] = ["-LLLL", "-PPPP", "-PLPP", "-PGGP"];
 /// Configurations shown with C′ only (their heads have no egoLeader).
 const EXTENDED_ONLY: [&str; 2] = ["GGGGG", "GGPPPL"];
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let election = !cli.no_election;
     let mut matrices: Vec<(&str, ConnectivityMatrix)> = Vec::new();

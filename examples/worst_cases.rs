@@ -78,7 +78,11 @@ fn scenario_kind(s: &str) -> anyhow::Result<ScenarioKind> {
     }
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let pool = thread_pool(cli.threads)?;
     let params = WorstCasesParams {

@@ -99,3 +99,25 @@ pub enum StudyError {
         failure: ControllerFailure,
     },
 }
+
+/// What a binary's `main` returns for `result` (the examples'): success, or the error
+/// printed on stderr as one ordinary line, `error: …` with its causes after colons
+/// (`{:#}`, as `anyhow` shows a chain), never a backtrace, and a failure status.
+///
+/// ```no_run
+/// fn run() -> Result<(), String> {
+///     Err("no such configuration".into())
+/// }
+/// fn main() -> std::process::ExitCode {
+///     mixplat::exit_code(run())
+/// }
+/// ```
+pub fn exit_code<E: std::fmt::Display>(result: Result<(), E>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -62,7 +62,7 @@ mod par;
 pub mod platoon;
 pub mod ring;
 
-pub use error::{SetupError, StudyError};
+pub use error::{exit_code, SetupError, StudyError};
 pub use net_models;
 pub use platoon::scenario::{
     BrakingParams, CommMode, CommSettings, PlatoonSetup, Scenario, ScenarioKind, SinusoidLeader,
@@ -72,6 +72,11 @@ pub use platoon::{Event, PlatoonSimulation, RunOutcome, Trace};
 pub use sim_core;
 pub use sim_core::FieldError;
 pub use vehicles;
+/// The configuration and law types an embedding program names most (also under
+/// [`vehicles`]).
+pub use vehicles::{
+    Configuration, ControlInputs, Controller, ControllerKind, DataNeeds, EquilibriumGap,
+};
 
 /// The README's Rust snippets, compiled and run as doc-tests.
 #[cfg(all(doctest, feature = "cli"))]

@@ -1420,3 +1420,34 @@ fn validate_gives_sizes_warnings_and_every_problem() {
     );
     assert!(!stdout.contains("u64"), "{stdout}");
 }
+
+/// An example that fails says so in one ordinary line, without a backtrace even when
+/// one is asked for (cargo builds the examples next to the test binaries).
+#[test]
+fn an_example_error_is_one_line_without_a_backtrace() {
+    let deps = std::env::current_exe().unwrap();
+    let example = deps
+        .parent()
+        .and_then(Path::parent)
+        .unwrap()
+        .join("examples")
+        .join(format!("braking_4cars{}", std::env::consts::EXE_SUFFIX));
+    assert!(example.exists(), "{}", example.display());
+    let dir = TempDir::new("cli", "example-error");
+    let out = std::process::Command::new(example)
+        .args(["--configs", "-PX", "--out", dir.path().to_str().unwrap()])
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("error: ") && stderr.contains("-PX"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("backtrace") && !stderr.contains("Caused by"),
+        "{stderr}"
+    );
+}

@@ -197,3 +197,27 @@ fn at_a_coarse_step_collided_runs_look_neither_comfortable_nor_best() {
     }
     assert!(picks[0].1.collided && picks[1].1.collided);
 }
+
+/// A sweep's chunk that holds a collided configuration (empty metric cells) reads back
+/// to its own bytes: a rerun reuses it, and the final files keep the empty cells.
+#[test]
+fn a_chunk_with_a_collided_configuration_is_reused() {
+    use mixplat::campaign::sweep::{run_sweep, Sweep, SweepGroup};
+    let setup = PlatoonSetup {
+        dt_s: 0.25,
+        ..PlatoonSetup::new(ScenarioKind::Braking)
+    };
+    let configs: Vec<Configuration> = ["-PL", "-AA"].iter().map(|c| config(c)).collect();
+    let sweep = Sweep::new(vec![SweepGroup::new(setup, configs)], 1).unwrap();
+    let dir = crate::common::TempDir::new("collision", "sweep");
+    let first = run_sweep(&sweep, dir.path(), &crate::common::quiet()).unwrap();
+    assert_eq!(first.chunks_computed, 2);
+    let text = std::fs::read_to_string(dir.path().join("configs.csv")).unwrap();
+    assert!(text.contains("braking,3,-PL,,1,,1,,1,,true"), "{text}");
+    let again = run_sweep(&sweep, dir.path(), &crate::common::quiet()).unwrap();
+    assert_eq!((again.chunks_computed, again.chunks_reused), (0, 2));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("configs.csv")).unwrap(),
+        text
+    );
+}
