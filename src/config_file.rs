@@ -1113,8 +1113,18 @@ impl<'a> Doc<'a> {
             } else if !key.contains('.') {
                 candidates.extend_from_slice(extra);
             }
+            let nested = key.contains('.');
             let suggestion = if key == "scenario.kind" {
                 Some("kind".to_owned()) // the top-level key
+            } else if nested && !candidates.is_empty() {
+                // a key of a table: one of that table's keys, else a key of another table
+                // of nearly that name (`scenario.headway_s`: `controllers.acc.headway_s`),
+                // but not for a guess of a letter or two (`channel.loss.p` is not `n`)
+                nearest(unknown, candidates).or_else(|| {
+                    (unknown.chars().count() >= 3)
+                        .then(|| nearest_anywhere(unknown))
+                        .flatten()
+                })
             } else {
                 nearest(unknown, candidates).or_else(|| nearest_anywhere(unknown))
             };
@@ -1980,6 +1990,23 @@ mod tests {
         let resolved = experiment_to_toml(&exp).unwrap();
         assert!(resolved.contains("vehicle_length_m = 5.0"), "{resolved}");
         assert!(!resolved.contains("record_trace") && !resolved.contains("\nlength_m"));
+    }
+
+    /// A key of a table is matched against that table's keys only: a guess at a channel
+    /// model's parameter is not offered a top-level key.
+    #[test]
+    fn a_nested_unknown_key_is_matched_in_its_own_table() {
+        let text =
+            "kind = \"braking\"\nconfigs = [\"-PL\"]\n[channel.loss]\nmodel = \"bernoulli\"\n";
+        let e = parse_str(&format!("{text}p = 0.2\n"), "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown key `channel.loss.p`"), "{e}");
+        assert!(!e.contains("did you mean `n`"), "{e}");
+        let e = parse_str(&format!("{text}los = 0.2\n"), "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `loss`"), "{e}");
     }
 
     #[test]
