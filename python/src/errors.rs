@@ -65,7 +65,9 @@ fn with_attributes<E: pyo3::PyTypeInfo>(
 
 /// A loader error: the message as the command line prints it, the key it names.
 pub fn config_error(e: &ConfigFileError) -> PyErr {
-    let (key, at) = match e {
+    // several problems of one file: the first one's key and place, every message
+    let first = e.all().first().unwrap_or(e);
+    let (key, at) = match first {
         ConfigFileError::UnknownKey { key, at, .. }
         | ConfigFileError::InvalidValue { key, at, .. }
         | ConfigFileError::OutOfRange { key, at, .. }

@@ -49,7 +49,7 @@ fn execute(file: ScenarioFile, dir: &Path, figures: bool) -> Result<Done, RunFai
     match file {
         ScenarioFile::Experiment(mut exp) => {
             exp.output.svg &= figures;
-            let outcome = config_file::run_experiment(&exp, dir)?;
+            let outcome = config_file::run_experiment(&exp, dir, false)?;
             Ok(Done {
                 report: outcome.table,
                 files: outcome.written,
