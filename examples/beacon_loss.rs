@@ -51,6 +51,9 @@ struct Cli {
     /// Output folder.
     #[arg(long, default_value = "results/beacon_loss")]
     out: PathBuf,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: mixplat::cli::RerunArgs,
     /// Number of vehicles N.
     #[arg(long, default_value_t = BeaconLossParams::default().n)]
     n: usize,
@@ -62,13 +65,17 @@ struct Cli {
     threads: Option<usize>,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    mixplat::exit_code(run())
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let pool = thread_pool(cli.threads)?;
     let params = BeaconLossParams {
         n: cli.n,
         seeds: cli.seeds,
     };
-    pool.install(|| run_printing(&params, &cli.out))?;
+    pool.install(|| run_printing(&params, &cli.out, cli.rerun.fresh))?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! ```text
 //! mixplat run scenarios/braking_4cars.toml          # one experiment → results/braking_4cars/
 //! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss, string_stability, exhaustive, worst_cases)
-//! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--resume]
+//! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--fresh]
 //! mixplat merge results/wc-1 results/wc-2 --out results/wc
 //! mixplat topology -PGGP                             # connectivity matrices C and C′
 //! mixplat validate scenarios/*.toml                  # check files without running
@@ -19,7 +19,9 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
 use mixplat::campaign::sweep::{merge, run_sweep, Shard, SweepOptions};
+use mixplat::cli::RerunArgs;
 use mixplat::config_file::{self, ScenarioFile};
+use mixplat::experiments::worst_cases::distribution_figures;
 use mixplat::output;
 use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
 use vehicles::Configuration;
@@ -105,6 +107,9 @@ struct RunArgs {
     /// seeds 1..=`seeds`, nor for string_stability reports, which have no randomness).
     #[arg(long)]
     seed: Option<u64>,
+    /// `--fresh`.
+    #[command(flatten)]
+    rerun: RerunArgs,
 }
 
 /// `mixplat sweep`.
@@ -123,10 +128,11 @@ struct SweepArgs {
     /// the shard folders afterwards with `mixplat merge`.
     #[arg(long)]
     shard: Option<Shard>,
-    /// Continue the sweep already in the output folder (reusing its finished chunks).
-    /// Without it, a folder that already holds a sweep is refused (shards sharing one
-    /// folder all pass --resume).
-    #[arg(long)]
+    /// `--fresh` (not with --shard).
+    #[command(flatten)]
+    rerun: RerunArgs,
+    /// Accepted for old scripts, no effect: the same campaign always resumes.
+    #[arg(long, hide = true)]
     resume: bool,
 }
 
@@ -179,8 +185,8 @@ type Result<T> = std::result::Result<T, Box<dyn Error>>;
 fn print_ring(outcome: &config_file::RingRunOutcome) {
     let c = &outcome.campaign;
     say!(
-        "{} chunks ({} computed, {} reused), {:.3e} vehicle-updates",
-        c.chunks_total,
+        "{} ({} computed, {} reused), {:.3e} vehicle-updates",
+        output::plural(c.chunks_total, "chunk"),
         c.chunks_computed,
         c.chunks_reused,
         c.vehicle_updates as f64
@@ -202,12 +208,21 @@ fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path
             .set_seed(seed)
             .map_err(|why| format!("{}: {why}", args.scenario.display()))?;
     }
-    named.params.run_printing(out)?;
+    named.params.run_printing(out, args.rerun.fresh)?;
     Ok(())
 }
 
+/// Reads a file to run, printing its warnings on stderr.
+fn load_warned(path: &Path) -> Result<ScenarioFile> {
+    let (file, warnings) = config_file::load_file_warned(path)?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(file)
+}
+
 fn run(args: &RunArgs) -> Result<()> {
-    let file = config_file::load_file(&args.scenario)?;
+    let file = load_warned(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
     if let ScenarioFile::Named(named) = file {
         return run_named(args, named, &out);
@@ -225,7 +240,11 @@ fn run(args: &RunArgs) -> Result<()> {
             ring.campaign.base.seed = seed;
             ring.campaign.jobs[0].seed = seed;
         }
-        let outcome = config_file::run_ring(&ring, &out, &SweepOptions::default())?;
+        let options = SweepOptions {
+            fresh: args.rerun.fresh,
+            ..SweepOptions::default()
+        };
+        let outcome = config_file::run_ring(&ring, &out, &options)?;
         print_ring(&outcome);
         return Ok(());
     }
@@ -240,7 +259,7 @@ fn run(args: &RunArgs) -> Result<()> {
     if let Some(seed) = args.seed {
         exp.setup.seed = seed;
     }
-    let outcome = config_file::run_experiment(&exp, &out)?;
+    let outcome = config_file::run_experiment(&exp, &out, args.rerun.fresh)?;
     put!("{}", outcome.table);
     for p in &outcome.written {
         say!("wrote {}", p.display());
@@ -264,7 +283,7 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 fn sweep(args: &SweepArgs) -> Result<()> {
-    let file = config_file::load_file(&args.campaign)?;
+    let file = load_warned(&args.campaign)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
     if let ScenarioFile::Named(named) = &file {
         return Err(format!(
@@ -275,26 +294,19 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         )
         .into());
     }
+    let options = SweepOptions {
+        shard: args.shard,
+        fresh: args.rerun.fresh,
+        ..SweepOptions::default()
+    };
     if let ScenarioFile::Ring(ring) = &file {
-        if !args.resume && out.join("ring.json").exists() {
-            return Err(format!(
-                "`{}` already holds a ring campaign: pass --resume to continue it, or choose \
-                 another --out",
-                out.display()
-            )
-            .into());
-        }
         let pool = thread_pool(args.threads)?;
-        let options = SweepOptions {
-            shard: args.shard,
-            ..SweepOptions::default()
-        };
         let started = Instant::now();
         let outcome = pool.install(|| config_file::run_ring(ring, &out, &options))?;
         say!(
-            "{} ring runs on {} threads: {:.2} s wall",
-            ring.campaign.jobs.len(),
-            pool.current_num_threads(),
+            "{} on {}: {:.2} s wall",
+            output::plural(ring.campaign.jobs.len(), "ring run"),
+            output::plural(pool.current_num_threads(), "thread"),
             started.elapsed().as_secs_f64()
         );
         print_ring(&outcome);
@@ -315,29 +327,18 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         ScenarioFile::Campaign(c) => (c.sweep.clone(), Some(c)),
         other => (other.into_sweep()?, None),
     };
-    if !args.resume && out.join("sweep.json").exists() {
-        return Err(format!(
-            "`{}` already holds a sweep: pass --resume to continue it, or choose another --out",
-            out.display()
-        )
-        .into());
-    }
     let pool = thread_pool(args.threads)?;
     let started = Instant::now();
-    let options = SweepOptions {
-        shard: args.shard,
-        ..SweepOptions::default()
-    };
     let outcome = pool.install(|| run_sweep(&sweep, &out, &options))?;
     let wall = started.elapsed().as_secs_f64();
     say!(
-        "{} jobs in {} chunks ({} computed, {} reused) on {} threads: {wall:.2} s wall, {} \
+        "{} in {} ({} computed, {} reused) on {}: {wall:.2} s wall, {} \
          simulations",
-        sweep.job_count(),
-        outcome.chunks_total,
+        output::plural(sweep.job_count(), "job"),
+        output::plural(outcome.chunks_total, "chunk"),
         outcome.chunks_computed,
         outcome.chunks_reused,
-        pool.current_num_threads(),
+        output::plural(pool.current_num_threads(), "thread"),
         outcome.simulations,
     );
     if let Some(rows) = &outcome.rows {
@@ -347,6 +348,11 @@ fn sweep(args: &SweepArgs) -> Result<()> {
             let path = out.join("worst_cases.csv");
             output::write_atomic(&path, config_file::worst_cases_csv(c, rows).as_bytes())?;
             files.push(path);
+            // the distribution figures, as the worst_cases example draws them
+            for (path, svg) in distribution_figures(c.sweep.groups(), rows, &out)? {
+                output::write_atomic(&path, svg.as_bytes())?;
+                files.push(path);
+            }
         }
         for p in &files {
             say!("wrote {}", p.display());
@@ -456,9 +462,17 @@ fn topology(args: &TopologyArgs) -> Result<()> {
 fn validate(args: &ValidateArgs) -> Result<()> {
     let mut failed = 0;
     for f in &args.files {
-        match config_file::load_file(f) {
-            Ok(file) => {
+        match config_file::load_file_warned(f) {
+            Ok((file, warnings)) => {
                 say!("ok   {}: {}", f.display(), file.describe());
+                for w in warnings {
+                    // on stderr next to --resolved's TOML
+                    if args.resolved {
+                        eprintln!("warning: {}: {w}", f.display());
+                    } else {
+                        say!("     warning: {w}");
+                    }
+                }
                 if args.resolved {
                     say!("{}", file.to_toml()?);
                 }

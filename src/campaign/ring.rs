@@ -342,6 +342,17 @@ impl ChunkedJob for RingCampaign {
         dir.join("ring.json")
     }
 
+    fn final_files(&self) -> &'static [&'static str] {
+        // with the figures and the trace a ring file's runner adds
+        &[
+            runs::FILE,
+            volatility::FILE,
+            "figure_throughput.svg",
+            "figure_volatility.svg",
+            "trace.csv",
+        ]
+    }
+
     fn jobs_hash(&self) -> String {
         self.hash()
     }
@@ -445,6 +456,7 @@ pub fn run_campaign(
     options: &SweepOptions,
 ) -> Result<CampaignOutcome, CampaignError> {
     campaign.validate()?;
+    CampaignError::create_folder(dir)?;
     fs::create_dir_all(dir.join(CHUNKS_DIR)).map_err(CampaignError::io(dir))?;
     let run = chunked::run_chunks(campaign, dir, options)?;
     let mut outcome = CampaignOutcome {
@@ -502,7 +514,7 @@ pub fn merge(
     let set = ShardSet::open(dirs)?;
     set.check_jobs(campaign)?;
     let chunks = set.chunks(campaign)?;
-    fs::create_dir_all(out).map_err(CampaignError::io(out))?;
+    CampaignError::create_folder(out)?;
     chunked::claim_folder(campaign, out)?;
     // the volatility file first, as a run writes them: a runs file never exists alone
     set.copy_chunks(&chunks, out, |dir, c| {

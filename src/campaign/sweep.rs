@@ -513,6 +513,15 @@ impl ChunkedJob for Sweep {
         dir.join(MANIFEST_FILE)
     }
 
+    fn final_files(&self) -> &'static [&'static str] {
+        // the campaign file's worst-case table (written by its runner) is the sweep's too
+        &[
+            schema::configs::FILE,
+            schema::vehicles::FILE,
+            "worst_cases.csv",
+        ]
+    }
+
     fn jobs_hash(&self) -> String {
         self.hash.clone()
     }
@@ -645,7 +654,7 @@ pub fn run_sweep(
     dir: &Path,
     options: &SweepOptions,
 ) -> Result<SweepOutcome, CampaignError> {
-    fs::create_dir_all(dir).map_err(CampaignError::io(dir))?;
+    CampaignError::create_folder(dir)?;
     let run = chunked::run_chunks(sweep, dir, options)?;
     let total = sweep.chunk_count();
     let mut rows = run.rows;
@@ -736,7 +745,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, CampaignError
     let total = sweep.chunk_count();
     set.check_jobs(&sweep)?;
     let chunks = set.chunks(&sweep)?;
-    fs::create_dir_all(out).map_err(CampaignError::io(out))?;
+    CampaignError::create_folder(out)?;
     chunked::claim_folder(&sweep, out)?;
     // vehicles first: a configs chunk never exists without its vehicles
     set.copy_chunks(&chunks, out, |dir, c| {

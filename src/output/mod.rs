@@ -35,9 +35,10 @@ pub mod ring;
 pub mod table;
 pub mod trace;
 
-// The shared fixtures of the tests of the CSV, table and figure modules (and of `io`).
+// The shared fixtures of the tests of the CSV, table and figure modules (and of `io`,
+// and the rerun policy's temporary folders).
 #[cfg(all(test, any(feature = "files", feature = "plots")))]
-mod fixtures;
+pub(crate) mod fixtures;
 
 #[cfg(all(feature = "files", feature = "plots"))]
 use std::path::Path;
@@ -57,7 +58,7 @@ pub use self::csv::worst_cases::{
 pub use self::figure::{write_figure_svg, PALETTE};
 pub use self::io::{write_atomic, write_files};
 #[cfg(feature = "files")]
-pub use self::table::{format_table, worst_case_line};
+pub use self::table::{format_table, plural, worst_case_line};
 #[cfg(all(feature = "files", feature = "plots"))]
 use crate::metrics::ConfigMetrics;
 #[cfg(all(feature = "files", feature = "plots"))]

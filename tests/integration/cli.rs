@@ -92,7 +92,7 @@ fn braking_4cars_toml_reproduces_the_example_byte_for_byte() {
     let mine = TempDir::new("cli", "run");
     let theirs = TempDir::new("cli", "example");
     let exp = experiment("braking_4cars.toml");
-    let outcome = run_experiment(&exp, mine.path()).expect("runs");
+    let outcome = run_experiment(&exp, mine.path(), false).expect("runs");
     let args = ExampleCli::parse_from([
         "braking_4cars",
         "--out",
@@ -123,14 +123,15 @@ fn smoke_toml_writes_only_what_output_asks_for() {
     let dir = TempDir::new("cli", "smoke");
     let exp = experiment("smoke.toml");
     assert!(!exp.output.svg);
-    let outcome = run_experiment(&exp, dir.path()).expect("runs");
+    let outcome = run_experiment(&exp, dir.path(), false).expect("runs");
     assert_eq!(outcome.result.configs.len(), 2);
     let mut files: Vec<String> = fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     files.sort();
-    assert_eq!(files, ["configs.csv", "vehicles.csv"]);
+    // and the rerun manifest (README, *Running again*)
+    assert_eq!(files, ["configs.csv", "run.json", "vehicles.csv"]);
     let direct =
         mixplat::platoon::study::run_study(&PlatoonSetup::new(ScenarioKind::Braking), &exp.configs)
             .expect("study");
@@ -733,7 +734,7 @@ fn help_is_complete_for_every_subcommand() {
         assert!(help.contains("Usage: mixplat"), "{help}");
     }
     let help = mixplat_ok(&["sweep", "--help"]);
-    for flag in ["--threads", "--shard", "--resume", "--out"] {
+    for flag in ["--threads", "--shard", "--fresh", "--out"] {
         assert!(help.contains(flag), "sweep --help lists {flag}");
     }
 }
@@ -803,11 +804,14 @@ fn sweep_command_writes_worst_cases_and_guards_its_folder() {
         "vehicles.csv",
         "worst_cases.csv",
         "sweep.json",
+        // as the worst_cases example draws them: one per (scenario, N)
+        "distribution_braking_n3.svg",
     ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }
-    assert!(mixplat_fails(&["sweep", file, "--out", out]).contains("--resume"));
-    let resumed = mixplat_ok(&["sweep", file, "--out", out, "--resume"]);
+    // the same campaign resumes (the rerun policy, tested at every entry point in
+    // `rerun.rs`)
+    let resumed = mixplat_ok(&["sweep", file, "--out", out]);
     assert!(resumed.contains("(0 computed, 4 reused)"), "{resumed}");
     let merged = dir.path().join("merged");
     mixplat_ok(&["merge", out, "--out", merged.to_str().unwrap()]);
@@ -849,7 +853,7 @@ fn a_leader_profile_loads_runs_and_v0_follows_it() {
     assert!((profile.speed_at(41.0) - 5.0 / 3.6).abs() < 1e-12);
     exp.configs.truncate(2);
     let dir = TempDir::new("cli", "leader-profile");
-    let out = run_experiment(&exp, dir.path()).unwrap();
+    let out = run_experiment(&exp, dir.path(), false).unwrap();
     assert_eq!(out.result.configs.len(), 2);
     assert!(dir.path().join("configs.csv").exists());
     let (worst, end) = profile_tracking(&exp.setup, "-PLG", 3.0);
@@ -1365,5 +1369,85 @@ fn beacon_loss_description_counts_the_sweep_runs() {
             .contains("6 configurations × 2 scenarios × 9 channels × 3 seeds = 324 runs"),
         "{}",
         file.describe()
+    );
+}
+
+/// `validate` stops what would not finish, gives the size and the time of a screen,
+/// warns about what is probably a mistake and reports every problem of a file at once.
+#[test]
+fn validate_gives_sizes_warnings_and_every_problem() {
+    let dir = TempDir::new("cli", "validate-more");
+    fs::create_dir_all(dir.path()).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_owned()
+    };
+    let huge = write("huge.toml", "kind = \"exhaustive\"\nn = 40\n");
+    let sixteen = write("sixteen.toml", "kind = \"exhaustive\"\nn = 16\n");
+    let repeated = write(
+        "repeated.toml",
+        "kind = \"campaign\"\n[grid]\nscenarios = [\"braking\"]\nn = [3]\nalphabets = [\"PL\"]\nseeds = [1, 1]\n",
+    );
+    let bad = write(
+        "bad.toml",
+        "kind = \"braking\"\nconfigs = [\"-PL\"]\ndt_s = 0.5\nseed = \"one\"\n",
+    );
+    let out = mixplat(&["validate", &huge, &sixteen, &repeated, &bad]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success());
+    // 3^39 configurations: refused, with what it would cost
+    assert!(
+        stdout.contains("huge.toml: invalid `limit` = none"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("years of screening"), "{stdout}");
+    // 3^15 = 14 348 907 configurations at 2 million a second
+    assert!(
+        stdout.contains("all 14348907 configurations (about 7 s"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("warning: `grid.seeds` repeats 1"),
+        "{stdout}"
+    );
+    // both problems of bad.toml, each at its line, in plain words
+    assert!(stdout.contains("bad.toml:4:8: `seed`"), "{stdout}");
+    assert!(stdout.contains("a whole number ≥ 0"), "{stdout}");
+    assert!(
+        stdout.contains("bad.toml:3:8: invalid `dt_s` = 0.5"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("u64"), "{stdout}");
+}
+
+/// An example that fails says so in one ordinary line, without a backtrace even when
+/// one is asked for (cargo builds the examples next to the test binaries).
+#[test]
+fn an_example_error_is_one_line_without_a_backtrace() {
+    let deps = std::env::current_exe().unwrap();
+    let example = deps
+        .parent()
+        .and_then(Path::parent)
+        .unwrap()
+        .join("examples")
+        .join(format!("braking_4cars{}", std::env::consts::EXE_SUFFIX));
+    assert!(example.exists(), "{}", example.display());
+    let dir = TempDir::new("cli", "example-error");
+    let out = std::process::Command::new(example)
+        .args(["--configs", "-PX", "--out", dir.path().to_str().unwrap()])
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("error: ") && stderr.contains("-PX"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("backtrace") && !stderr.contains("Caused by"),
+        "{stderr}"
     );
 }
