@@ -68,6 +68,9 @@ struct Cli {
     /// `--fresh`.
     #[command(flatten)]
     rerun: mixplat::cli::RerunArgs,
+    /// No progress report on stderr.
+    #[arg(long)]
+    quiet: bool,
 }
 
 fn scenario_kind(s: &str) -> anyhow::Result<ScenarioKind> {
@@ -104,6 +107,7 @@ fn run() -> anyhow::Result<()> {
     let options = SweepOptions {
         shard: cli.shard,
         fresh: cli.rerun.fresh,
+        progress: !cli.quiet,
         ..SweepOptions::default()
     };
     let outcome = pool.install(|| run_with(&params, &cli.out, &options, &mut |s| print!("{s}")))?;

@@ -110,6 +110,9 @@ struct RunArgs {
     /// `--fresh`.
     #[command(flatten)]
     rerun: RerunArgs,
+    /// No progress report on stderr.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// `mixplat sweep`.
@@ -131,6 +134,9 @@ struct SweepArgs {
     /// `--fresh` (not with --shard).
     #[command(flatten)]
     rerun: RerunArgs,
+    /// No progress report on stderr.
+    #[arg(long)]
+    quiet: bool,
     /// Accepted for old scripts, no effect: the same campaign always resumes.
     #[arg(long, hide = true)]
     resume: bool,
@@ -242,6 +248,7 @@ fn run(args: &RunArgs) -> Result<()> {
         }
         let options = SweepOptions {
             fresh: args.rerun.fresh,
+            progress: !args.quiet,
             ..SweepOptions::default()
         };
         let outcome = config_file::run_ring(&ring, &out, &options)?;
@@ -297,6 +304,7 @@ fn sweep(args: &SweepArgs) -> Result<()> {
     let options = SweepOptions {
         shard: args.shard,
         fresh: args.rerun.fresh,
+        progress: !args.quiet,
         ..SweepOptions::default()
     };
     if let ScenarioFile::Ring(ring) = &file {

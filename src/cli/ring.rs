@@ -86,6 +86,9 @@ pub struct RingArgs {
     /// `--fresh`.
     #[command(flatten)]
     pub rerun: crate::cli::RerunArgs,
+    /// No progress report on stderr.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// The command line of a ring example that takes just the shared flags.
@@ -193,11 +196,12 @@ impl RingArgs {
         Ok(c)
     }
 
-    /// Sweep options (shard, `--fresh`; progress bar on).
+    /// Sweep options (shard, `--fresh`; progress on stderr unless `--quiet`).
     pub fn options(&self) -> SweepOptions {
         SweepOptions {
             shard: self.shard,
             fresh: self.rerun.fresh,
+            progress: !self.quiet,
             ..SweepOptions::default()
         }
     }
@@ -228,5 +232,13 @@ mod tests {
         assert_eq!(parse_seeds("1..3").unwrap(), vec![1, 2, 3]);
         assert_eq!(parse_seeds("4,7").unwrap(), vec![4, 7]);
         assert!(parse_seeds("3..1").is_err());
+    }
+
+    #[test]
+    fn quiet_turns_the_progress_report_off() {
+        let loud = RingCli::try_parse_from(["ring_example"]).unwrap();
+        assert!(loud.ring.options().progress);
+        let quiet = RingCli::try_parse_from(["ring_example", "--quiet"]).unwrap();
+        assert!(!quiet.ring.options().progress);
     }
 }
