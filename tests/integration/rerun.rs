@@ -210,6 +210,7 @@ fn the_ring_examples_flags() {
         out: Some(dir.path().to_path_buf()),
         seeds: Some(seeds.into()),
         rerun: RerunArgs { fresh },
+        quiet: true,
         densities: None,
         compositions: None,
         n: None,
