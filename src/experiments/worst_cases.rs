@@ -39,7 +39,9 @@ use std::time::Instant;
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
-use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
+use vehicles::topology::{
+    homogeneous_configurations, parse_alphabet, sample_configurations, AllConfigurations,
+};
 use vehicles::{Configuration, ControllerKind};
 
 use super::experiment::{Experiment, ExperimentError, Report};
@@ -189,7 +191,9 @@ pub struct Selection {
 
 /// The jobs of one group of N vehicles and its per-alphabet selections: each alphabet's
 /// every configuration if it has at most `exhaustive_max`, else `sample` configurations
-/// drawn with `seed`; the jobs are their union in order of first occurrence.
+/// drawn with `seed` plus the alphabet's homogeneous platoons (`-PPP…`, `-LLL…`) the draw
+/// missed, so that a sampled campaign's "best" and "worst" are always measured against
+/// them; the jobs are their union in order of first occurrence.
 pub fn plan_group<'a>(
     n: usize,
     alphabets: impl IntoIterator<Item = (&'a str, &'a [ControllerKind])>,
@@ -205,7 +209,13 @@ pub fn plan_group<'a>(
         let these: Vec<Configuration> = if all.remaining() <= u128::from(exhaustive_max) {
             all.collect()
         } else {
-            sample_configurations(n, letters, sample, seed)
+            let mut drawn = sample_configurations(n, letters, sample, seed);
+            for h in homogeneous_configurations(n, letters) {
+                if !drawn.contains(&h) {
+                    drawn.push(h);
+                }
+            }
+            drawn
         };
         for c in &these {
             if seen.insert(c.clone()) {
@@ -722,9 +732,20 @@ mod tests {
         assert_eq!(groups.len(), 2);
         // N = 3: 2² + 3² configurations, the 4 {P, L} ones among the 9
         assert_eq!(groups[0].configs.len(), 9);
-        // N = 5: 2⁴ = 16 > 10 and 3⁴ = 81 > 10: two samples of 7, the union run
-        assert_eq!(selections[2].configs.len(), 7);
-        assert_eq!(selections[3].configs.len(), 7);
+        // N = 5: 2⁴ = 16 > 10 and 3⁴ = 81 > 10: two samples of 7 plus the homogeneous
+        // platoons they missed, the union run
+        for (selection, letters) in [(&selections[2], "PL"), (&selections[3], "PLG")] {
+            let letters = parse_alphabet(letters).unwrap();
+            let mut expected: BTreeSet<Configuration> =
+                sample_configurations(5, &letters, 7, params.seed)
+                    .into_iter()
+                    .collect();
+            let homogeneous = homogeneous_configurations(5, &letters);
+            assert_eq!(homogeneous.len(), letters.len());
+            expected.extend(homogeneous.iter().cloned());
+            assert_eq!(selection.configs, expected);
+            assert!(homogeneous.iter().all(|h| selection.configs.contains(h)));
+        }
         let union: BTreeSet<_> = selections[2]
             .configs
             .union(&selections[3].configs)

@@ -20,7 +20,9 @@ use mixplat::experiments::{
 use mixplat::{PlatoonSetup, ScenarioKind};
 use sim_core::rand::RngExt as _;
 use sim_core::{RngStreams, SimRng};
-use vehicles::topology::{parse_alphabet, sample_configurations, AllConfigurations};
+use vehicles::topology::{
+    homogeneous_configurations, parse_alphabet, sample_configurations, AllConfigurations,
+};
 
 use crate::common::{
     assert_rejected, assert_resolved_round_trip, assert_validate_prints_resolved,
@@ -158,7 +160,14 @@ fn worst_cases_toml_is_the_examples_job_list() {
                 let configs: Vec<_> = if all.remaining() <= 10_000 {
                     all.collect()
                 } else {
-                    sample_configurations(n, &letters, 1000, 1)
+                    // the seeded draw, plus the homogeneous platoons it missed
+                    let mut drawn = sample_configurations(n, &letters, 1000, 1);
+                    for h in homogeneous_configurations(n, &letters) {
+                        if !drawn.contains(&h) {
+                            drawn.push(h);
+                        }
+                    }
+                    drawn
                 };
                 for cfg in configs {
                     if !jobs.contains(&cfg) {
