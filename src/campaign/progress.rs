@@ -67,6 +67,8 @@ struct Lines {
     last_line: Instant,
     /// The last 5 % step reported (0..=20).
     last_step: u64,
+    /// Whether any line was written (then the report ends with a closing line).
+    wrote: bool,
 }
 
 /// A plain line at least this often.
@@ -111,6 +113,7 @@ impl Progress {
                     start: now,
                     last_line: now,
                     last_step: 0,
+                    wrote: false,
                 }))
             };
             Self {
@@ -149,15 +152,26 @@ impl Progress {
         }
     }
 
-    /// Removes the bar (a plain report ends with its last line).
+    /// Removes the bar; a plain report that wrote any line ends with one for the work
+    /// done (every job counted).
     pub(crate) fn finish(&self) {
         #[cfg(feature = "cli")]
-        if let Some(Report {
-            draw: Draw::Bar(bar),
-            ..
-        }) = &self.report
-        {
-            bar.finish_and_clear();
+        if let Some(r) = &self.report {
+            match &r.draw {
+                Draw::Bar(bar) => bar.finish_and_clear(),
+                Draw::Lines(lines) => {
+                    if let Ok(lines) = lines.lock() {
+                        if lines.wrote {
+                            let done = r.done_cost.load(Ordering::Relaxed).min(r.total.cost);
+                            let jobs = r.done_jobs.load(Ordering::Relaxed);
+                            eprintln!(
+                                "progress: {}",
+                                plain_line(done, r.total, jobs, r.unit, lines.start.elapsed())
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 }
@@ -188,6 +202,7 @@ impl Report {
                 }
                 lines.last_step = step;
                 lines.last_line = now;
+                lines.wrote = true;
                 let elapsed = now - lines.start;
                 eprintln!(
                     "progress: {}",
