@@ -239,7 +239,28 @@ def ring(composition: str = "acc", out: Optional[os.PathLike] = None, **keys: An
     return run({"kind": "ring", "composition": composition, **keys}, out)
 
 
-class Platoon:
+class _SteppedRun:
+    """What :class:`Platoon` and :class:`Ring` share: the clock and ``run_until``."""
+
+    _sim: Any
+
+    @property
+    def time(self) -> float:
+        """Time of the last event run [s]."""
+        return self._sim.time
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run is over (end rule, collision or failed law)."""
+        return self._sim.finished
+
+    def run_until(self, t: float) -> None:
+        """Runs every event up to and including ``t`` [s] (a control tick at t moves the
+        vehicles to t + dt). Releases the GIL unless a Python law runs; Ctrl-C stops it."""
+        self._sim.run_until(float(t))
+
+
+class Platoon(_SteppedRun):
     """One single-platoon run stepped like SUMO's TraCI.
 
     >>> p = mixplat.Platoon("-PLG", scenario="braking", comm="plexe", seed=1)
@@ -283,21 +304,6 @@ class Platoon:
         """The configuration, V0 first."""
         return self._sim.config
 
-    @property
-    def time(self) -> float:
-        """Time of the last event run [s]."""
-        return self._sim.time
-
-    @property
-    def finished(self) -> bool:
-        """Whether the run is over (end rule, collision or failed law)."""
-        return self._sim.finished
-
-    def run_until(self, t: float) -> None:
-        """Runs every event up to and including ``t`` [s] (a control tick at t moves the
-        vehicles to t + dt). Releases the GIL unless a Python law runs; Ctrl-C stops it."""
-        self._sim.run_until(float(t))
-
     def state(self) -> Dict[str, Any]:
         """``{x, v, a, u, gap}``: position, speed, acceleration, command and gap to the
         predecessor (NaN for V0) per vehicle, V0 first, as numpy arrays (lists without
@@ -328,7 +334,7 @@ class Platoon:
         return self.finish()
 
 
-class Ring:
+class Ring(_SteppedRun):
     """One ring-road run stepped from Python: ``Ring(composition="eidm",
     density_per_km=30, length_m=2000)`` (any key of a ``kind = "ring"`` file).
 
@@ -340,20 +346,6 @@ class Ring:
     def __init__(self, composition: str = "acc", laws: Any = None, **keys: Any):
         doc = {"kind": "ring", "composition": composition, **keys}
         self._sim = _native.Ring(doc, laws)
-
-    @property
-    def time(self) -> float:
-        """Current simulated time [s]."""
-        return self._sim.time
-
-    @property
-    def finished(self) -> bool:
-        """Whether the run is over."""
-        return self._sim.finished
-
-    def run_until(self, t: float) -> None:
-        """Runs every event up to and including ``t`` [s]; releases the GIL."""
-        self._sim.run_until(float(t))
 
     def state(self) -> Dict[str, Any]:
         """``{x, lane, v, gap, kind, lane_changes}`` per vehicle id: ring position in

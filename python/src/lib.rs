@@ -12,6 +12,7 @@ mod experiment;
 mod law;
 mod platoon;
 mod ring;
+mod stepping;
 
 use pyo3::prelude::*;
 

@@ -12,9 +12,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert;
 use crate::errors;
 use crate::law::{builtin_gap, take_error, ErrorSlot, PythonLaw};
-
-/// Simulated seconds run between two looks at Ctrl-C (cutting a run changes nothing).
-pub const SLICE_S: f64 = 10.0;
+use crate::stepping::{failed_earlier_error, finished_error, run_in_slices};
 
 /// One platoon run, stepped from Python.
 #[pyclass(module = "mixplat._native")]
@@ -27,36 +25,15 @@ pub struct Platoon {
     errors: ErrorSlot,
 }
 
-fn finished_error() -> PyErr {
-    errors::RunError::new_err("the run is finished (finish() was called)")
-}
-
 impl Platoon {
     fn lock(&self) -> PyResult<MutexGuard<'_, Option<PlatoonSimulation>>> {
-        self.sim
-            .lock()
-            .map_err(|_| errors::RunError::new_err("the run failed earlier"))
+        self.sim.lock().map_err(|_| failed_earlier_error())
     }
 
     /// Runs to `t_s` in slices, looking at Ctrl-C between them; the GIL is released
     /// unless a Python law needs it.
     fn advance(&self, py: Python<'_>, sim: &mut PlatoonSimulation, t_s: f64) -> PyResult<()> {
-        while !sim.is_finished() && sim.time_s() < t_s {
-            let next = (sim.time_s() + SLICE_S).min(t_s);
-            if self.python_laws {
-                sim.run_until(next);
-            } else {
-                py.detach(|| sim.run_until(next));
-            }
-            if let Some(e) = take_error(&self.errors) {
-                return Err(e);
-            }
-            py.check_signals()?;
-            if next >= t_s {
-                break;
-            }
-        }
-        Ok(())
+        run_in_slices(py, sim, t_s, self.python_laws, &self.errors)
     }
 }
 

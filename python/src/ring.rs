@@ -14,7 +14,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert;
 use crate::errors;
 use crate::law::{take_error, ErrorSlot, PythonLaw};
-use crate::platoon::SLICE_S;
+use crate::stepping::{failed_earlier_error, finished_error, run_in_slices};
 
 /// One ring run, stepped from Python.
 #[pyclass(module = "mixplat._native")]
@@ -26,15 +26,9 @@ pub struct Ring {
     errors: ErrorSlot,
 }
 
-fn finished_error() -> PyErr {
-    errors::RunError::new_err("the run is finished (finish() was called)")
-}
-
 impl Ring {
     fn lock(&self) -> PyResult<MutexGuard<'_, Option<RingSimulation>>> {
-        self.sim
-            .lock()
-            .map_err(|_| errors::RunError::new_err("the run failed earlier"))
+        self.sim.lock().map_err(|_| failed_earlier_error())
     }
 }
 
@@ -105,22 +99,7 @@ impl Ring {
     fn run_until(&self, py: Python<'_>, t: f64) -> PyResult<()> {
         let mut guard = self.lock()?;
         let sim = guard.as_mut().ok_or_else(finished_error)?;
-        while !sim.is_finished() && sim.time_s() < t {
-            let next = (sim.time_s() + SLICE_S).min(t);
-            if self.python_laws {
-                sim.run_until(next);
-            } else {
-                py.detach(|| sim.run_until(next));
-            }
-            if let Some(e) = take_error(&self.errors) {
-                return Err(e);
-            }
-            py.check_signals()?;
-            if next >= t {
-                break;
-            }
-        }
-        Ok(())
+        run_in_slices(py, sim, t, self.python_laws, &self.errors)
     }
 
     /// The current state, by vehicle id: `{x, lane, v, gap, kind, lane_changes}` lists
