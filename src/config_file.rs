@@ -93,11 +93,14 @@ use crate::platoon::study::{self, StudyResult};
 use crate::platoon::PlatoonSimulation;
 
 pub mod experiments;
+pub mod overrides;
 pub mod ring;
 pub mod warnings;
 
+pub use overrides::Override;
+
 pub use experiments::{named_to_toml, NamedExperiment};
-pub use warnings::{load_file_warned, warnings};
+pub use warnings::{load_file_warned, load_file_warned_with, warnings};
 
 pub use ring::{
     ring_to_toml, run_ring, RingFigure, RingFile, RingGrid, RingOutputSpec, RingRunOutcome,
@@ -131,12 +134,13 @@ const CAMPAIGN_KEYS: [&str; 6] = [
 ];
 
 /// A position in a file: `file:line:column` (1-based), or just the file when the
-/// problem has no single place (a default value, a missing key).
+/// problem has no single place (a default value, a missing key); a problem in an
+/// override (see [`overrides`]) is placed at the override: `file: --set key=value`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Location {
-    /// The file name as given.
+    /// The file name as given (and `: --set key=value` for a problem in an override).
     pub file: String,
-    /// 1-based line and column (in characters), if known.
+    /// 1-based line and column (in characters), if known (never in an override).
     pub line_column: Option<(usize, usize)>,
 }
 
@@ -263,6 +267,15 @@ pub enum ConfigFileError {
         #[source]
         source: Box<CampaignError>,
     },
+    /// An override ([`Override`]) that is not `KEY=VALUE`, or whose key path cannot be
+    /// set in the file.
+    #[error("{given_as}: {message}")]
+    Override {
+        /// The override as given (`--set warmup_s`).
+        given_as: String,
+        /// What is wrong.
+        message: String,
+    },
     /// Several problems of one file, one per line of the message: the first is what
     /// stopped reading it, each next one was found with the lines of the ones before
     /// it left out ([`parse_str`]).
@@ -283,7 +296,7 @@ impl ConfigFileError {
     /// [`ConfigFileError::Several`]).
     pub fn location(&self) -> Option<&Location> {
         match self {
-            Self::Read { .. } => None,
+            Self::Read { .. } | Self::Override { .. } => None,
             Self::Syntax { at, .. }
             | Self::UnknownKey { at, .. }
             | Self::InvalidValue { at, .. }
@@ -613,11 +626,24 @@ impl ScenarioFile {
 
 /// Reads and validates a file (see the module docs).
 pub fn load_file(path: &Path) -> Result<ScenarioFile, ConfigFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
+    load_file_with(path, &[])
+}
+
+/// Reads a file, applies `overrides` to it ([`overrides`]) and validates the result.
+pub fn load_file_with(
+    path: &Path,
+    overrides: &[Override],
+) -> Result<ScenarioFile, ConfigFileError> {
+    let text = read_text(path)?;
+    parse_str_with(&text, &path.display().to_string(), overrides)
+}
+
+/// The text of a file.
+fn read_text(path: &Path) -> Result<String, ConfigFileError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
         path: path.to_path_buf(),
         source,
-    })?;
-    parse_str(&text, &path.display().to_string())
+    })
 }
 
 /// Parses and validates the text of a file; `file` names it in errors and gives the
@@ -630,7 +656,17 @@ pub fn load_file(path: &Path) -> Result<ScenarioFile, ConfigFileError> {
 /// a line left out) and at a `[table]` header line. One problem is returned as itself,
 /// more as [`ConfigFileError::Several`].
 pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError> {
-    let first = match parse_once(text, file) {
+    parse_str_with(text, file, &[])
+}
+
+/// As [`parse_str`], with `overrides` applied to the document before it is validated
+/// ([`overrides`]); a problem in an override names it instead of a line.
+pub fn parse_str_with(
+    text: &str,
+    file: &str,
+    overrides: &[Override],
+) -> Result<ScenarioFile, ConfigFileError> {
+    let first = match parse_once(text, file, overrides) {
         Ok(parsed) => return Ok(parsed),
         Err(e) => e,
     };
@@ -653,7 +689,7 @@ pub fn parse_str(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError
         };
         left_out.push(line);
         text = blanked;
-        match parse_once(&text, file) {
+        match parse_once(&text, file, overrides) {
             Ok(_) => break,
             Err(e) => {
                 // a problem at a line left out or at a `[table]` header, without a line, or
@@ -711,17 +747,35 @@ fn blank_line(text: &str, line: usize) -> Option<String> {
     found.then_some(out)
 }
 
-/// One reading of a file: the first problem stops it.
-fn parse_once(text: &str, file: &str) -> Result<ScenarioFile, ConfigFileError> {
+/// One reading of a file with its overrides: the first problem stops it.
+fn parse_once(
+    text: &str,
+    file: &str,
+    overrides: &[Override],
+) -> Result<ScenarioFile, ConfigFileError> {
     let root = DeTable::parse(text).map_err(|e| ConfigFileError::Syntax {
         at: location(text, file, e.span().map(|s| s.start)),
         message: e.message().trim().to_owned(),
     })?;
+    let placed = overrides::Placed::new(text.len(), overrides);
+    let padded = placed.padded();
+    let root_span = root.span();
+    let mut root = root.into_inner();
+    for (o, padded) in placed.overrides().zip(&padded) {
+        overrides::apply(&mut root, o, padded).map_err(|e| match e {
+            ConfigFileError::Override { given_as, message } => ConfigFileError::Override {
+                given_as: format!("{file}: {given_as}"),
+                message,
+            },
+            other => other,
+        })?;
+    }
     let doc = Doc {
         text,
         file,
-        root_span: root.span(),
-        root: root.get_ref(),
+        root_span,
+        root: &root,
+        placed: &placed,
     };
     let kind_value =
         entry(doc.root, "kind").ok_or(ConfigFileError::MissingKind { at: doc.at(None) })?;
@@ -777,12 +831,14 @@ fn default_chunk_size() -> usize {
     DEFAULT_CHUNK_SIZE
 }
 
-/// A parsed document and its text, for error positions.
+/// A parsed document (with its overrides applied) and its text, for error positions.
 struct Doc<'a> {
     text: &'a str,
     file: &'a str,
     root_span: Range<usize>,
     root: &'a DeTable<'a>,
+    /// Where the overrides' texts sit (past the end of `text`).
+    placed: &'a overrides::Placed<'a>,
 }
 
 fn entry<'a, 'i>(table: &'a DeTable<'i>, key: &str) -> Option<&'a Spanned<DeValue<'i>>> {
@@ -1064,7 +1120,13 @@ fn nearest_anywhere(word: &str) -> Option<String> {
 
 impl<'a> Doc<'a> {
     fn at(&self, offset: Option<usize>) -> Location {
-        location(self.text, self.file, offset)
+        match offset.and_then(|o| self.placed.at(o)) {
+            Some(o) => Location {
+                file: format!("{}: {}", self.file, o.given_as()),
+                line_column: None,
+            },
+            None => location(self.text, self.file, offset),
+        }
     }
 
     /// Deserializes `T` from a value of the document; errors are made friendly.
@@ -1095,9 +1157,20 @@ impl<'a> Doc<'a> {
             .as_ref()
             .and_then(|span| path_at(&DeValue::Table(self.root.clone()), span, ""))
             .unwrap_or_default();
-        let at = self.at(span.as_ref().map(|s| s.start));
+        let mut at = self.at(span.as_ref().map(|s| s.start));
         let message = plain_words(e.message().trim());
         let words = backticked(&message);
+        if key.is_empty() {
+            // a message without a place that names a key of the document (a value a
+            // table's own check refused): the key's place
+            if let Some((w, start)) = words.iter().find_map(|w| match span_of(self.root, w) {
+                Some((span, true)) => Some((*w, span.start)),
+                _ => None,
+            }) {
+                key = w.to_owned();
+                at = self.at(Some(start));
+            }
+        }
         if message.starts_with("unknown field") && !words.is_empty() {
             let unknown = words[0];
             let mut candidates: Vec<&str> = words[1..].to_vec();
@@ -1128,6 +1201,13 @@ impl<'a> Doc<'a> {
             } else {
                 nearest(unknown, candidates).or_else(|| nearest_anywhere(unknown))
             };
+            // serde places an unknown key at its table; one an override put in a table of
+            // the file is the override's
+            if let Some((span, true)) = span_of(self.root, &key) {
+                if self.placed.at(span.start).is_some() {
+                    at = self.at(Some(span.start));
+                }
+            }
             return ConfigFileError::UnknownKey {
                 at,
                 key,

@@ -2,11 +2,13 @@
 //!
 //! ```text
 //! mixplat run scenarios/braking_4cars.toml          # one experiment → results/braking_4cars/
+//! mixplat run scenarios/ring_smoke.toml --set warmup_s=30 --set 'seeds=[1]'  # keys overridden
 //! mixplat run scenarios/beacon_loss.toml            # a library experiment (ego_leader, beacon_loss, string_stability, exhaustive, worst_cases)
 //! mixplat sweep scenarios/worst_cases.toml --threads 8 [--shard 2/4] [--fresh]
 //! mixplat merge results/wc-1 results/wc-2 --out results/wc
 //! mixplat topology -PGGP                             # connectivity matrices C and C′
 //! mixplat validate scenarios/*.toml                  # check files without running
+//! mixplat validate scenarios/ring_smoke.toml --resolved --set warmup_s=30 > r.toml
 //! ```
 //!
 //! The file format is documented in `mixplat::config_file` and by the files in
@@ -107,12 +109,26 @@ struct RunArgs {
     /// seeds 1..=`seeds`, nor for string_stability reports, which have no randomness).
     #[arg(long)]
     seed: Option<u64>,
+    /// `--set KEY=VALUE`.
+    #[command(flatten)]
+    set: SetArgs,
     /// `--fresh`.
     #[command(flatten)]
     rerun: RerunArgs,
     /// No progress report on stderr.
     #[arg(long)]
     quiet: bool,
+}
+
+/// `--set KEY=VALUE` of `run`, `sweep` and `validate`.
+#[derive(Debug, Args)]
+struct SetArgs {
+    /// Override a key of the file without editing it: a dotted TOML path and a TOML
+    /// value (`--set warmup_s=30 --set 'seeds=[1]' --set lane_change.model=mobil`; a
+    /// value that is not TOML is a string). Several are allowed, a later one wins; each
+    /// is checked like the file's keys and an error names it.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<config_file::Override>,
 }
 
 /// `mixplat sweep`.
@@ -131,6 +147,9 @@ struct SweepArgs {
     /// the shard folders afterwards with `mixplat merge`.
     #[arg(long)]
     shard: Option<Shard>,
+    /// `--set KEY=VALUE`.
+    #[command(flatten)]
+    set: SetArgs,
     /// `--fresh` (not with --shard).
     #[command(flatten)]
     rerun: RerunArgs,
@@ -179,10 +198,14 @@ struct ValidateArgs {
     /// Files to check.
     #[arg(required = true)]
     files: Vec<PathBuf>,
-    /// Also print each file with every parameter spelled out (a complete file that loads
-    /// back to the same experiment, campaign or ring set-up).
+    /// Print the file (one) with every parameter spelled out, its overrides applied:
+    /// pure TOML on stdout (status and warnings on stderr), a complete file that loads
+    /// back to the same experiment, campaign or ring set-up (`> resolved.toml`).
     #[arg(long)]
     resolved: bool,
+    /// `--set KEY=VALUE`, applied to every file.
+    #[command(flatten)]
+    set: SetArgs,
 }
 
 type Result<T> = std::result::Result<T, Box<dyn Error>>;
@@ -218,9 +241,9 @@ fn run_named(args: &RunArgs, mut named: config_file::NamedExperiment, out: &Path
     Ok(())
 }
 
-/// Reads a file to run, printing its warnings on stderr.
-fn load_warned(path: &Path) -> Result<ScenarioFile> {
-    let (file, warnings) = config_file::load_file_warned(path)?;
+/// Reads a file to run with its overrides, printing its warnings on stderr.
+fn load_warned(path: &Path, set: &SetArgs) -> Result<ScenarioFile> {
+    let (file, warnings) = config_file::load_file_warned_with(path, &set.set)?;
     for w in warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
@@ -228,7 +251,7 @@ fn load_warned(path: &Path) -> Result<ScenarioFile> {
 }
 
 fn run(args: &RunArgs) -> Result<()> {
-    let file = load_warned(&args.scenario)?;
+    let file = load_warned(&args.scenario, &args.set)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
     if let ScenarioFile::Named(named) = file {
         return run_named(args, named, &out);
@@ -290,7 +313,7 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 fn sweep(args: &SweepArgs) -> Result<()> {
-    let file = load_warned(&args.campaign)?;
+    let file = load_warned(&args.campaign, &args.set)?;
     let out = args.out.clone().unwrap_or_else(|| file.default_out_dir());
     if let ScenarioFile::Named(named) = &file {
         return Err(format!(
@@ -468,21 +491,16 @@ fn topology(args: &TopologyArgs) -> Result<()> {
 }
 
 fn validate(args: &ValidateArgs) -> Result<()> {
+    if args.resolved {
+        return print_resolved(args);
+    }
     let mut failed = 0;
     for f in &args.files {
-        match config_file::load_file_warned(f) {
+        match config_file::load_file_warned_with(f, &args.set.set) {
             Ok((file, warnings)) => {
                 say!("ok   {}: {}", f.display(), file.describe());
                 for w in warnings {
-                    // on stderr next to --resolved's TOML
-                    if args.resolved {
-                        eprintln!("warning: {}: {w}", f.display());
-                    } else {
-                        say!("     warning: {w}");
-                    }
-                }
-                if args.resolved {
-                    say!("{}", file.to_toml()?);
+                    say!("     warning: {w}");
                 }
             }
             Err(e) => {
@@ -494,6 +512,20 @@ fn validate(args: &ValidateArgs) -> Result<()> {
     if failed > 0 {
         return Err(format!("{failed} of {} files invalid", args.files.len()).into());
     }
+    Ok(())
+}
+
+/// `validate --resolved FILE`: the resolved file alone on stdout, the rest on stderr.
+fn print_resolved(args: &ValidateArgs) -> Result<()> {
+    let [f] = args.files.as_slice() else {
+        return Err("--resolved prints one file as TOML: give exactly one FILE".into());
+    };
+    let (file, warnings) = config_file::load_file_warned_with(f, &args.set.set)?;
+    eprintln!("ok   {}: {}", f.display(), file.describe());
+    for w in warnings {
+        eprintln!("warning: {}: {w}", f.display());
+    }
+    put!("{}", file.to_toml()?);
     Ok(())
 }
 

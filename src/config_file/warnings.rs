@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use crate::config_file::ScenarioFile;
+use crate::config_file::{parse_str_with, ConfigFileError, Override, ScenarioFile};
 use crate::platoon::scenario::{PlatoonSetup, Scenario, SinusoidLeader};
 
 /// The warnings of `file`, read from `text` (see the module docs), in plain words.
@@ -105,16 +105,21 @@ fn repeated_entries(text: &str) -> Vec<String> {
 }
 
 /// Reads a file with its warnings ([`crate::config_file::load_file`] and [`warnings`]).
-pub fn load_file_warned(
+pub fn load_file_warned(path: &Path) -> Result<(ScenarioFile, Vec<String>), ConfigFileError> {
+    load_file_warned_with(path, &[])
+}
+
+/// Reads a file with `overrides` applied ([`crate::config_file::load_file_with`]) and
+/// its warnings (the repeated entries as the file's text has them).
+pub fn load_file_warned_with(
     path: &Path,
-) -> Result<(ScenarioFile, Vec<String>), crate::config_file::ConfigFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| {
-        crate::config_file::ConfigFileError::Read {
-            path: path.to_path_buf(),
-            source,
-        }
+    overrides: &[Override],
+) -> Result<(ScenarioFile, Vec<String>), ConfigFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
+        path: path.to_path_buf(),
+        source,
     })?;
-    let file = crate::config_file::parse_str(&text, &path.display().to_string())?;
+    let file = parse_str_with(&text, &path.display().to_string(), overrides)?;
     let found = warnings(&text, &file);
     Ok((file, found))
 }

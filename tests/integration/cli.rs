@@ -792,13 +792,11 @@ fn validate_and_run_report_errors_without_writing() {
     ]);
 }
 
+/// `mixplat validate FILE --resolved > r.toml && mixplat validate r.toml` for every
+/// shipped file: r.toml is pure TOML, loads to what FILE loads to and resolves to itself.
 #[test]
-fn validate_resolved_prints_experiments_and_campaigns_loadably() {
-    let files: Vec<PathBuf> = shipped_scenarios()
-        .iter()
-        .filter(|n| !n.starts_with("ring_"))
-        .map(|n| scenario(n))
-        .collect();
+fn validate_resolved_prints_every_shipped_file_loadably() {
+    let files: Vec<PathBuf> = shipped_scenarios().iter().map(|n| scenario(n)).collect();
     assert_validate_prints_resolved(&files);
 }
 

@@ -139,25 +139,35 @@ pub fn mixplat_fails(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// Asserts that `mixplat validate --resolved FILES` prints, after each file's `ok` line,
-/// a complete file that loads back to what the file itself loads to.
+/// Asserts that `mixplat validate --resolved FILE` prints, for each of `files`, pure
+/// TOML on stdout (its `ok` line on stderr): a complete file that loads back to what
+/// the file itself loads to, and resolves to the same text again.
 #[track_caller]
 pub fn assert_validate_prints_resolved(files: &[PathBuf]) {
-    let paths: Vec<&str> = files.iter().map(|p| p.to_str().unwrap()).collect();
-    let mut args = vec!["validate", "--resolved"];
-    args.extend(&paths);
-    let stdout = mixplat_ok(&args);
-    // `ok   FILE: description`, then the resolved file, for each file
-    let blocks: Vec<&str> = stdout.split("ok   ").skip(1).collect();
-    assert_eq!(blocks.len(), files.len(), "{stdout}");
-    for (path, block) in paths.iter().zip(blocks) {
-        let (head, text) = block.split_once('\n').unwrap();
-        assert!(head.starts_with(&format!("{path}: ")), "{head}");
-        let printed = mixplat::config_file::parse_str(text, path)
+    let dir = TempDir::new("resolved", "round-trip");
+    fs::create_dir_all(dir.path()).unwrap();
+    for (k, file) in files.iter().enumerate() {
+        let path = file.to_str().unwrap();
+        let out = mixplat(&["validate", "--resolved", path]);
+        let (text, status) = (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        );
+        assert!(out.status.success(), "{path}: {status}");
+        assert!(status.starts_with(&format!("ok   {path}: ")), "{status}");
+        let printed = mixplat::config_file::parse_str(&text, path)
             .unwrap_or_else(|e| panic!("{path}: {e}\n{text}"));
         assert!(
             printed == mixplat::config_file::load_file(Path::new(path)).unwrap(),
             "{path}: the printed file loads differently\n{text}"
+        );
+        // `> r.toml` validates and resolves to the same file, byte for byte
+        let again = dir.path().join(format!("resolved-{k}.toml"));
+        fs::write(&again, &text).unwrap();
+        let twice = mixplat_ok(&["validate", "--resolved", again.to_str().unwrap()]);
+        assert_eq!(
+            twice, text,
+            "{path}: resolving the resolved file changes it"
         );
     }
 }
