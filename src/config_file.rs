@@ -1827,6 +1827,26 @@ pub fn run_experiment(
     out: &Path,
     fresh: bool,
 ) -> Result<ExperimentOutcome, crate::experiments::ExperimentError> {
+    run_experiment_inner(exp, out, fresh, None)
+}
+
+/// As [`run_experiment`], asking `stop` before each run ([`crate::stop`]): once it says
+/// stop, the experiment ends with [`crate::StudyError::Cancelled`] and writes no output.
+pub fn run_experiment_stoppable(
+    exp: &Experiment,
+    out: &Path,
+    fresh: bool,
+    stop: &crate::stop::StopCheck,
+) -> Result<ExperimentOutcome, crate::experiments::ExperimentError> {
+    run_experiment_inner(exp, out, fresh, Some(stop))
+}
+
+fn run_experiment_inner(
+    exp: &Experiment,
+    out: &Path,
+    fresh: bool,
+    stop: Option<&crate::stop::StopCheck>,
+) -> Result<ExperimentOutcome, crate::experiments::ExperimentError> {
     let description = experiment_to_toml(exp)
         .map_err(|e| crate::experiments::ExperimentError::Result(e.to_string()))?;
     let folder = crate::campaign::rerun::RunFolder::claim(
@@ -1835,11 +1855,17 @@ pub fn run_experiment(
         &description,
         fresh,
     )?;
-    let result = study::run_study(&exp.setup, &exp.configs)?;
+    let result = match stop {
+        Some(stop) => study::run_study_stoppable(&exp.setup, &exp.configs, None, stop)?,
+        None => study::run_study(&exp.setup, &exp.configs)?,
+    };
     let table = output::format_table(&result);
     let mut traces = Vec::new();
     if exp.output.trace {
         for c in &exp.configs {
+            if let Some(stop) = stop {
+                stop.check().map_err(crate::StudyError::from)?;
+            }
             let file =
                 crate::output::trace::TraceFile::create(&out.join(format!("trace_{c}.csv")))?;
             let mut sim = PlatoonSimulation::new(&exp.setup, c)?;

@@ -65,6 +65,9 @@ pub enum SetupError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum StudyError {
+    /// The caller's [`crate::stop::StopCheck`] stopped the study.
+    #[error(transparent)]
+    Cancelled(#[from] crate::stop::Cancelled),
     /// A run could not be set up.
     #[error(transparent)]
     Setup(#[from] SetupError),

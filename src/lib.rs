@@ -61,6 +61,7 @@ pub mod output;
 mod par;
 pub mod platoon;
 pub mod ring;
+pub mod stop;
 
 pub use error::{exit_code, SetupError, StudyError};
 pub use net_models;

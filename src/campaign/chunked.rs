@@ -249,10 +249,12 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
         options.progress,
         pending.iter().map(|&c| job.chunk_work(c)).sum(),
         J::PROGRESS_UNIT,
-    );
+    )
+    .stopping_on(options.stop.clone());
     let result = pending
         .par_iter()
         .map(|&c| -> Result<(usize, J::Rows, Counters), CampaignError> {
+            progress.check_stop()?;
             let chunk = job.compute_chunk(&context, dir, c, &progress)?;
             for (path, bytes) in &chunk.files {
                 write_atomic(path, bytes)?;

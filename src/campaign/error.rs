@@ -34,6 +34,10 @@ impl CampaignKind {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CampaignError {
+    /// The caller's [`SweepOptions::stop`](crate::campaign::SweepOptions::stop) stopped
+    /// the campaign: the chunks completed before are kept, no final file is written.
+    #[error(transparent)]
+    Cancelled(#[from] crate::stop::Cancelled),
     /// A sweep's run could not be set up or scored (bad set-up, mixed N in a group…).
     #[error(transparent)]
     Study(#[from] StudyError),

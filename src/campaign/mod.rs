@@ -127,6 +127,10 @@ pub struct SweepOptions {
     /// of another job list is refused and one of the same is resumed
     /// ([`rerun`]). Not with a shard. Default false.
     pub fresh: bool,
+    /// Asked between jobs (and between the slices of a long ring run) whether to stop
+    /// ([`crate::stop`]): then the call returns [`CampaignError::Cancelled`], keeping the
+    /// chunks completed before. Default none.
+    pub stop: Option<crate::stop::StopCheck>,
 }
 
 impl Default for SweepOptions {
@@ -136,6 +140,7 @@ impl Default for SweepOptions {
             max_new_chunks: None,
             progress: true,
             fresh: false,
+            stop: None,
         }
     }
 }

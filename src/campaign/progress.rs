@@ -43,6 +43,8 @@ impl std::iter::Sum for Work {
 pub(crate) struct Progress {
     #[cfg(feature = "cli")]
     report: Option<Report>,
+    /// The caller's stop request, looked at between jobs ([`Progress::check_stop`]).
+    stop: Option<crate::stop::StopCheck>,
 }
 
 #[cfg(feature = "cli")]
@@ -93,7 +95,10 @@ impl Progress {
             use indicatif::{ProgressDrawTarget, ProgressStyle};
 
             if !enabled || total.cost == 0 {
-                return Self { report: None };
+                return Self {
+                    report: None,
+                    stop: None,
+                };
             }
             let draw = if std::io::stderr().is_terminal() {
                 let bar = indicatif::ProgressBar::with_draw_target(
@@ -124,10 +129,24 @@ impl Progress {
                     done_jobs: AtomicU64::new(0),
                     draw,
                 }),
+                stop: None,
             }
         }
         #[cfg(not(feature = "cli"))]
-        Self {}
+        Self { stop: None }
+    }
+
+    /// The same report, whose [`Progress::check_stop`] asks `stop`.
+    pub(crate) fn stopping_on(mut self, stop: Option<crate::stop::StopCheck>) -> Self {
+        self.stop = stop;
+        self
+    }
+
+    /// `Err(Cancelled)` once the caller asked to stop (between jobs, between slices).
+    pub(crate) fn check_stop(&self) -> Result<(), crate::stop::Cancelled> {
+        self.stop
+            .as_ref()
+            .map_or(Ok(()), crate::stop::StopCheck::check)
     }
 
     /// `cost` more vehicle-steps done inside a job that is still running.

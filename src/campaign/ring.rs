@@ -308,12 +308,18 @@ const PROGRESS_SLICES: u32 = 20;
 
 /// Runs `sim` (built from `setup`) to its end in [`PROGRESS_SLICES`] pieces of simulated
 /// time, reporting each piece's vehicle-steps to `progress`. Cutting a run into pieces
-/// changes nothing in its outcome (see [`RingSimulation::run_until`]).
-fn run_reporting(mut sim: RingSimulation, setup: &RingSetup, progress: &Progress) -> RingOutcome {
+/// changes nothing in its outcome (see [`RingSimulation::run_until`]). The caller's stop
+/// request is looked at between pieces.
+fn run_reporting(
+    mut sim: RingSimulation,
+    setup: &RingSetup,
+    progress: &Progress,
+) -> Result<RingOutcome, CampaignError> {
     let planned = planned_vehicle_steps(setup);
     let end_s = setup.warmup_s + setup.measure_s;
     let mut reported = 0;
     for k in 1..=PROGRESS_SLICES {
+        progress.check_stop()?;
         sim.run_until(end_s * f64::from(k) / f64::from(PROGRESS_SLICES));
         let due = (u128::from(planned) * u128::from(k) / u128::from(PROGRESS_SLICES)) as u64;
         progress.advance(due - reported);
@@ -321,7 +327,7 @@ fn run_reporting(mut sim: RingSimulation, setup: &RingSetup, progress: &Progress
     }
     sim.run_until(f64::INFINITY);
     progress.job_done(planned - reported);
-    sim.finish()
+    Ok(sim.finish())
 }
 
 impl ChunkedJob for RingCampaign {
@@ -415,7 +421,7 @@ impl ChunkedJob for RingCampaign {
                 key: job.key(),
                 source,
             })?;
-            let o = run_reporting(sim, &setup, progress);
+            let o = run_reporting(sim, &setup, progress)?;
             let vol = if self.volatility {
                 volatility::volatility_rows(&job.composition, job.density_per_km, job.seed, &o)
             } else {

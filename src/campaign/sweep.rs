@@ -608,7 +608,8 @@ impl ChunkedJob for Sweep {
         let scored: Vec<(ConfigMetrics, Counters)> = self
             .chunk_jobs(chunk)
             .into_par_iter()
-            .map(|job| {
+            .map(|job| -> Result<_, CampaignError> {
+                progress.check_stop()?;
                 let (g, config) = self.job(job);
                 let k = scorers.of_group[g].expect("scorer built for every pending group");
                 let scored = scorers.built[k].score(config)?;
@@ -625,7 +626,7 @@ impl ChunkedJob for Sweep {
                 );
                 Ok((scored.metrics, counters))
             })
-            .collect::<Result<_, StudyError>>()?;
+            .collect::<Result<_, CampaignError>>()?;
         let mut counters = Counters::default();
         let mut rows = Vec::with_capacity(scored.len());
         for (m, k) in scored {

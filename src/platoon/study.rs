@@ -11,6 +11,7 @@ use crate::metrics::{config_metrics, Baselines, ConfigMetrics, RunSummary};
 use crate::par::prelude::*;
 use crate::platoon::scenario::{PlatoonSetup, ScenarioKind};
 use crate::platoon::PlatoonSimulation;
+use crate::stop::StopCheck;
 
 /// Metrics of every configuration of one (scenario, N), in the order given.
 #[derive(Debug, Clone, PartialEq)]
@@ -249,7 +250,7 @@ pub fn run_study(
     setup: &PlatoonSetup,
     configs: &[Configuration],
 ) -> Result<StudyResult, StudyError> {
-    run_study_inner(setup, configs, None)
+    run_study_inner(setup, configs, None, None)
 }
 
 /// As [`run_study`], with user laws: every run (baselines included) puts the followers
@@ -260,20 +261,38 @@ pub fn run_study_with_laws(
     configs: &[Configuration],
     laws: &UserLaws,
 ) -> Result<StudyResult, StudyError> {
-    run_study_inner(setup, configs, Some(laws.clone()))
+    run_study_inner(setup, configs, Some(laws.clone()), None)
+}
+
+/// As [`run_study`] (with `laws`: [`run_study_with_laws`]), asking `stop` before each
+/// configuration's run ([`crate::stop`]): once it says stop, the study returns
+/// [`StudyError::Cancelled`] when the runs under way are done.
+pub fn run_study_stoppable(
+    setup: &PlatoonSetup,
+    configs: &[Configuration],
+    laws: Option<&UserLaws>,
+    stop: &StopCheck,
+) -> Result<StudyResult, StudyError> {
+    run_study_inner(setup, configs, laws.cloned(), Some(stop))
 }
 
 fn run_study_inner(
     setup: &PlatoonSetup,
     configs: &[Configuration],
     laws: Option<UserLaws>,
+    stop: Option<&StopCheck>,
 ) -> Result<StudyResult, StudyError> {
     let scorer = Scorer::for_configs_with_laws(setup, configs, laws)?;
     let mut seen = BTreeSet::new();
     let distinct: Vec<&Configuration> = configs.iter().filter(|c| seen.insert(*c)).collect();
     let scored: Vec<ConfigMetrics> = distinct
         .par_iter()
-        .map(|c| scorer.score(c).map(|s| s.metrics))
+        .map(|c| {
+            if let Some(stop) = stop {
+                stop.check()?;
+            }
+            scorer.score(c).map(|s| s.metrics)
+        })
         .collect::<Result<_, _>>()?;
     let by_config: BTreeMap<&Configuration, &ConfigMetrics> =
         distinct.iter().copied().zip(scored.iter()).collect();

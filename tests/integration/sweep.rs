@@ -3,6 +3,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 use mixplat::campaign::ring::{self as campaign, jobs, run_campaign, RingCampaign};
@@ -458,4 +459,102 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
         "{err:?}"
     );
     assert!(err.to_string().contains("`type`"), "{err}");
+}
+
+/// A stop check that says stop from its `k + 1`-th question on, counting them.
+fn stop_after(k: usize) -> (mixplat::stop::StopCheck, std::sync::Arc<AtomicUsize>) {
+    let asked = std::sync::Arc::new(AtomicUsize::new(0));
+    let counter = asked.clone();
+    let stop = mixplat::stop::StopCheck::new(move || counter.fetch_add(1, Ordering::SeqCst) >= k);
+    (stop, asked)
+}
+
+/// Every file of `dir` and its `chunks/`, by name.
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names = Vec::new();
+    for d in [dir.to_path_buf(), dir.join("chunks")] {
+        if let Ok(entries) = fs::read_dir(&d) {
+            for e in entries.flatten() {
+                if e.path().is_file() {
+                    names.push(e.file_name().to_string_lossy().into_owned());
+                }
+            }
+        }
+    }
+    names.sort();
+    names
+}
+
+/// A sweep stopped by its caller after some jobs returns `Cancelled`, writes no final
+/// file and no torn chunk, and resumes to the bytes of an uninterrupted run.
+#[test]
+fn a_stopped_sweep_returns_cancelled_and_resumes_to_the_same_files() {
+    let dir = TempDir::new("sweep", "stopped");
+    // one thread: each chunk asks once, then once per job (4 jobs a chunk): the 11th
+    // question falls in the third chunk begun
+    let (stop, asked) = stop_after(10);
+    let options = SweepOptions {
+        stop: Some(stop),
+        ..quiet()
+    };
+    let err = with_threads(1, || run_sweep(&sweep(), dir.path(), &options)).unwrap_err();
+    assert!(matches!(err, CampaignError::Cancelled(_)), "{err:?}");
+    assert!(err.to_string().contains("stopped on request"), "{err}");
+    assert!(asked.load(Ordering::SeqCst) > 10);
+    let files = files_in(dir.path());
+    assert!(
+        !files
+            .iter()
+            .any(|f| f == "configs.csv" || f == "vehicles.csv"),
+        "{files:?}"
+    );
+    assert!(!files.iter().any(|f| f.ends_with(".tmp")), "{files:?}");
+    // whole chunks only (each with its vehicles), and not all of them
+    let chunks: Vec<&String> = files
+        .iter()
+        .filter(|f| f.starts_with("chunk-") && !f.ends_with("-vehicles.csv"))
+        .collect();
+    for c in &chunks {
+        let vehicles = c.replace(".csv", "-vehicles.csv");
+        assert!(files.contains(&vehicles), "{files:?}");
+    }
+    assert!((1..5).contains(&chunks.len()), "{files:?}");
+    let resumed = run_sweep(&sweep(), dir.path(), &quiet()).unwrap();
+    assert_eq!(resumed.chunks_reused, chunks.len());
+    assert_eq!(resumed.chunks_computed, 5 - chunks.len());
+    assert_eq!(&outputs(dir.path()), reference());
+    // a check that never says stop changes nothing
+    let never = TempDir::new("sweep", "never-stopped");
+    let options = SweepOptions {
+        stop: Some(mixplat::stop::StopCheck::new(|| false)),
+        ..quiet()
+    };
+    run_sweep(&sweep(), never.path(), &options).unwrap();
+    assert_eq!(&outputs(never.path()), reference());
+}
+
+/// A ring campaign is stopped inside a run (between its slices): `Cancelled`, and no
+/// `runs.csv`.
+#[test]
+fn a_stopped_ring_campaign_returns_cancelled_without_runs_csv() {
+    let dir = TempDir::new("sweep", "ring-stopped");
+    // chunk 0 asks once, then its first run once per slice: stop in that run
+    let (stop, _) = stop_after(5);
+    let options = SweepOptions {
+        stop: Some(stop),
+        ..quiet()
+    };
+    let campaign = small_campaign(0.1);
+    let err = with_threads(1, || run_campaign(&campaign, dir.path(), &options)).unwrap_err();
+    assert!(matches!(err, CampaignError::Cancelled(_)), "{err:?}");
+    let files = files_in(dir.path());
+    assert!(
+        !files
+            .iter()
+            .any(|f| f.starts_with("runs") || f.starts_with("volatility")),
+        "{files:?}"
+    );
+    assert!(!files.iter().any(|f| f.starts_with("chunk-")), "{files:?}");
+    let done = run_campaign(&campaign, dir.path(), &quiet()).unwrap();
+    assert_eq!(done.rows.map(|r| r.len()), Some(6));
 }
