@@ -140,7 +140,15 @@ def _scenario(scenario: Any) -> Any:
     return os.fspath(scenario)
 
 
-def run(scenario: Any, out: Optional[os.PathLike] = None) -> Result:
+def _overrides(set: Optional[Mapping[str, Any]]) -> Optional[Dict[str, Any]]:
+    return None if set is None else dict(set)
+
+
+def run(
+    scenario: Any,
+    out: Optional[os.PathLike] = None,
+    set: Optional[Mapping[str, Any]] = None,
+) -> Result:
     """Runs a scenario as ``mixplat run`` (or ``mixplat sweep`` for campaigns) does.
 
     Args:
@@ -149,23 +157,31 @@ def run(scenario: Any, out: Optional[os.PathLike] = None) -> Result:
         out: the folder for the outputs (CSV files and figures, as the command line
             writes them); ``None`` runs in a scratch folder, draws no figure and keeps
             nothing but the returned tables.
+        set: keys to override, as ``mixplat run FILE --set key=value`` does:
+            ``{"warmup_s": 30, "grid.seeds": [1], "lane_change.model": "mobil"}``
+            (dotted key paths; values int, float, str, bool, list or dict). The file is
+            not changed; each override is checked like the file's keys, and an error
+            names it (``set["warmup_s"]``).
 
-    The run releases the GIL (other Python threads go on); it cannot be cut short, so
-    Ctrl-C takes effect when it returns (the step API looks at Ctrl-C every 10
-    simulated seconds). Same scenario, same seed: the same tables, bit for bit.
+    The run releases the GIL (other Python threads go on). Ctrl-C stops it between
+    runs (a long ring run between slices) and raises KeyboardInterrupt; an ``out``
+    folder then holds only whole chunks, from which the same call resumes (a library
+    experiment's kind, such as ``beacon_loss``, runs to its end first). Same scenario,
+    same seed: the same tables, bit for bit.
 
     Raises:
         ConfigError: the loader rejected the scenario (``key`` names the field).
         RunError: a run could not complete.
     """
     target = None if out is None else os.fspath(out)
-    return Result(_native.run(_scenario(scenario), target))
+    return Result(_native.run(_scenario(scenario), target, _overrides(set)))
 
 
-def resolve(scenario: Any) -> str:
+def resolve(scenario: Any, set: Optional[Mapping[str, Any]] = None) -> str:
     """The scenario validated and with every key spelled out, as TOML text (what
-    ``mixplat validate --resolved`` prints)."""
-    return _native.resolve(_scenario(scenario))
+    ``mixplat validate --resolved`` prints), with the overrides ``set`` (see
+    :func:`run`) applied."""
+    return _native.resolve(_scenario(scenario), _overrides(set))
 
 
 def _with_scenario(doc: Dict[str, Any], scenario: Any) -> None:
@@ -216,7 +232,8 @@ def study(
     (the baselines too) that returns a Python law (see :class:`Controller`) to run there
     instead of the built-in one, or None; e.g. ``lambda c, i: MyLaw() if c[i] == "A"
     else None`` studies a new law in the ACC's place. The runs still spread over the
-    cores, taking the GIL in turn for the Python calls."""
+    cores, taking the GIL in turn for the Python calls. Ctrl-C stops the study between
+    runs (KeyboardInterrupt)."""
     doc: Dict[str, Any] = {"seed": seed, **keys}
     _with_scenario(doc, scenario)
     if configs is not None:
@@ -359,7 +376,8 @@ class Ring(_SteppedRun):
 
     def finish(self) -> Dict[str, Any]:
         """Runs what is left; the outcome: throughput, mean speed, volatility, lane
-        changes and a ``vehicles`` table."""
+        changes and a ``vehicles`` table. Ctrl-C stops it as it stops ``run_until`` (the
+        run stays where it is)."""
         raw = self._sim.finish()
         raw["vehicles"] = _table(raw["vehicles"])
         return raw

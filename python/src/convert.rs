@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use mixplat::config_file::{self, ConfigFileError, ScenarioFile};
+use mixplat::config_file::{self, ConfigFileError, Override, ScenarioFile};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -99,6 +99,34 @@ fn without_position(mut e: ConfigFileError) -> ConfigFileError {
 /// validated by the library's loader (a dict's relative paths start from the current
 /// folder, a file's from its folder).
 pub fn load(scenario: &Bound<'_, PyAny>) -> PyResult<ScenarioFile> {
+    load_with(scenario, None)
+}
+
+/// `set={dotted key: value}` as the library's overrides, each named `set["key"]` in
+/// errors.
+fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
+    let Some(set) = set else {
+        return Ok(Vec::new());
+    };
+    set.iter()
+        .map(|(k, v)| {
+            let key: String = k.extract().map_err(|_| {
+                PyTypeError::new_err(format!("set= keys are dotted key paths (str), got {k:?}"))
+            })?;
+            let given_as = format!("set[{key:?}]");
+            let value = to_toml(&v, &key)?;
+            Override::new(&key, &value, given_as).map_err(|e| errors::config_error(&e))
+        })
+        .collect()
+}
+
+/// As [`load`], with the overrides `set` (`{dotted key: value}`) applied by the
+/// library's loader before it validates ([`mixplat::config_file::overrides`]).
+pub fn load_with(
+    scenario: &Bound<'_, PyAny>,
+    set: Option<&Bound<'_, PyDict>>,
+) -> PyResult<ScenarioFile> {
+    let overrides = overrides(set)?;
     if let Ok(dict) = scenario.cast::<PyDict>() {
         let mut table = table_of(dict, "")?;
         // the default name is the file's stem, which a dict does not have
@@ -107,14 +135,14 @@ pub fn load(scenario: &Bound<'_, PyAny>) -> PyResult<ScenarioFile> {
             .or_insert_with(|| toml::Value::String(DICT_NAME.to_owned()));
         let text = toml::to_string(&table)
             .map_err(|e| errors::invalid("", format!("the dict cannot be written as TOML: {e}")))?;
-        let file = config_file::parse_str(&text, DICT_FILE)
+        let file = config_file::parse_str_with(&text, DICT_FILE, &overrides)
             .map_err(|e| errors::config_error(&without_position(e)))?;
         return Ok(file);
     }
     let path: PathBuf = scenario.extract().map_err(|_| {
         PyTypeError::new_err("a scenario is a path to a TOML file or a dict of its keys")
     })?;
-    config_file::load_file(&path).map_err(|e| errors::config_error(&e))
+    config_file::load_file_with(&path, &overrides).map_err(|e| errors::config_error(&e))
 }
 
 /// One column of a table, typed by what every one of its cells parses as.

@@ -9,6 +9,7 @@ use mixplat::campaign::sweep::run_sweep;
 use mixplat::campaign::SweepOptions;
 use mixplat::config_file::{self, RingFigure, ScenarioFile};
 use mixplat::platoon::study::{self, UserLaws};
+use mixplat::stop::StopCheck;
 use mixplat::vehicles::Controller;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -16,6 +17,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert::{self, csv_columns};
 use crate::errors;
 use crate::law::{builtin_gap, take_error, ErrorSlot, PythonLaw};
+use crate::stepping::run_interruptibly;
 
 /// What a finished run left in its folder, before its tables are read.
 struct Done {
@@ -40,16 +42,23 @@ fn kind_of(file: &ScenarioFile) -> String {
 }
 
 /// Runs the file into `dir` with the runner `mixplat` uses for its kind; figures only
-/// when `figures`.
-fn execute(file: ScenarioFile, dir: &Path, figures: bool) -> Result<Done, RunFailure> {
+/// when `figures`; `stop` is asked between runs (a library experiment's kind runs to its
+/// end).
+fn execute(
+    file: ScenarioFile,
+    dir: &Path,
+    figures: bool,
+    stop: &StopCheck,
+) -> Result<Done, RunFailure> {
     let options = SweepOptions {
         progress: false,
+        stop: Some(stop.clone()),
         ..SweepOptions::default()
     };
     match file {
         ScenarioFile::Experiment(mut exp) => {
             exp.output.svg &= figures;
-            let outcome = config_file::run_experiment(&exp, dir, false)?;
+            let outcome = config_file::run_experiment_stoppable(&exp, dir, false, stop)?;
             Ok(Done {
                 report: outcome.table,
                 files: outcome.written,
@@ -157,25 +166,28 @@ fn scratch_dir() -> PathBuf {
     ))
 }
 
-/// Runs a scenario: a path to a TOML file or a dict of its keys (see `mixplat.run`).
-/// Returns `{kind, name, report, files, tables}`, the tables as `{column: list}`.
+/// Runs a scenario: a path to a TOML file or a dict of its keys (see `mixplat.run`),
+/// with the overrides `set` (`{dotted key: value}`) applied before it is validated.
+/// Ctrl-C stops it between runs (KeyboardInterrupt). Returns `{kind, name, report,
+/// files, tables}`, the tables as `{column: list}`.
 #[pyfunction]
-#[pyo3(signature = (scenario, out = None))]
+#[pyo3(signature = (scenario, out = None, set = None))]
 pub fn run<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     out: Option<PathBuf>,
+    set: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let file = convert::load(scenario)?;
+    let file = convert::load_with(scenario, set)?;
     let kind = kind_of(&file);
     let name = file.name().to_owned();
     let (dir, scratch) = match &out {
         Some(dir) => (dir.clone(), false),
         None => (scratch_dir(), true),
     };
-    let outcome = py.detach(|| execute(file, &dir, !scratch));
+    let outcome = run_interruptibly(py, |stop| execute(file, &dir, !scratch, stop));
     let read = outcome
-        .map_err(|e| errors::run_error(e.as_ref()))
+        .and_then(|outcome| outcome.map_err(|e| errors::run_error(e.as_ref())))
         .and_then(|done| {
             let tables = read_tables(py, &done.files)?;
             Ok((done, tables))
@@ -200,10 +212,11 @@ pub fn run<'py>(
 }
 
 /// The scenario with every key spelled out, as `mixplat validate --resolved` prints it
-/// (validating it on the way).
+/// (validating it on the way), with the overrides `set` applied.
 #[pyfunction]
-pub fn resolve(scenario: &Bound<'_, PyAny>) -> PyResult<String> {
-    let file = convert::load(scenario)?;
+#[pyo3(signature = (scenario, set = None))]
+pub fn resolve(scenario: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyResult<String> {
+    let file = convert::load_with(scenario, set)?;
     file.to_toml()
         .map_err(|e| errors::RunError::new_err(e.to_string()))
 }
@@ -248,8 +261,8 @@ pub fn study_with_laws<'py>(
         })
     };
     // the runs call the laws from the pool's threads: they take the GIL in turn
-    let outcome = py.detach(|| -> Result<_, RunFailure> {
-        let result = study::run_study_with_laws(&exp.setup, &exp.configs, &user_laws)?;
+    let outcome = run_interruptibly(py, |stop| -> Result<_, RunFailure> {
+        let result = study::run_study_stoppable(&exp.setup, &exp.configs, Some(&user_laws), stop)?;
         let written = match &out {
             Some(dir) => mixplat::output::write_study_outputs(dir, std::slice::from_ref(&result))?,
             None => Vec::new(),
@@ -263,6 +276,7 @@ pub fn study_with_laws<'py>(
             vehicles,
         ))
     });
+    let outcome = outcome?;
     if let Some(e) = take_error(&slot) {
         return Err(e);
     }

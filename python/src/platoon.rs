@@ -162,8 +162,10 @@ impl Platoon {
     /// Runs what is left and returns the run's metrics.
     fn finish<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let mut guard = self.lock()?;
-        let mut sim = guard.take().ok_or_else(finished_error)?;
-        self.advance(py, &mut sim, f64::INFINITY)?;
+        // Ctrl-C stops the run where it is (it stays, as after `run_until`)
+        let sim = guard.as_mut().ok_or_else(finished_error)?;
+        self.advance(py, sim, f64::INFINITY)?;
+        let sim = guard.take().ok_or_else(finished_error)?;
         let outcome = if self.python_laws {
             sim.finish()
         } else {

@@ -142,17 +142,17 @@ impl Ring {
         Ok(out)
     }
 
-    /// Runs what is left and returns the run's outcome.
+    /// Runs what is left (Ctrl-C stops it and leaves the run where it is, as
+    /// `run_until` does) and returns the run's outcome.
     fn finish<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let mut sim = self.lock()?.take().ok_or_else(finished_error)?;
+        let mut guard = self.lock()?;
+        let sim = guard.as_mut().ok_or_else(finished_error)?;
+        run_in_slices(py, sim, f64::INFINITY, self.python_laws, &self.errors)?;
+        let sim = guard.take().ok_or_else(finished_error)?;
         let outcome = if self.python_laws {
-            sim.run_until(f64::INFINITY);
             sim.finish()
         } else {
-            py.detach(|| {
-                sim.run_until(f64::INFINITY);
-                sim.finish()
-            })
+            py.detach(|| sim.finish())
         };
         if let Some(e) = take_error(&self.errors) {
             return Err(e);

@@ -1,8 +1,14 @@
 //! What the two step APIs (`mixplat.Platoon`, `mixplat.Ring`) share: running a
 //! simulation to an instant in slices, with Ctrl-C looked at between them and the GIL
-//! released unless a Python law needs it, and the errors of a finished or failed run.
+//! released unless a Python law needs it, and the errors of a finished or failed run;
+//! and how a whole run (`mixplat.run`, `mixplat.study`) looks at Ctrl-C while it runs.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
 
 use mixplat::ring::RingSimulation;
+use mixplat::stop::StopCheck;
 use mixplat::PlatoonSimulation;
 use pyo3::prelude::*;
 
@@ -71,6 +77,49 @@ pub fn run_in_slices<S: Stepped + Send>(
         }
     }
     Ok(())
+}
+
+/// How often a whole run looks at Ctrl-C.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Runs `work` on a thread of its own, handing it a [`StopCheck`], while this thread,
+/// without the GIL, looks at Ctrl-C (and other signals) every [`SIGNAL_POLL`]. On
+/// Ctrl-C the check says stop, the work is waited for (the library stops it at its next
+/// job or slice, writing no half file) and the signal's exception (KeyboardInterrupt) is
+/// raised.
+pub fn run_interruptibly<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&StopCheck) -> T + Send,
+) -> PyResult<T> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let stop = StopCheck::from_flag(flag.clone());
+    py.detach(|| {
+        std::thread::scope(|scope| {
+            let (done, result) = mpsc::channel();
+            scope.spawn(move || {
+                // the receiver waits for it unless the scope is being left
+                let _ = done.send(work(&stop));
+            });
+            let mut interrupted: Option<PyErr> = None;
+            loop {
+                match result.recv_timeout(SIGNAL_POLL) {
+                    Ok(value) => return interrupted.map_or(Ok(value), Err),
+                    Err(mpsc::RecvTimeoutError::Timeout) if interrupted.is_none() => {
+                        if let Err(e) = Python::attach(|py| py.check_signals()) {
+                            flag.store(true, Ordering::Relaxed);
+                            interrupted = Some(e);
+                        }
+                    }
+                    Err(mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        return Err(interrupted.unwrap_or_else(|| {
+                            errors::RunError::new_err("the run ended without a result")
+                        }))
+                    }
+                }
+            }
+        })
+    })
 }
 
 /// The error of a call on a run that `finish()` has ended.
