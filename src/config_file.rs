@@ -153,6 +153,21 @@ impl fmt::Display for Location {
     }
 }
 
+/// Most keys of a table an unknown key's message lists.
+const MAX_LISTED_KEYS: usize = 12;
+
+/// ` (did you mean `x`?)`, else for a key of a table its table's keys.
+fn key_hint(key: &str, suggestion: &Option<String>, valid_here: &[String]) -> String {
+    if suggestion.is_some() || !key.contains('.') || valid_here.is_empty() {
+        return did_you_mean(suggestion);
+    }
+    if valid_here.len() > MAX_LISTED_KEYS {
+        return String::new();
+    }
+    let listed: Vec<String> = valid_here.iter().map(|k| format!("`{k}`")).collect();
+    format!(" (keys of this table: {})", listed.join(", "))
+}
+
 fn did_you_mean(s: &Option<String>) -> String {
     s.as_ref()
         .map_or_else(String::new, |s| format!(" (did you mean `{s}`?)"))
@@ -180,7 +195,7 @@ pub enum ConfigFileError {
         message: String,
     },
     /// A key the schema does not have.
-    #[error("{at}: unknown key `{key}`{}", did_you_mean(suggestion))]
+    #[error("{at}: unknown key `{key}`{}", key_hint(key, suggestion, valid_here))]
     UnknownKey {
         /// Where the key is.
         at: Location,
@@ -188,6 +203,9 @@ pub enum ConfigFileError {
         key: String,
         /// The nearest valid key (by edit distance), if one is close.
         suggestion: Option<String>,
+        /// The keys the parser accepts in the key's table, in its order (empty when not
+        /// known); listed in the message for a key of a table when none is close.
+        valid_here: Box<[String]>,
     },
     /// A value of the wrong type, an unknown enum value, or a value the file's schema
     /// does not accept (empty configuration list, too many vehicles…).
@@ -1193,13 +1211,13 @@ impl<'a> Doc<'a> {
                 // a key of a table: one of that table's keys, else a key of another table
                 // of nearly that name (`scenario.headway_s`: `controllers.acc.headway_s`),
                 // but not for a guess of a letter or two (`channel.loss.p` is not `n`)
-                nearest(unknown, candidates).or_else(|| {
+                nearest(unknown, candidates.iter().copied()).or_else(|| {
                     (unknown.chars().count() >= 3)
                         .then(|| nearest_anywhere(unknown))
                         .flatten()
                 })
             } else {
-                nearest(unknown, candidates).or_else(|| nearest_anywhere(unknown))
+                nearest(unknown, candidates.iter().copied()).or_else(|| nearest_anywhere(unknown))
             };
             // serde places an unknown key at its table; one an override put in a table of
             // the file is the override's
@@ -1208,10 +1226,19 @@ impl<'a> Doc<'a> {
                     at = self.at(Some(span.start));
                 }
             }
+            let mut valid_here: Vec<String> = candidates.iter().map(|c| (*c).to_owned()).collect();
+            // a tagged table (`[channel.loss]`, `[channel.delay]`): its tag is a key of it too
+            if let Some((table, _)) = key.rsplit_once('.') {
+                let tag = format!("{table}.model");
+                if entry_path(self.root, &tag) && !valid_here.iter().any(|k| k == "model") {
+                    valid_here.insert(0, "model".to_owned());
+                }
+            }
             return ConfigFileError::UnknownKey {
                 at,
                 key,
                 suggestion,
+                valid_here: valid_here.into(),
             };
         }
         let suggestion = if message.starts_with("unknown variant") && !words.is_empty() {
@@ -1280,6 +1307,7 @@ impl<'a> Doc<'a> {
                 at: self.at(Some(v.span().start)),
                 key: INERT_TRACE_KEY.into(),
                 suggestion: Some("output.trace".into()),
+                valid_here: Box::default(),
             });
         }
         if let Some(v) = entry(self.root, PROFILE_KEY) {
@@ -1288,6 +1316,7 @@ impl<'a> Doc<'a> {
                 at: self.at(Some(v.span().start)),
                 key: PROFILE_KEY.into(),
                 suggestion: Some(format!("scenario.{PROFILE_KEY}")),
+                valid_here: Box::default(),
             });
         }
         let rest = self.root_subset(|k| !file_keys.contains(&k));
@@ -1571,6 +1600,7 @@ impl<'a> Doc<'a> {
                         "grid.{}",
                         if k == "alphabet" { "alphabets" } else { k }
                     )),
+                    valid_here: Box::default(),
                 });
             }
         }
@@ -2109,6 +2139,21 @@ mod tests {
             .to_string();
         assert!(e.contains("unknown key `channel.loss.p`"), "{e}");
         assert!(!e.contains("did you mean `n`"), "{e}");
+        // no key of the table is close: the message lists them (the tag `model` too)
+        assert!(e.ends_with("(keys of this table: `model`, `loss`)"), "{e}");
+        let e = parse_str(
+            &format!("{text}p = 0.2\n").replace("bernoulli", "gilbert_elliott"),
+            "t.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.ends_with(
+                "(keys of this table: `model`, `p_good_to_bad`, `p_bad_to_good`, `loss_good`, \
+                 `loss_bad`)"
+            ),
+            "{e}"
+        );
         let e = parse_str(&format!("{text}los = 0.2\n"), "t.toml")
             .unwrap_err()
             .to_string();

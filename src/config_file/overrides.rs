@@ -310,7 +310,7 @@ mod tests {
             .unwrap_err()
             .to_string(),
             "b.toml: --set channel.loss.p_good_to_bad=0: unknown key \
-             `channel.loss.p_good_to_bad`"
+             `channel.loss.p_good_to_bad` (keys of this table: `model`, `loss`)"
         );
     }
 

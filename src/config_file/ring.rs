@@ -581,6 +581,7 @@ impl<'a> Doc<'a> {
                     at: self.at(span_of(self.root, k).map(|(s, _)| s.start)),
                     key: k.to_owned(),
                     suggestion: Some(to.to_owned()),
+                    valid_here: Box::default(),
                 });
             }
         }

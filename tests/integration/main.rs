@@ -13,6 +13,7 @@ mod golden;
 mod kernel;
 mod overrides;
 mod physics;
+mod reference;
 mod rerun;
 mod ring;
 mod sweep;
