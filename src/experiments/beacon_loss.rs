@@ -46,6 +46,7 @@ use vehicles::{Configuration, ControllerKind};
 
 use super::experiment::ExperimentError;
 use crate::metrics::{config_metrics, worst_first, ConfigMetrics};
+use crate::output::figure::tick_label;
 use crate::output::{csv_text, write_files, OutputError, PALETTE};
 use crate::par::prelude::*;
 use crate::platoon::study::{run_study, Scorer};
@@ -394,8 +395,10 @@ fn render_figure(
                         "loss probability (Bernoulli; diamond: Gilbert–Elliott stationary loss)",
                     )
                     .y_desc(*y_desc)
+                    .x_label_formatter(&tick_label)
+                    .y_label_formatter(&tick_label)
                     .light_line_style(WHITE.mix(0.0))
-                    .label_style(("sans-serif", 14))
+                    .label_style(("sans-serif", 16))
                     .draw()?;
                 if r == 0 {
                     chart.draw_series(LineSeries::new(

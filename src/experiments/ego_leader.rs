@@ -19,6 +19,7 @@ use sim_core::FieldError;
 use vehicles::{Configuration, ControllerKind};
 
 use super::experiment::ExperimentError;
+use crate::output::figure::tick_label;
 use crate::output::{write_files, OutputError};
 use crate::platoon::scenario::MAX_VEHICLES;
 use crate::{PlatoonSetup, PlatoonSimulation, Scenario, ScenarioKind, Trace};
@@ -156,6 +157,8 @@ fn figure(config: &str, with: &Gaps, without: &Gaps) -> Result<String, Box<dyn s
                     (lo.min(v), hi.max(v))
                 });
             let pad = ((hi - lo) * 0.08).max(0.05);
+            // headroom above the curves for the legend, which would hide them elsewhere
+            let legend_room = (hi - lo) * 0.35;
             let mut chart = ChartBuilder::on(panel)
                 .caption(
                     format!("{config}, sinusoidal scenario: distance of {who}"),
@@ -164,10 +167,12 @@ fn figure(config: &str, with: &Gaps, without: &Gaps) -> Result<String, Box<dyn s
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(60)
-                .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
+                .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad + legend_room))?;
             chart
                 .configure_mesh()
                 .light_line_style(WHITE.mix(0.0))
+                .x_label_formatter(&tick_label)
+                .y_label_formatter(&tick_label)
                 .x_desc("time [s]")
                 .y_desc("gap [m]")
                 .label_style(("sans-serif", 15))
@@ -188,6 +193,7 @@ fn figure(config: &str, with: &Gaps, without: &Gaps) -> Result<String, Box<dyn s
             }
             chart
                 .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
                 .background_style(WHITE.mix(0.9))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 15))

@@ -37,6 +37,7 @@ use crate::analysis::{
     frequency_grid, sinusoid_input, trace_amplitudes, Domain, LinearModel, ModelParams,
     SinusoidPrediction, StringStability,
 };
+use crate::output::figure::tick_label;
 use crate::output::{write_atomic, OutputError};
 use crate::platoon::scenario::MAX_VEHICLES;
 use crate::platoon::scenario::{CommMode, PlatoonSetup, Scenario, ScenarioKind};
@@ -363,6 +364,9 @@ fn render(config: &Configuration, ss: &StringStability) -> Result<String, String
             .filter(|v| v.is_finite() && *v > 0.0)
             .fold(1.0_f64, f64::min)
             .max(1e-6);
+        // the lower bound a whole decade under the smallest gain, so that no curve runs
+        // along the axis
+        let ymin = 10f64.powf((ymin * 0.9).log10().floor());
         let mut chart = ChartBuilder::on(&root)
             .caption(
                 format!("{config}: |a_i(jω)/a_0(jω)| (exact discrete model, perfect comm.)"),
@@ -375,6 +379,10 @@ fn render(config: &Configuration, ss: &StringStability) -> Result<String, String
             .map_err(|x| e(&x))?;
         chart
             .configure_mesh()
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
             .x_desc("ω [rad/s]")
             .y_desc("|a_i / a_0|")
             .draw()
@@ -398,8 +406,11 @@ fn render(config: &Configuration, ss: &StringStability) -> Result<String, String
             .map_err(|x| e(&x))?
             .label("ω = 2π·0.1 (sinusoidal scenario)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.4)));
+        // lower left: below the curves, which all start at a gain of 1 at low frequency
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .label_font(("sans-serif", 15))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()

@@ -24,6 +24,15 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
+/// A tick label without float noise or a pointless `.0`: `20000`, `0.05`, `0.3` (at most
+/// six decimals, trailing zeros dropped; every figure's axes use it).
+pub(crate) fn tick_label(v: &f64) -> String {
+    let v = if v.abs() < 1e-9 { 0.0 } else { *v };
+    let text = format!("{v:.6}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    text.to_owned()
+}
+
 /// Converts any plotting error into its message.
 fn plot_err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
@@ -92,14 +101,6 @@ fn build_panel<'a, 'b>(
     y_desc: &str,
     y_range: std::ops::Range<f64>,
 ) -> Result<Chart<'a, 'b>, String> {
-    let span = y_range.end - y_range.start;
-    let decimals = if span >= 20.0 {
-        0
-    } else if span >= 2.0 {
-        1
-    } else {
-        2
-    };
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 22))
         .margin(12)
@@ -108,16 +109,12 @@ fn build_panel<'a, 'b>(
         .y_label_area_size(80)
         .build_cartesian_2d(-0.5..(k.max(1) as f64 - 0.5), y_range)
         .map_err(plot_err)?;
-    let format_y = move |v: &f64| {
-        let v = if v.abs() < 1e-12 { 0.0 } else { *v };
-        format!("{v:.decimals$}")
-    };
     chart
         .configure_mesh()
         .disable_x_mesh()
         .light_line_style(WHITE.mix(0.0))
         .x_labels(0)
-        .y_label_formatter(&format_y)
+        .y_label_formatter(&tick_label)
         .y_label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 17))
         .y_desc(y_desc)
@@ -307,7 +304,7 @@ fn render_figure(result: &StudyResult) -> Result<String, String> {
             .into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let panels = root.split_evenly((3, 1));
-        let what = format!("{} scenario, N = {}", result.scenario, result.n);
+        let what = format!("{}, N = {}", result.manoeuvre(), result.n);
         let delta_a: Vec<Vec<f64>> = result
             .configs
             .iter()
@@ -426,5 +423,25 @@ mod tests {
         let svg = fs::read_to_string(&path).unwrap();
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn tick_labels_have_no_float_noise() {
+        assert_eq!(tick_label(&20000.0), "20000");
+        assert_eq!(tick_label(&0.0), "0");
+        assert_eq!(tick_label(&-1e-12), "0");
+        assert_eq!(tick_label(&(0.1 + 0.2)), "0.3");
+        assert_eq!(tick_label(&0.05), "0.05");
+        assert_eq!(tick_label(&1.5), "1.5");
+    }
+
+    #[test]
+    fn a_custom_leader_profile_is_not_titled_by_the_scenario() {
+        let mut result = study();
+        assert_eq!(result.manoeuvre(), "braking scenario");
+        result.custom_leader = true;
+        let svg = render_figure(&result).unwrap();
+        assert!(svg.contains("custom leader profile, N = 3"));
+        assert!(!svg.contains("braking scenario"));
     }
 }

@@ -113,6 +113,7 @@ pub(crate) fn study() -> StudyResult {
             acc: acc.clone(),
             homogeneous: BTreeMap::from([(vehicles::ControllerKind::Acc, acc)]),
         },
+        custom_leader: false,
     }
 }
 

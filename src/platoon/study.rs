@@ -23,9 +23,22 @@ pub struct StudyResult {
     pub configs: Vec<ConfigMetrics>,
     /// Baselines used.
     pub baselines: Baselines,
+    /// V0 followed a custom leader profile ([`PlatoonSetup::leader_profile`]) instead of
+    /// the scenario's manoeuvre (the scenario's end rule still ended the runs).
+    pub custom_leader: bool,
 }
 
 impl StudyResult {
+    /// What V0 did, as figure titles name it: `braking scenario`, `sinusoidal scenario`
+    /// or `custom leader profile`.
+    pub fn manoeuvre(&self) -> String {
+        if self.custom_leader {
+            "custom leader profile".to_owned()
+        } else {
+            format!("{} scenario", self.scenario)
+        }
+    }
+
     /// Homogeneous configurations (`-XXX…`) of this study that collided.
     pub fn collided_homogeneous(&self) -> Vec<&Configuration> {
         self.configs
@@ -283,5 +296,6 @@ fn run_study_inner(
         n: scorer.n,
         configs: metrics,
         baselines: scorer.baselines,
+        custom_leader: setup.leader_profile.is_some(),
     })
 }

@@ -7,6 +7,7 @@ use crate::ring::Composition;
 const COMPOSITIONS: [&str; 6] = Composition::LABELS;
 use crate::output::csv::runs::RunRow;
 use crate::output::csv::volatility::VolatilityRow;
+use crate::output::figure::tick_label;
 use crate::output::{write_atomic, OutputError, PALETTE};
 
 fn color(k: usize) -> RGBColor {
@@ -21,15 +22,6 @@ const CAPTION_FONT: u32 = 26;
 const AXIS_DESC_FONT: u32 = 20;
 const TICK_FONT: u32 = 17;
 const LEGEND_FONT: u32 = 17;
-
-/// A tick label without float noise or a pointless `.0`: `20000`, `0.05`, `0.3` (at most
-/// six decimals, trailing zeros dropped).
-fn tick_label(v: &f64) -> String {
-    let v = if v.abs() < 1e-9 { 0.0 } else { *v };
-    let text = format!("{v:.6}");
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    text.to_owned()
-}
 
 fn plot_err(path: &std::path::Path) -> impl Fn(String) -> OutputError + '_ {
     move |message| OutputError::Plot {
@@ -347,15 +339,5 @@ mod tests {
             "no {shade} in the figure"
         );
         assert!(!PALETTE.contains(&COLLIDED_SHADE));
-    }
-
-    #[test]
-    fn tick_labels_have_no_float_noise() {
-        assert_eq!(tick_label(&20000.0), "20000");
-        assert_eq!(tick_label(&0.0), "0");
-        assert_eq!(tick_label(&-1e-12), "0");
-        assert_eq!(tick_label(&(0.1 + 0.2)), "0.3");
-        assert_eq!(tick_label(&0.05), "0.05");
-        assert_eq!(tick_label(&1.5), "1.5");
     }
 }
