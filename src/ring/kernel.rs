@@ -1307,7 +1307,15 @@ impl CarFollowing for RingSimulation {
         match &self.drivers[vehicle.index()] {
             Driver::Human(e) => {
                 let p = e.params();
-                lc2013::eidm_safe_speed(p, gap - p.min_gap, leader_speed)
+                // (humans follow humans only: every composition with automated vehicles
+                // has no human drivers, so the leader brakes as the vehicle does)
+                lc2013::euler_stopping_safe_speed(
+                    gap - p.min_gap,
+                    leader_speed,
+                    p.decel,
+                    p.tau_s,
+                    self.setup.dt_s,
+                )
             }
             Driver::Builtin(_) | Driver::Automated(_) => lc2013::stopping_safe_speed(
                 gap,

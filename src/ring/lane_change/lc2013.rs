@@ -15,9 +15,11 @@
 //!   behind the lane's leader (none within radar range: `v_max`), or, when the leader of
 //!   the current or the examined lane is accelerating, the car-following model's speed
 //!   after one step from `v + a_max·(1 − dt)` (SUMO's `maxSpeed1s`) for both lanes.
-//!   `V_safe`: EIDM's closed form ([`eidm_safe_speed`]) for humans, SUMO's generic
-//!   stopping-distance form ([`stopping_safe_speed`], `MSCFModel::maximumSafeFollowSpeed`
-//!   on insertion) for automated vehicles. Relative gain
+//!   `V_safe`: SUMO's generic stopping-distance form (`MSCFModel::maximumSafeFollowSpeed`
+//!   on insertion), in the Euler update SUMO's EIDM ring runs for humans
+//!   ([`euler_stopping_safe_speed`]: SUMO's EIDM does not replace it, as measured there)
+//!   and in the ballistic update of the ACC ring for automated vehicles
+//!   ([`stopping_safe_speed`]). Relative gain
 //!   `r = (v_tgt − v_cur)/max(v_tgt, 10 m/s)` (`RELGAIN_NORMALIZATION_MIN_SPEED`).
 //! - **Speed gain**: `P_L` decays by `0.5^Δt` when the current lane is faster, by `0.8^Δt`
 //!   when both are equal, else grows by `Δt·r`; left is wanted when `P_L > 0.2` and
@@ -173,14 +175,38 @@ pub fn eidm_secure_gap(p: &EidmParams, v: f64, v_l: f64) -> f64 {
     (v * p.tau_s + v * (v - v_l) / two_sqrt_ab).max(0.0) / (1.0 + p.decel / p.accel).sqrt()
 }
 
-/// The highest speed [m/s] at which EIDM keeps its desired gap behind a leader at `v_l`
-/// [m/s] with net gap `g` \[m\]: the positive root of
-/// `v² + v·(T·2√(ab) − v_l) − √(1 + b/(2a))·g·2√(ab) = 0` (0 if none; `g` floored at 0).
-pub fn eidm_safe_speed(p: &EidmParams, g: f64, v_l: f64) -> f64 {
-    let two_sqrt_ab = 2.0 * (p.accel * p.decel).sqrt();
-    let linear = p.tau_s * two_sqrt_ab - v_l;
-    let constant = -(1.0 + p.decel / (2.0 * p.accel)).sqrt() * g.max(0.0) * two_sqrt_ab;
-    (0.5 * (-linear + (linear * linear - 4.0 * constant).sqrt())).max(0.0)
+/// Distance [m] a vehicle at `v` [m/s] covers braking at `b` [m/s²] in whole steps of `dt`
+/// \[s\] without reaction time (SUMO 1.28 `MSCFModel::brakeGapEuler` with headway 0).
+fn euler_brake_gap(v: f64, b: f64, dt: f64) -> f64 {
+    let reduction = b * dt;
+    let steps = (v / reduction).floor();
+    dt * (steps * v - reduction * steps * (steps + 1.0) / 2.0)
+}
+
+/// SUMO's generic safe follow speed in its default (Euler) position update [m/s], as
+/// LC2013 anticipates a lane for a human driver (SUMO 1.28 `MSCFModel::maximumSafeFollowSpeed`
+/// → `maximumSafeStopSpeedEuler`): the highest speed from which the vehicle, after its
+/// headway `tau` \[s\] at that speed and then braking by `b·dt` each step of `dt` \[s\], stops
+/// within the net gap `g` \[m\] plus the leader's own stopping distance from `v_l` [m/s] at
+/// `b` [m/s²] (0 if that distance is negative).
+///
+/// SUMO's EIDM does not replace this function in 1.28: with `lcSpeedGain = 0.001` (so that
+/// the accumulator can be read back), an EIDM driver at 20.0 m/s desiring 30 m/s, 20.30 m
+/// behind an EIDM leader at 20.0 m/s with an empty lane to its left, builds its left
+/// speed-gain wish at 0.3315 per second, i.e. `r = 1 − v_cur/30` with `v_cur` = 20.055
+/// m/s: this function (20.056), not EIDM's own closed form (21.84, `r` = 0.272).
+pub fn euler_stopping_safe_speed(g: f64, v_l: f64, b: f64, tau: f64, dt: f64) -> f64 {
+    // SUMO's `NUMERICAL_EPS`, taken off the gap so that an exact stop stays behind it
+    let gap = g + euler_brake_gap(v_l.max(0.0), b, dt) - 1e-6;
+    if gap < 0.0 {
+        return 0.0;
+    }
+    let reduction = b * dt;
+    // n whole braking steps after the headway, then the remainder spread over them
+    let inner = dt * dt + 4.0 * (dt * (2.0 * gap / reduction - tau) + tau * tau);
+    let n = (0.5 - (tau - 0.5 * inner.sqrt()) / dt).floor().max(0.0);
+    let covered = 0.5 * n * (n - 1.0) * reduction * dt + n * reduction * tau;
+    n * reduction + (gap - covered) / (n * dt + tau)
 }
 
 /// SUMO's generic safe follow speed on insertion (`MSCFModel::maximumSafeFollowSpeed` →
@@ -552,7 +578,7 @@ mod tests {
         }
         fn safe_speed(&self, vehicle: VehicleId, gap: f64, leader_speed: f64) -> f64 {
             let p = self.0[vehicle.index()].params();
-            eidm_safe_speed(p, gap - p.min_gap, leader_speed)
+            euler_stopping_safe_speed(gap - p.min_gap, leader_speed, p.decel, p.tau_s, DT)
         }
         fn next_speed(&self, vehicle: VehicleId, speed: f64, leader: Option<RadarTarget>) -> f64 {
             let e = &self.0[vehicle.index()];
@@ -639,17 +665,22 @@ mod tests {
     fn a_slower_leader_makes_the_vehicle_overtake_once_the_gain_passes_the_threshold() {
         let humans = Humans::new(&[30.0, 20.0, 30.0]);
         let s = behind_slow_leader(&humans);
-        // by hand: V_safe solves v² + v(T·2√(ab) − v_L) − √(1 + b/2a)·g·2√(ab) = 0 with the
-        // net gap g = 30 − 2.5, T = 1, a = 2.6, b = 4.5, v_L = 20
-        let c = 2.0 * (2.6f64 * 4.5).sqrt();
-        let (lin, cst) = (c - 20.0, -(1.0 + 4.5 / 5.2f64).sqrt() * 27.5 * c);
-        let v_cur = (-lin + (lin * lin - 4.0 * cst).sqrt()) / 2.0;
-        assert!((v_cur - 23.907).abs() < 1e-3, "{v_cur}");
+        // by hand, SUMO's Euler stopping form: the leader at 20 m/s braking by 0.45 m/s a
+        // step stops in 0.1·(44·20 − 0.45·44·45/2) = 43.45 m, so the vehicle must stop
+        // within g = 27.5 + 43.45 m (net gap 30 − 2.5): 1 s at v, then −0.45 m/s a step;
+        // n = 47 whole steps cover 0.5·47·46·0.045 + 47·0.45 = 69.795 m and the remaining
+        // 1.155 m over 47·0.1 + 1 s add 0.2026 m/s: v_cur = 47·0.45 + 0.2026 = 21.353
+        let g: f64 = 27.5 + 43.45;
+        let v_cur = 47.0 * 0.45 + (g - 69.795) / 5.7;
+        assert!((v_cur - 21.353).abs() < 1e-3, "{v_cur}");
+        let p = humans.0[0].params();
+        let safe = euler_stopping_safe_speed(27.5, 20.0, p.decel, p.tau_s, DT);
+        assert!((safe - v_cur).abs() < 1e-5, "{safe} vs {v_cur}");
         // the empty left lane offers v_max = 30: P_L grows by Δt·(30 − v_cur)/30 per
-        // evaluation and passes 0.2 at the 10th (9 × 0.0203 = 0.183, 10 × = 0.203)
+        // evaluation and passes 0.2 at the 7th (6 × 0.0288 = 0.173, 7 × = 0.202)
         let r = (30.0 - v_cur) / 30.0;
         let expected = (0.2 / (DT * r)).ceil() as usize;
-        assert_eq!(expected, 10);
+        assert_eq!(expected, 7);
         let mut m = model();
         assert_eq!(
             first_change(&mut m, &s, 100),
@@ -787,11 +818,17 @@ mod tests {
         assert_eq!(m.speed_cap(me), None);
     }
 
-    /// The bumper gap behind a leader at `v_l` at which EIDM's safe speed is `v` (the
-    /// inverse of [`eidm_safe_speed`], plus the 2.5 m standstill gap).
+    /// The bumper gap behind a leader at `v_l` at which a human's safe speed is `v` (the
+    /// inverse of [`euler_stopping_safe_speed`] with b = 4.5, τ = 1, Δt = 0.1, plus the
+    /// 2.5 m standstill gap): `n = ⌊v/0.45⌋` whole braking steps after the headway and the
+    /// rest `v − 0.45·n` held over `n·0.1 + 1` s, less the leader's own stopping distance.
     fn gap_for_safe_speed(v: f64, v_l: f64) -> f64 {
-        let c = 2.0 * (2.6f64 * 4.5).sqrt();
-        (v * v + v * (c - v_l)) / ((1.0 + 4.5 / 5.2f64).sqrt() * c) + 2.5
+        let step = 4.5 * DT;
+        let n = (v / step).floor();
+        let stop = 0.5 * n * (n - 1.0) * step * DT + n * step + (v - n * step) * (n * DT + 1.0);
+        let k = (v_l / step).floor();
+        let leader_stop = DT * (k * v_l - step * k * (k + 1.0) / 2.0);
+        stop - leader_stop + 1e-6 + 2.5
     }
 
     #[test]
@@ -820,13 +857,7 @@ mod tests {
         // r = 0.0005: P_L grows but no change; r = 0.002: change
         let v_small = 30.0 * (1.0 - 0.0005);
         assert!(
-            (eidm_safe_speed(
-                humans.0[0].params(),
-                gap_for_safe_speed(v_small, 20.0) - 2.5,
-                20.0
-            ) - v_small)
-                .abs()
-                < 1e-9
+            (humans.safe_speed(me, gap_for_safe_speed(v_small, 20.0), 20.0) - v_small).abs() < 1e-9
         );
         assert_eq!(first_change(&mut m, &with_gain(v_small), 10), None);
         let v_large = 30.0 * (1.0 - 0.002);
@@ -915,11 +946,29 @@ mod tests {
         assert!((g - 30.0 / (1.0 + 4.5 / 2.6f64).sqrt()).abs() < 1e-12);
         assert!(eidm_secure_gap(&p, 30.0, 20.0) > g);
         assert_eq!(eidm_secure_gap(&p, 10.0, 40.0), 0.0);
-        // EIDM's safe speed keeps exactly the gap its quadratic is built on
-        let v = eidm_safe_speed(&p, 27.5, 20.0);
-        let two_sqrt_ab = 2.0 * (2.6f64 * 4.5).sqrt();
-        let lhs = v * 1.0 + v * (v - 20.0) / two_sqrt_ab;
-        assert!((lhs - (1.0 + 4.5 / 5.2f64).sqrt() * 27.5).abs() < 1e-9);
+        // a human's safe speed (SUMO's Euler stopping form): τ at v, then one step of
+        // each speed v − k·b·Δt > 0, covers the gap plus the leader's own stopping
+        // distance, and is the speed SUMO 1.28 anticipates (measured: 20.055 m/s, see
+        // `euler_stopping_safe_speed`)
+        let euler_stop = |v: f64, b: f64| -> f64 {
+            v * 1.0
+                + (1..)
+                    .map(|k| v - k as f64 * b * DT)
+                    .take_while(|&u| u > 0.0)
+                    .sum::<f64>()
+                    * DT
+        };
+        for (g, v_l) in [(27.5, 20.0), (5.0, 30.0), (80.0, 0.0)] {
+            let v = euler_stopping_safe_speed(g, v_l, p.decel, p.tau_s, DT);
+            let leader = euler_stop(v_l, 4.5) - v_l;
+            assert!(
+                (euler_stop(v, 4.5) - (g + leader)).abs() < 1e-5,
+                "{g} {v_l}: {v}"
+            );
+        }
+        let v = euler_stopping_safe_speed(20.3016, 20.0, p.decel, p.tau_s, DT);
+        assert!((v - 20.055).abs() < 2e-3, "{v}");
+        assert_eq!(euler_stopping_safe_speed(-50.0, 5.0, 4.5, 1.0, DT), 0.0);
         // the generic stopping form: v·τ + v²/2b = g + v_l²/2b
         let v = stopping_safe_speed(30.0, 25.0, 9.0, 1.0);
         assert!((v + v * v / 18.0 - 30.0 - 625.0 / 18.0).abs() < 1e-9);
