@@ -213,6 +213,11 @@ pub fn euler_stopping_safe_speed(g: f64, v_l: f64, b: f64, tau: f64, dt: f64) ->
 /// `maximumSafeStopSpeedBallistic` with `onInsertion`) [m/s]: the speed `v` with
 /// `v·τ + v²/(2b) = g + v_l²/(2b)`, deceleration `b` [m/s²] of both vehicles, headway `τ`
 /// \[s\], net gap `g` \[m\] (floored at 0).
+///
+/// Plexe's CC model keeps it in SUMO 1.28 (measured as for
+/// [`euler_stopping_safe_speed`]: an ACC vehicle desiring 30 m/s, 26.0 m behind an ACC
+/// leader at 20.0 m/s, builds its left wish at 0.2731 per second, i.e. `v_cur` = 21.807
+/// m/s; this function gives 21.806).
 pub fn stopping_safe_speed(g: f64, v_l: f64, b: f64, tau: f64) -> f64 {
     let reach = g.max(0.0) + v_l * v_l / (2.0 * b);
     -b * tau + ((b * tau) * (b * tau) + 2.0 * b * reach).sqrt()
@@ -972,6 +977,8 @@ mod tests {
         // the generic stopping form: v·τ + v²/2b = g + v_l²/2b
         let v = stopping_safe_speed(30.0, 25.0, 9.0, 1.0);
         assert!((v + v * v / 18.0 - 30.0 - 625.0 / 18.0).abs() < 1e-9);
+        // ... the speed SUMO 1.28 anticipates behind an ACC leader (measured: 21.807 m/s)
+        assert!((stopping_safe_speed(26.0, 20.0, 9.0, 1.0) - 21.807).abs() < 2e-3);
         // Plexe's ACC secure gap at 30 m/s: 0.8·(2 + 1.2·30) = 30.4 m
         let acc = vehicles::AccParams::default();
         let eq = acc.standstill_m + acc.headway_s * 30.0;
