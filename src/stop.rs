@@ -1,5 +1,5 @@
 //! Stopping a long run on request: a [`StopCheck`] the caller hands to a campaign
-//! ([`crate::campaign::SweepOptions::stop`]) or a study
+//! (`campaign::SweepOptions::stop`, feature `files`) or a study
 //! ([`crate::platoon::study::run_study_stoppable`]) is asked between jobs (and between the
 //! slices of a long ring run); once it says stop, no new job starts, the jobs under way
 //! finish or stop at their next slice, and the run returns [`Cancelled`]. What is written
