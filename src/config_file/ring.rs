@@ -569,13 +569,15 @@ impl<'a> Doc<'a> {
     }
 
     pub(super) fn ring_campaign(&self, default_name: String) -> Result<RingFile, ConfigFileError> {
-        for (k, to) in [
+        // a single ring's keys that a campaign's grid varies
+        const GRID_AXES: [(&str, &str); 5] = [
             ("composition", "grid.compositions"),
             ("density_per_km", "grid.densities"),
             ("seed", "grid.seeds"),
             ("n", "grid.n"),
             ("r", "grid.r"),
-        ] {
+        ];
+        for (k, to) in GRID_AXES {
             if entry(self.root, k).is_some() {
                 return Err(ConfigFileError::UnknownKey {
                     at: self.at(span_of(self.root, k).map(|(s, _)| s.start)),
@@ -587,7 +589,27 @@ impl<'a> Doc<'a> {
         }
         let keys: RingCampaignKeys =
             self.de(self.root_subset(|k| RING_CAMPAIGN_KEYS.contains(&k)), &[])?;
-        let base = self.ring_setup(&RING_CAMPAIGN_KEYS)?;
+        let base = self.ring_setup(&RING_CAMPAIGN_KEYS).map_err(|e| match e {
+            // a near miss of a grid axis (`seeds`): the grid's key, not the refused one
+            ConfigFileError::UnknownKey {
+                at,
+                key,
+                suggestion: Some(near),
+                valid_here,
+            } => {
+                let suggestion = GRID_AXES
+                    .iter()
+                    .find(|(k, _)| *k == near)
+                    .map_or(near, |(_, to)| (*to).to_owned());
+                ConfigFileError::UnknownKey {
+                    at,
+                    key,
+                    suggestion: Some(suggestion),
+                    valid_here,
+                }
+            }
+            other => other,
+        })?;
         if keys.chunk_size == 0 {
             return Err(self.invalid("chunk_size", "must be at least 1".into()));
         }

@@ -64,13 +64,13 @@ fn a_ring_campaign_is_shortened_without_copying_it() {
     assert_eq!(short.campaign.jobs.len() * 3, full.campaign.jobs.len());
     assert_eq!(full.campaign.base.warmup_s, 300.0);
     assert_eq!(short.campaign.base.warmup_s, 30.0);
-    // a ring campaign's seeds are a key of its grid: the top-level guess is refused
+    // a ring campaign's seeds are a key of its grid: the top-level guess points there
     let out = crate::common::mixplat(&["validate", file, "--set", "seeds=[1]"]);
     let e = String::from_utf8_lossy(&out.stdout);
     assert!(!out.status.success(), "{e}");
     assert!(
         e.contains(&format!(
-            "FAIL {file}: --set seeds=[1]: unknown key `seeds`"
+            "FAIL {file}: --set seeds=[1]: unknown key `seeds` (did you mean `grid.seeds`?)"
         )),
         "{e}"
     );
