@@ -765,21 +765,21 @@ fn blank_line(text: &str, line: usize) -> Option<String> {
     found.then_some(out)
 }
 
-/// One reading of a file with its overrides: the first problem stops it.
-fn parse_once(
-    text: &str,
+/// The parsed text with the overrides (placed by `placed`, their texts `padded`)
+/// applied.
+fn document<'i>(
+    text: &'i str,
     file: &str,
-    overrides: &[Override],
-) -> Result<ScenarioFile, ConfigFileError> {
+    placed: &overrides::Placed<'_>,
+    padded: &'i [String],
+) -> Result<Spanned<DeTable<'i>>, ConfigFileError> {
     let root = DeTable::parse(text).map_err(|e| ConfigFileError::Syntax {
         at: location(text, file, e.span().map(|s| s.start)),
         message: e.message().trim().to_owned(),
     })?;
-    let placed = overrides::Placed::new(text.len(), overrides);
-    let padded = placed.padded();
-    let root_span = root.span();
+    let span = root.span();
     let mut root = root.into_inner();
-    for (o, padded) in placed.overrides().zip(&padded) {
+    for (o, padded) in placed.overrides().zip(padded) {
         overrides::apply(&mut root, o, padded).map_err(|e| match e {
             ConfigFileError::Override { given_as, message } => ConfigFileError::Override {
                 given_as: format!("{file}: {given_as}"),
@@ -788,6 +788,31 @@ fn parse_once(
             other => other,
         })?;
     }
+    Ok(Spanned::new(span, root))
+}
+
+/// The text with `overrides` applied, as plain TOML: the document the loader validates
+/// (`None` if it does not parse).
+pub(crate) fn merged_document(text: &str, overrides: &[Override]) -> Option<toml::Table> {
+    let placed = overrides::Placed::new(text.len(), overrides);
+    let padded = placed.padded();
+    let root = document(text, "", &placed, &padded).ok()?;
+    let span = root.span();
+    let value = Spanned::new(span, DeValue::Table(root.into_inner()));
+    toml::Table::deserialize(ValueDeserializer::from(value)).ok()
+}
+
+/// One reading of a file with its overrides: the first problem stops it.
+fn parse_once(
+    text: &str,
+    file: &str,
+    overrides: &[Override],
+) -> Result<ScenarioFile, ConfigFileError> {
+    let placed = overrides::Placed::new(text.len(), overrides);
+    let padded = placed.padded();
+    let root = document(text, file, &placed, &padded)?;
+    let root_span = root.span();
+    let root = root.into_inner();
     let doc = Doc {
         text,
         file,

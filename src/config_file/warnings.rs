@@ -9,11 +9,18 @@
 
 use std::path::Path;
 
-use crate::config_file::{parse_str_with, ConfigFileError, Override, ScenarioFile};
+use crate::config_file::{
+    merged_document, parse_str_with, ConfigFileError, Override, ScenarioFile,
+};
 use crate::platoon::scenario::{PlatoonSetup, Scenario, SinusoidLeader};
 
 /// The warnings of `file`, read from `text` (see the module docs), in plain words.
 pub fn warnings(text: &str, file: &ScenarioFile) -> Vec<String> {
+    warnings_with(text, &[], file)
+}
+
+/// The warnings of `file`, read from `text` with `overrides` applied.
+fn warnings_with(text: &str, overrides: &[Override], file: &ScenarioFile) -> Vec<String> {
     let mut out = Vec::new();
     match file {
         ScenarioFile::Experiment(e) => sinusoid(&e.setup, "scenario", &mut out),
@@ -37,7 +44,9 @@ pub fn warnings(text: &str, file: &ScenarioFile) -> Vec<String> {
     }
     out.sort();
     out.dedup();
-    out.extend(repeated_entries(text));
+    if let Some(document) = merged_document(text, overrides) {
+        out.extend(repeated_entries(&document));
+    }
     out
 }
 
@@ -65,10 +74,7 @@ fn sinusoid(setup: &PlatoonSetup, table: &str, out: &mut Vec<String>) {
 }
 
 /// Every list of the `[grid]` table and the top-level `configs` that repeats an entry.
-fn repeated_entries(text: &str) -> Vec<String> {
-    let Ok(root) = text.parse::<toml::Table>() else {
-        return Vec::new();
-    };
+fn repeated_entries(root: &toml::Table) -> Vec<String> {
     let mut lists: Vec<(String, &toml::value::Array)> = Vec::new();
     if let Some(toml::Value::Array(a)) = root.get("configs") {
         lists.push(("configs".into(), a));
@@ -110,7 +116,7 @@ pub fn load_file_warned(path: &Path) -> Result<(ScenarioFile, Vec<String>), Conf
 }
 
 /// Reads a file with `overrides` applied ([`crate::config_file::load_file_with`]) and
-/// its warnings (the repeated entries as the file's text has them).
+/// the warnings of the result.
 pub fn load_file_warned_with(
     path: &Path,
     overrides: &[Override],
@@ -120,7 +126,7 @@ pub fn load_file_warned_with(
         source,
     })?;
     let file = parse_str_with(&text, &path.display().to_string(), overrides)?;
-    let found = warnings(&text, &file);
+    let found = warnings_with(&text, overrides, &file);
     Ok((file, found))
 }
 
@@ -171,5 +177,19 @@ mod tests {
             "{w:?}"
         );
         assert!(warned(&ring.replace("10.0", "30.0")).is_empty());
+    }
+
+    /// An override is warned about as the file would be.
+    #[test]
+    fn a_repeated_entry_of_an_override_is_a_warning() {
+        let text = "kind = \"campaign\"\n[grid]\nscenarios = [\"braking\"]\nn = [3]\nalphabets = [\"PL\"]\n";
+        let set: Vec<Override> = vec!["grid.seeds=[4, 4]".parse().unwrap()];
+        let file = parse_str_with(text, "w.toml", &set).unwrap();
+        let w = warnings_with(text, &set, &file);
+        assert!(
+            w.len() == 1 && w[0].starts_with("`grid.seeds` repeats 4"),
+            "{w:?}"
+        );
+        assert!(warnings_with(text, &[], &file).is_empty());
     }
 }
