@@ -6,8 +6,12 @@
 //! - `mix8_d60`: ACC traffic with N = 8 mixed platoons at R = 0.5 (beacons every 0.1 s,
 //!   MOBIL every 0.5 s per non-platoon vehicle), D = 60, 10 s at dt = 0.01 s.
 //! - `eidm_d60_lc2013` / `eidm_d60_off`: all-EIDM, D = 60 (600 vehicles), moving start,
-//!   60 s at the study's dt = 0.1 s, with LC2013 (every vehicle evaluated every step) and
-//!   without lane changes: their difference is what the LC2013 evaluation costs.
+//!   60 s at dt = 0.1 s (the step of the comparison with SUMO), with LC2013 (every vehicle
+//!   evaluated every step) and without lane changes: their difference is what the LC2013
+//!   evaluation costs.
+//! - `eidm_d60_dt001_lc2013` / `eidm_d60_dt001_off`: the same pair for 20 s at the ring
+//!   campaign's default dt = 0.01 s, where LC2013 evaluates every 0.1 s (its default
+//!   period, one evaluation per 10 steps).
 //! - `ring_step/acc_d180`: ONE control step (radar pass, every law, integration) of the
 //!   1800-vehicle all-ACC ring, advanced with `run_until(t + dt)` from a simulation
 //!   rebuilt and pre-warmed (0.1 s) in the untimed setup; one element = one vehicle.
@@ -28,14 +32,14 @@ fn setup(composition: Composition, density: f64) -> RingSetup {
     }
 }
 
-fn eidm_d60(lane_change: LaneChangeSpec) -> RingSetup {
+fn eidm_d60(lane_change: LaneChangeSpec, dt_s: f64, measure_s: f64) -> RingSetup {
     RingSetup {
         composition: Composition::Eidm,
         density_per_km: 60.0,
         start: Start::Moving,
         warmup_s: 0.0,
-        measure_s: 60.0,
-        dt_s: 0.1,
+        measure_s,
+        dt_s,
         lane_change,
         ..RingSetup::default()
     }
@@ -57,8 +61,19 @@ fn ring(c: &mut Criterion) {
                 60.0,
             ),
         ),
-        ("eidm_d60_lc2013", eidm_d60(LaneChangeSpec::default())),
-        ("eidm_d60_off", eidm_d60(LaneChangeSpec::Off)),
+        (
+            "eidm_d60_lc2013",
+            eidm_d60(LaneChangeSpec::default(), 0.1, 60.0),
+        ),
+        ("eidm_d60_off", eidm_d60(LaneChangeSpec::Off, 0.1, 60.0)),
+        (
+            "eidm_d60_dt001_lc2013",
+            eidm_d60(LaneChangeSpec::default(), 0.01, 20.0),
+        ),
+        (
+            "eidm_d60_dt001_off",
+            eidm_d60(LaneChangeSpec::Off, 0.01, 20.0),
+        ),
     ] {
         let probe = RingSimulation::new(&s).expect("valid set-up").run();
         group.throughput(Throughput::Elements(probe.vehicle_updates));
