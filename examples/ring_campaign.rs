@@ -9,7 +9,6 @@
 //! ```
 
 use clap::Parser;
-use mixplat::campaign::ring::{merge, run_campaign};
 use mixplat::cli::ring::{RingArgs, RingDefaults};
 use mixplat::ring::RingSetup;
 
@@ -21,9 +20,6 @@ struct Cli {
     /// Skip volatility.csv (one row per vehicle and run).
     #[arg(long)]
     no_volatility: bool,
-    /// Merge these shard folders into --out instead of running.
-    #[arg(long, value_delimiter = ',')]
-    merge: Option<Vec<std::path::PathBuf>>,
 }
 
 fn main() -> std::process::ExitCode {
@@ -38,32 +34,20 @@ fn run() -> anyhow::Result<()> {
     let mut campaign = args.campaign(&defaults)?;
     campaign.volatility = !cli.no_volatility;
     let out = args.out_dir("ring_campaign");
-    if let Some(dirs) = &cli.merge {
-        for f in merge(&campaign, dirs, &out)? {
-            println!("wrote {}", f.display());
-        }
-        return Ok(());
+    if args.merge.is_none() {
+        println!(
+            "{} runs in {} chunks",
+            campaign.jobs.len(),
+            campaign.chunk_count()
+        );
     }
-    println!(
-        "{} runs in {} chunks",
-        campaign.jobs.len(),
-        campaign.chunk_count()
-    );
-    let t0 = std::time::Instant::now();
-    let outcome = run_campaign(&campaign, &out, &args.options())?;
-    let wall = t0.elapsed().as_secs_f64();
-    println!(
-        "{} chunks computed, {} reused; {:.3e} vehicle-updates in {wall:.1} s ({:.3e}/s)",
-        outcome.chunks_computed,
-        outcome.chunks_reused,
-        outcome.vehicle_updates as f64,
-        outcome.vehicle_updates as f64 / wall.max(1e-9)
-    );
-    if let Some(rows) = &outcome.rows {
+    let done = args.run_or_merge(&campaign, &out)?;
+    println!("{}", done.summary);
+    if let Some(rows) = &done.rows {
         let collided = rows.iter().filter(|r| r.collided).count();
         println!("{} runs, {collided} collided", rows.len());
     }
-    for f in &outcome.files {
+    for f in &done.files {
         println!("wrote {}", f.display());
     }
     Ok(())

@@ -7,12 +7,12 @@
 //! ```text
 //! cargo run --release --example ring_volatility
 //! cargo run --release --example ring_volatility -- --seeds 1..10 --dt 0.01
+//! cargo run --release --example ring_volatility -- --merge results/rv-1,results/rv-2,…
 //! ```
 //! Defaults: seeds 1..3, 300 s + 600 s at dt = 0.05 s.
 
 use anyhow::Context as _;
-use mixplat::campaign::ring::run_campaign;
-use mixplat::cli::ring::{RingCli, RingDefaults};
+use mixplat::cli::ring::RingCli;
 use mixplat::output::ring as ring_output;
 
 fn main() -> std::process::ExitCode {
@@ -22,17 +22,14 @@ fn main() -> std::process::ExitCode {
 fn run() -> anyhow::Result<()> {
     let args = &RingCli::parse_about("Ring volatility box plots");
     args.init_threads();
-    let defaults = RingDefaults {
-        densities: vec![60.0, 120.0],
-        n: vec![8],
-        r: vec![0.5],
-        ..RingDefaults::spec(vec![1, 2, 3], RingDefaults::coarse_base())
-    };
-    let campaign = args.campaign(&defaults)?;
+    let campaign = args.volatility_campaign()?;
     let out = args.out_dir("ring_volatility");
-    let outcome = run_campaign(&campaign, &out, &args.options())?;
-    let Some(runs) = &outcome.rows else {
-        println!("shard done; merge the shard folders for the final files");
+    let done = args.run_or_merge(&campaign, &out)?;
+    println!("{}", done.summary);
+    let Some(runs) = &done.rows else {
+        println!(
+            "shard done; merge the shard folders with --merge DIR1,DIR2,… for the final files"
+        );
         return Ok(());
     };
     let path = out.join("volatility.csv");
@@ -64,9 +61,7 @@ fn run() -> anyhow::Result<()> {
     // lane changes per vehicle (whole run, window, by class) and lane use, seeds averaged
     println!();
     print!("{}", ring_output::format_lane_table(runs));
-    let svg = out.join("figure_volatility.svg");
-    ring_output::write_volatility_svg(&svg, &rows)?;
-    for f in outcome.files.iter().chain([&svg]) {
+    for f in &done.files {
         println!("wrote {}", f.display());
     }
     anyhow::ensure!(rows

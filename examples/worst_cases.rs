@@ -22,9 +22,10 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::Parser;
-use mixplat::campaign::sweep::{merge, Shard, SweepOptions};
+use mixplat::campaign::merge::{merge, Merged};
+use mixplat::campaign::sweep::{Shard, SweepOptions};
 use mixplat::cli::thread_pool;
-use mixplat::experiments::worst_cases::{run_with, WorstCasesParams};
+use mixplat::experiments::worst_cases::{run_with, selection_report, WorstCasesParams};
 use mixplat::experiments::Report as _;
 use mixplat::ScenarioKind;
 
@@ -59,8 +60,16 @@ struct Cli {
     /// Compute only shard K/M (1-based K: chunk c goes to shard c mod M + 1).
     #[arg(long)]
     shard: Option<Shard>,
-    /// Merge these shard folders into `--out` instead of running, then report.
-    #[arg(long, value_delimiter = ',')]
+    /// Merge these shard folders into `--out` instead of running, then report: the job
+    /// list comes from their manifests, so the grid flags are not given again.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        conflicts_with_all = [
+            "n", "alphabet", "scenario", "sample", "exhaustive_max", "seed", "shard",
+            "chunk_size",
+        ]
+    )]
     merge: Option<Vec<PathBuf>>,
     /// Jobs per resumable chunk.
     #[arg(long, default_value_t = WorstCasesParams::default().chunk_size)]
@@ -102,7 +111,22 @@ fn run() -> anyhow::Result<()> {
         chunk_size: cli.chunk_size,
     };
     if let Some(dirs) = &cli.merge {
-        merge(dirs, &cli.out).context("merging shard folders")?;
+        if let Some(d) = dirs.iter().find(|d| !d.join("sweep.json").exists()) {
+            anyhow::bail!(
+                "`{}` holds no sweep (sweep.json): not a worst_cases shard folder",
+                d.display()
+            );
+        }
+        let merged = merge(dirs, &cli.out).context("merging shard folders")?;
+        let Merged::Sweep { sweep, rows } = &merged.merged else {
+            anyhow::bail!("ring campaign folders: merge them with `mixplat merge`");
+        };
+        print!("{}", selection_report(sweep, rows)?);
+        println!();
+        for p in &merged.files {
+            println!("wrote {}", p.display());
+        }
+        return Ok(());
     }
     let options = SweepOptions {
         shard: cli.shard,

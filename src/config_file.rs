@@ -493,20 +493,17 @@ pub struct Experiment {
 pub struct Campaign {
     /// Its name (the default output folder is `results/<name>/`).
     pub name: String,
-    /// The job list.
+    /// The job list, with the worst-case table it reports
+    /// ([`Sweep::worst_cases`]: what [`worst_cases_csv`] reports, in group order, with
+    /// `seed,comm,election` columns when the grid varies them).
     pub sweep: Sweep,
-    /// What [`worst_cases_csv`] reports, in group order.
-    pub selections: Vec<Selection>,
-    /// Whether the grid varies the seed, the comm mode or the election (then the
-    /// worst-case table gets `seed,comm,election` columns).
-    pub varied_axes: bool,
     /// The grid as resolved: `scenarios` and `n` without repeats, `seeds`, `comm` and
     /// `election` filled in (from the file's `seed`, `comm.mode` and `election` when not
     /// given). What [`campaign_to_toml`] writes.
     pub grid: CampaignGrid,
 }
 
-pub use crate::experiments::worst_cases::Selection;
+pub use crate::experiments::worst_cases::{Selection, WorstCaseReport};
 
 /// (N, jobs, per-alphabet selections) of one planned group.
 type Planned = (
@@ -1653,11 +1650,13 @@ impl<'a> Doc<'a> {
                 at: self.at(None),
                 source: Box::new(source),
             })?;
+        let sweep = sweep.with_worst_cases(WorstCaseReport {
+            selections,
+            varied_axes: seeds.len() > 1 || comms.len() > 1 || elections.len() > 1,
+        });
         Ok(Campaign {
             name: self.name(keys.name, default_name)?,
             sweep,
-            selections,
-            varied_axes: seeds.len() > 1 || comms.len() > 1 || elections.len() > 1,
             grid: CampaignGrid {
                 scenarios,
                 n: sizes,
@@ -1809,22 +1808,23 @@ pub fn run_experiment(
 /// `scenarios/worst_cases.toml`, the `worst_cases` example's file byte for byte),
 /// followed by `seed,comm,election` when the grid varies them.
 pub fn worst_cases_csv(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
-    worst_cases::worst_cases_csv(
-        campaign.sweep.groups(),
-        &campaign.selections,
-        campaign.varied_axes,
-        rows,
-    )
+    let (selections, varied_axes) = campaign_report(campaign);
+    worst_cases::worst_cases_csv(campaign.sweep.groups(), selections, varied_axes, rows)
+}
+
+/// The selections and `varied_axes` of a campaign file's worst-case report (every
+/// campaign file's sweep has one).
+fn campaign_report(campaign: &Campaign) -> (&[Selection], bool) {
+    campaign
+        .sweep
+        .worst_cases()
+        .map_or((&[], false), |r| (&r.selections, r.varied_axes))
 }
 
 /// A readable summary of [`worst_cases_csv`]: one line per selection and criterion.
 pub fn worst_cases_summary(campaign: &Campaign, rows: &[ConfigMetrics]) -> String {
-    worst_cases::worst_cases_summary(
-        campaign.sweep.groups(),
-        &campaign.selections,
-        campaign.varied_axes,
-        rows,
-    )
+    let (selections, varied_axes) = campaign_report(campaign);
+    worst_cases::worst_cases_summary(campaign.sweep.groups(), selections, varied_axes, rows)
 }
 
 /// The `kind` and `name` keys of a resolved file ([`experiment_to_toml`],

@@ -58,6 +58,7 @@ fn execute(file: ScenarioFile, dir: &Path, figures: bool) -> Result<Done, RunFai
         ScenarioFile::Ring(mut ring) => {
             if !figures {
                 ring.output.figure = RingFigure::None;
+                ring.campaign.figure = None;
             }
             let outcome = config_file::run_ring(&ring, dir, &options)?;
             let report = outcome

@@ -18,10 +18,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use mixplat::campaign::sweep::{merge, run_sweep, Shard, SweepOptions};
+use mixplat::campaign::merge::{finish_sweep, merge, Merged};
+use mixplat::campaign::sweep::{run_sweep, Shard, SweepOptions};
 use mixplat::cli::RerunArgs;
 use mixplat::config_file::{self, ScenarioFile};
-use mixplat::experiments::worst_cases::distribution_figures;
+use mixplat::experiments::worst_cases::worst_cases_summary;
 use mixplat::output;
 use vehicles::connectivity::{connectivity, extended_connectivity, ConnectivityMatrix};
 use vehicles::Configuration;
@@ -84,7 +85,8 @@ enum Command {
     /// configs.csv, vehicles.csv and worst_cases.csv (an experiment file runs as a
     /// one-group campaign; a ring campaign writes runs.csv, volatility.csv and its figure).
     Sweep(SweepArgs),
-    /// Merge the output folders of a sharded campaign into one.
+    /// Merge the output folders of a sharded campaign (sweep or ring campaign) into one,
+    /// as one unsharded run writes it; the shards' manifests give the job list.
     Merge(MergeArgs),
     /// Print the connectivity matrices C and C′ of a configuration (docs/model.md, *Configurations, egoLeader and topology*).
     Topology(TopologyArgs),
@@ -148,13 +150,14 @@ struct MergeArgs {
     /// The shard folders (each written by `mixplat sweep --shard K/M`).
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
-    /// The merged folder: a complete, resumable campaign folder with configs.csv and
-    /// vehicles.csv (a ring campaign: runs.csv and volatility.csv).
+    /// The merged folder: a complete, resumable campaign folder with every file an
+    /// unsharded run writes (configs.csv, vehicles.csv, worst_cases.csv and the figures;
+    /// a ring campaign: runs.csv, volatility.csv and its figure). Nothing is written
+    /// unless every shard is there and finished.
     #[arg(long)]
     out: PathBuf,
-    /// The ring campaign file the shards ran (required for ring shard folders, which hold
-    /// `ring.json`).
-    #[arg(long)]
+    /// Accepted for old scripts, no effect: the shards' manifests describe the campaign.
+    #[arg(long, hide = true)]
     campaign: Option<PathBuf>,
 }
 
@@ -324,9 +327,8 @@ fn sweep(args: &SweepArgs) -> Result<()> {
                 .map_or_else(String::new, |s| format!("shard {s} "));
             say!(
                 "{shard}done in `{}`; combine the shard folders with `mixplat merge DIR... \
-                 --out DIR --campaign {}`",
-                out.display(),
-                args.campaign.display()
+                 --out DIR`",
+                out.display()
             );
         }
         return Ok(());
@@ -353,15 +355,10 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         let mut files = outcome.files.clone();
         if let Some(c) = &campaign {
             put!("{}", config_file::worst_cases_summary(c, rows));
-            let path = out.join("worst_cases.csv");
-            output::write_atomic(&path, config_file::worst_cases_csv(c, rows).as_bytes())?;
-            files.push(path);
-            // the distribution figures, as the worst_cases example draws them
-            for (path, svg) in distribution_figures(c.sweep.groups(), rows, &out)? {
-                output::write_atomic(&path, svg.as_bytes())?;
-                files.push(path);
-            }
         }
+        // worst_cases.csv and the distribution figures, as the worst_cases example
+        // writes them (a campaign file's sweep reports its worst cases)
+        files.extend(finish_sweep(&sweep, rows, &out)?);
         for p in &files {
             say!("wrote {}", p.display());
         }
@@ -378,30 +375,28 @@ fn sweep(args: &SweepArgs) -> Result<()> {
 }
 
 fn merge_dirs(args: &MergeArgs) -> Result<()> {
-    if let Some(path) = &args.campaign {
-        let ScenarioFile::Ring(ring) = config_file::load_file(path)? else {
-            return Err(format!(
-                "{}: --campaign takes a ring file; single-platoon shards merge without it",
-                path.display()
-            )
-            .into());
-        };
-        let files = mixplat::campaign::ring::merge(&ring.campaign, &args.dirs, &args.out)?;
-        say!("merged {} ring folders", args.dirs.len());
-        for p in &files {
-            say!("wrote {}", p.display());
-        }
-        return Ok(());
-    }
-    if args.dirs.iter().any(|d| d.join("ring.json").exists()) {
-        return Err("ring campaign folders: pass the campaign file with --campaign FILE".into());
-    }
     let outcome = merge(&args.dirs, &args.out)?;
     say!(
-        "merged {} chunks from {} folders",
-        outcome.chunks_total,
-        args.dirs.len()
+        "merged {} from {}",
+        output::plural(outcome.chunks_total, "chunk"),
+        output::plural(args.dirs.len(), "folder")
     );
+    match &outcome.merged {
+        Merged::Sweep { sweep, rows } => {
+            if let Some(report) = sweep.worst_cases() {
+                put!(
+                    "{}",
+                    worst_cases_summary(
+                        sweep.groups(),
+                        &report.selections,
+                        report.varied_axes,
+                        rows
+                    )
+                );
+            }
+        }
+        Merged::Ring { rows, .. } => put!("{}", output::ring::format_runs_table(rows)),
+    }
     for p in &outcome.files {
         say!("wrote {}", p.display());
     }

@@ -12,6 +12,7 @@
 //! recording the same job list, every chunk intact in exactly one folder. Every failure is
 //! a [`CampaignError`], the one error of both campaign kinds.
 
+use std::collections::BTreeSet;
 use std::fs;
 use std::ops::{AddAssign, Range};
 use std::path::{Path, PathBuf};
@@ -93,12 +94,6 @@ pub(crate) trait ChunkedJob: Sync {
     fn read_chunk(&self, dir: &Path, chunk: usize) -> ChunkState<Self::Rows>;
     /// Builds what computing `pending` needs, with the work that took.
     fn prepare(&self, pending: &[usize]) -> Result<(Self::Context, Counters), CampaignError>;
-    /// The shards the `missing` chunks belong to, when the input folders `dirs` tell;
-    /// none by default.
-    fn missing_shards(&self, dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
-        let _ = (dirs, missing);
-        Vec::new()
-    }
     /// The work of chunk `chunk`, as the progress report counts it (estimated
     /// vehicle-steps and jobs).
     fn chunk_work(&self, chunk: usize) -> Work;
@@ -168,13 +163,109 @@ pub(crate) fn claim_folder<J: ChunkedJob>(job: &J, dir: &Path) -> Result<(), Cam
             found,
             expected,
         }),
-        Some(_) => Ok(()),
+        Some(_) => {
+            // the same jobs: bring the manifest up to date (what the finished run reports
+            // besides its CSVs is not hashed)
+            let text = job.manifest_text(dir)?;
+            let path = job.manifest_path(dir);
+            if fs::read(&path).ok().as_deref() != Some(text.as_bytes()) {
+                write_atomic(&path, text.as_bytes())?;
+            }
+            Ok(())
+        }
         None => {
             let text = job.manifest_text(dir)?;
             write_atomic(&job.manifest_path(dir), text.as_bytes())?;
             Ok(())
         }
     }
+}
+
+/// Checks that a merge of `job` may write into `out`: not a file, and no manifest of
+/// another job list there. Touches nothing.
+pub(crate) fn check_output<J: ChunkedJob>(job: &J, out: &Path) -> Result<(), CampaignError> {
+    if out.is_file() {
+        return Err(CampaignError::NotAFolder(out.to_path_buf()));
+    }
+    let expected = job.jobs_hash();
+    match job.recorded_hash(out)? {
+        Some(found) if found != expected => Err(CampaignError::DifferentJobs {
+            kind: J::KIND,
+            dir: out.to_path_buf(),
+            found,
+            expected,
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The marker a shard leaves in its folder: `shard-K-of-M.started` when it starts,
+/// `shard-K-of-M.done` once every chunk it owns is present.
+fn shard_marker(dir: &Path, shard: Shard, done: bool) -> PathBuf {
+    let state = if done { "done" } else { "started" };
+    dir.join(format!("shard-{}-of-{}.{state}", shard.index, shard.count))
+}
+
+/// The shard markers in `dir`: each shard and whether it is done.
+fn shard_markers(dir: &Path) -> Vec<(Shard, bool)> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut markers: Vec<(Shard, bool)> = entries
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().to_string_lossy().into_owned();
+            let rest = name.strip_prefix("shard-")?;
+            let (rest, done) = match (rest.strip_suffix(".done"), rest.strip_suffix(".started")) {
+                (Some(r), _) => (r, true),
+                (None, Some(r)) => (r, false),
+                _ => return None,
+            };
+            let (k, m) = rest.split_once("-of-")?;
+            Some((Shard::new(k.parse().ok()?, m.parse().ok()?).ok()?, done))
+        })
+        .collect();
+    markers.sort_by_key(|&(s, done)| (s.count, s.index, done));
+    markers
+}
+
+/// The shards of the `missing` chunks when the shard markers in `dirs` agree on M, else
+/// none.
+fn missing_shards(dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
+    let counts: BTreeSet<usize> = dirs
+        .iter()
+        .flat_map(|d| shard_markers(d))
+        .map(|(s, _)| s.count)
+        .collect();
+    match counts.iter().next() {
+        Some(&count) if counts.len() == 1 => {
+            let shards: BTreeSet<usize> =
+                missing.iter().map(|&c| Shard::of_chunk(c, count)).collect();
+            shards
+                .into_iter()
+                .map(|index| Shard { index, count })
+                .collect()
+        }
+        _ => Vec::new(),
+    }
+}
+
+/// The first folder of `dirs` holding a shard that started but did not finish and owns
+/// one of the `missing` chunks: the folder, the shard and how many of its chunks are
+/// missing.
+fn unfinished_shard(dirs: &[PathBuf], missing: &[usize]) -> Option<(PathBuf, Shard, usize)> {
+    for d in dirs {
+        let markers = shard_markers(d);
+        for &(shard, done) in &markers {
+            if done || markers.contains(&(shard, true)) {
+                continue;
+            }
+            let owned = missing.iter().filter(|&&c| shard.owns(c)).count();
+            if owned > 0 {
+                return Some((d.clone(), shard, owned));
+            }
+        }
+    }
+    None
 }
 
 /// Removes what a campaign of `job`'s kind wrote in `dir`, if `dir` holds one (its
@@ -205,6 +296,9 @@ pub(crate) fn clear_folder<J: ChunkedJob>(job: &J, dir: &Path) -> Result<(), Cam
     for f in job.final_files() {
         remove(&dir.join(f))?;
     }
+    for (shard, done) in shard_markers(dir) {
+        remove(&shard_marker(dir, shard, done))?;
+    }
     remove(&manifest)
 }
 
@@ -226,8 +320,14 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
         clear_folder(job, dir)?;
     }
     claim_folder(job, dir)?;
-    if options.shard.is_none() {
-        remove_stale_temporaries(dir);
+    match options.shard {
+        None => remove_stale_temporaries(dir),
+        Some(shard) => {
+            let marker = shard_marker(dir, shard, false);
+            if !marker.exists() {
+                write_atomic(&marker, format!("{}\n", job.jobs_hash()).as_bytes())?;
+            }
+        }
     }
     let total = job.chunk_count();
     let mut rows: Vec<Option<J::Rows>> = (0..total)
@@ -266,6 +366,15 @@ pub(crate) fn run_chunks<J: ChunkedJob>(
     for (c, r, k) in computed {
         rows[c] = Some(r);
         counters += k;
+    }
+    if let Some(shard) = options.shard {
+        if (0..total)
+            .filter(|&c| shard.owns(c))
+            .all(|c| rows[c].is_some())
+        {
+            let marker = shard_marker(dir, shard, true);
+            write_atomic(&marker, format!("{}\n", job.jobs_hash()).as_bytes())?;
+        }
     }
     Ok(ChunkRun {
         rows,
@@ -323,7 +432,17 @@ impl<'a> ShardSet<'a> {
                         expected,
                     })
                 }
-                Some(_) => {}
+                Some(_) => {
+                    // the same jobs: the same final files too (report, figure)
+                    let path = job.manifest_path(d);
+                    let expected = job.manifest_text(d)?;
+                    if fs::read(&path).ok().as_deref() != Some(expected.as_bytes()) {
+                        return Err(CampaignError::DifferentOutputs {
+                            first: self.dirs[0].clone(),
+                            dir: d.clone(),
+                        });
+                    }
+                }
             }
         }
         Ok(())
@@ -347,15 +466,21 @@ impl<'a> ShardSet<'a> {
             }
         }
         if missing.is_empty() {
-            Ok(chunks)
-        } else {
-            Err(CampaignError::MissingChunks {
-                kind: J::KIND,
-                missing_shards: job.missing_shards(self.dirs, &missing),
-                missing,
-                total,
-            })
+            return Ok(chunks);
         }
+        if let Some((dir, shard, missing)) = unfinished_shard(self.dirs, &missing) {
+            return Err(CampaignError::UnfinishedShard {
+                dir,
+                shard,
+                missing,
+            });
+        }
+        Err(CampaignError::MissingChunks {
+            kind: J::KIND,
+            missing_shards: missing_shards(self.dirs, &missing),
+            missing,
+            total,
+        })
     }
 
     /// The folder holding chunk `c` and its rows, `None` if no folder holds it.
@@ -388,26 +513,42 @@ impl<'a> ShardSet<'a> {
         Ok(holder)
     }
 
-    /// Copies the files (`files(dir, chunk)`, in write order) of every chunk of `held`
-    /// into `out` (which must exist), but for those `out` itself holds.
-    pub fn copy_chunks<R>(
+    /// The files (`files(dir, chunk)`, in write order) of every chunk of `held`, read, with
+    /// their paths in `out`: what a merge copies, but for the chunks `out` itself holds.
+    pub fn chunk_copies<R>(
         &self,
         held: &[Held<R>],
         out: &Path,
         files: impl Fn(&Path, usize) -> Vec<PathBuf>,
-    ) -> Result<(), CampaignError> {
-        let out_canonical = fs::canonicalize(out).map_err(CampaignError::io(out))?;
+    ) -> Result<Vec<(PathBuf, Vec<u8>)>, CampaignError> {
+        let out_canonical = fs::canonicalize(out).ok();
+        let mut copies = Vec::new();
         for (c, &(k, _)) in held.iter().enumerate() {
-            if self.canonical[k] == out_canonical {
+            if Some(&self.canonical[k]) == out_canonical.as_ref() {
                 continue;
             }
             for (from, to) in files(&self.dirs[k], c).into_iter().zip(files(out, c)) {
                 let bytes = fs::read(&from).map_err(CampaignError::io(&from))?;
-                write_atomic(&to, &bytes)?;
+                copies.push((to, bytes));
             }
         }
-        Ok(())
+        Ok(copies)
     }
+}
+
+/// Writes a checked merge of `job` into `out`: creates the folder, claims it with the
+/// manifest, then writes `files` in order, each atomically.
+pub(crate) fn write_merge<J: ChunkedJob>(
+    job: &J,
+    out: &Path,
+    files: &[(PathBuf, Vec<u8>)],
+) -> Result<(), CampaignError> {
+    CampaignError::create_folder(out)?;
+    claim_folder(job, out)?;
+    for (path, bytes) in files {
+        write_atomic(path, bytes)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -141,6 +141,39 @@ pub enum CampaignError {
         /// The hash of the job list being merged.
         expected: String,
     },
+    /// Merge: two input folders hold the same jobs but record different final files.
+    #[error(
+        "`{}` and `{}` hold the same jobs but record different outputs (the worst-case \
+         table, a figure): run every shard with the same command or file",
+        first.display(), dir.display()
+    )]
+    DifferentOutputs {
+        /// The first input folder.
+        first: PathBuf,
+        /// The folder recording other outputs.
+        dir: PathBuf,
+    },
+    /// Merge: a shard started in this folder and did not finish.
+    #[error(
+        "`{}` holds shard {shard}, which is not finished ({missing} of its chunks missing): \
+         run it again (it resumes), then merge",
+        dir.display()
+    )]
+    UnfinishedShard {
+        /// The shard's folder.
+        dir: PathBuf,
+        /// The shard.
+        shard: Shard,
+        /// Its chunks missing from every input folder.
+        missing: usize,
+    },
+    /// Merge: an input folder holds no campaign manifest.
+    #[error(
+        "`{}` holds no campaign manifest (sweep.json or ring.json): not a shard's output \
+         folder?",
+        .0.display()
+    )]
+    NotACampaign(PathBuf),
     /// Merge: a chunk is intact in two input folders.
     #[error(
         "{}-{chunk:06} (jobs {}..{}) is present in both `{first}` and `{second}`: \

@@ -4,6 +4,9 @@
 //!   reuse, shard ownership, parallel chunk computation, merging of shard folders.
 //! - [`sweep`] runs single-platoon campaigns (many (scenario, N) groups of configurations).
 //! - [`ring`] runs ring-road campaigns (densities × compositions × seeds).
+//! - [`merge`] (with `plots`) merges the shard folders of either kind, reading the job
+//!   list from their manifests, and writes what a finished campaign writes besides its
+//!   CSVs (a sweep's worst-case table and figures, a ring campaign's figure).
 //!
 //! Chunks run on the current rayon pool with the `parallel` feature and one after the
 //! other without it (same files, same bytes); progress is reported only with the
@@ -14,6 +17,8 @@ pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
 
 pub(crate) mod chunked;
 mod error;
+#[cfg(feature = "plots")]
+pub mod merge;
 mod progress;
 pub mod rerun;
 pub mod ring;

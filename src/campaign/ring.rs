@@ -17,8 +17,9 @@
 //!   recomputed); a different job list or base set-up in the same folder is an error;
 //!   temporary files of a killed run are removed by the next unsharded run.
 //! - **Shardable**: with `shard = K/M` a run computes only the chunks `c mod M = K − 1`;
-//!   [`merge`] checks that the shard folders hold this campaign and every chunk exactly
-//!   once, then assembles the final files.
+//!   `campaign::merge` checks that the shard folders hold this campaign and every chunk
+//!   exactly once, then assembles the final files, the figure the manifest records
+//!   included.
 
 use std::fs;
 use std::ops::Range;
@@ -127,6 +128,32 @@ pub fn jobs(
     Ok(out)
 }
 
+/// The figure a finished ring campaign draws next to its CSVs (recorded in its manifest,
+/// so that a merge of its shard folders draws it too; see `campaign::merge` (with `plots`)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CampaignFigure {
+    /// `figure_throughput.svg`: throughput against density, one panel per (N, R) (the
+    /// `ring_throughput` example's figure).
+    Throughput {
+        /// The panels' (N, R).
+        panels: Vec<(usize, f64)>,
+    },
+    /// `figure_volatility.svg`: volatility box plots, one panel per density (the
+    /// `ring_volatility` example's figure; needs the volatility file).
+    Volatility,
+}
+
+impl CampaignFigure {
+    /// The figure's file name.
+    pub fn file_name(&self) -> &'static str {
+        match self {
+            Self::Throughput { .. } => "figure_throughput.svg",
+            Self::Volatility => "figure_volatility.svg",
+        }
+    }
+}
+
 /// A campaign: base set-up, jobs, chunking.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RingCampaign {
@@ -138,6 +165,8 @@ pub struct RingCampaign {
     pub chunk_size: usize,
     /// Write `volatility.csv` (one row per vehicle and run). Default true.
     pub volatility: bool,
+    /// The figure drawn once every run is done. Default none.
+    pub figure: Option<CampaignFigure>,
 }
 
 /// What a campaign run did.
@@ -157,11 +186,20 @@ pub struct CampaignOutcome {
     pub files: Vec<PathBuf>,
 }
 
+/// `ring.json`. The chunking and what the campaign writes are recorded so that a merge
+/// needs nothing but the shard folders (manifests written before lack them).
 #[derive(Serialize, Deserialize)]
 struct Manifest {
     jobs_hash: String,
     base: RingSetup,
     jobs: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    chunk_size: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    volatility: Option<bool>,
+    /// Not hashed: the same runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    figure: Option<CampaignFigure>,
 }
 
 impl RingCampaign {
@@ -172,7 +210,56 @@ impl RingCampaign {
             jobs,
             chunk_size: DEFAULT_RING_CHUNK,
             volatility: true,
+            figure: None,
         }
+    }
+
+    /// The campaign `dir`'s manifest records (`ring.json`, as a run of this version
+    /// writes it).
+    pub(crate) fn from_manifest(dir: &Path) -> Result<Self, CampaignError> {
+        let path = dir.join(MANIFEST_FILE);
+        let text = fs::read_to_string(&path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                CampaignError::NoManifest {
+                    kind: CampaignKind::RingCampaign,
+                    path: path.clone(),
+                }
+            } else {
+                CampaignError::io(&path)(e)
+            }
+        })?;
+        let corrupt = |message: String| CampaignError::CorruptManifest {
+            path: path.clone(),
+            message,
+        };
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| corrupt(e.to_string()))?;
+        let (Some(chunk_size), Some(volatility)) = (m.chunk_size, m.volatility) else {
+            return Err(corrupt(
+                "written by an older version, without the chunking: run the shard again \
+                 (it resumes, recomputing nothing) to bring it up to date"
+                    .into(),
+            ));
+        };
+        let jobs = m
+            .jobs
+            .iter()
+            .map(|key| parse_job_key(key).ok_or_else(|| corrupt(format!("job key `{key}`"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        let campaign = Self {
+            base: m.base,
+            jobs,
+            chunk_size,
+            volatility,
+            figure: m.figure,
+        };
+        if campaign.hash() != m.jobs_hash {
+            return Err(corrupt(format!(
+                "recorded hash {} does not match its job list ({})",
+                m.jobs_hash,
+                campaign.hash()
+            )));
+        }
+        Ok(campaign)
     }
 
     /// Number of chunk files.
@@ -213,6 +300,27 @@ impl RingCampaign {
         }
         Ok(())
     }
+}
+
+/// Name of the manifest.
+const MANIFEST_FILE: &str = "ring.json";
+
+/// The job of a key `composition,n,r,density,seed` ([`RingJob::key`]), if it is one.
+fn parse_job_key(key: &str) -> Option<RingJob> {
+    let cells: Vec<&str> = key.split(',').collect();
+    let [label, n, r, density, seed] = cells[..] else {
+        return None;
+    };
+    let (n, r) = match (n, r) {
+        ("", "") => (0, 0.0),
+        (n, r) => (n.parse().ok()?, r.parse().ok()?),
+    };
+    let job = RingJob {
+        composition: Composition::from_label(label, n, r)?,
+        density_per_km: density.parse().ok()?,
+        seed: seed.parse().ok()?,
+    };
+    (job.key() == key).then_some(job)
 }
 
 fn chunk_paths(dir: &Path, c: usize) -> (PathBuf, PathBuf) {
@@ -339,7 +447,7 @@ impl ChunkedJob for RingCampaign {
     }
 
     fn manifest_path(&self, dir: &Path) -> PathBuf {
-        dir.join("ring.json")
+        dir.join(MANIFEST_FILE)
     }
 
     fn final_files(&self) -> &'static [&'static str] {
@@ -374,6 +482,9 @@ impl ChunkedJob for RingCampaign {
             jobs_hash: self.hash(),
             base: self.base.clone(),
             jobs: self.keys(),
+            chunk_size: Some(self.chunk_size),
+            volatility: Some(self.volatility),
+            figure: self.figure.clone(),
         };
         Ok(serde_json::to_string_pretty(&m).unwrap_or_default())
     }
@@ -476,14 +587,13 @@ pub fn run_campaign(
     Ok(outcome)
 }
 
-/// Writes `runs.csv` (and `volatility.csv`, from the chunks' files in `dirs`) of the
-/// campaign's `chunks` into `out`.
-fn write_final(
+/// `runs.csv` (and `volatility.csv`, from the chunks' files in `dirs`) of the campaign's
+/// `chunks`, formatted.
+fn final_csvs(
     campaign: &RingCampaign,
     dirs: &[PathBuf],
     chunks: &[chunked::Held<Vec<RunRow>>],
-    out: &Path,
-) -> Result<Vec<PathBuf>, CampaignError> {
+) -> Result<Vec<(&'static str, String)>, CampaignError> {
     let runs = runs::SCHEMA.write(chunks.iter().flat_map(|(_, rows)| rows), true)?;
     let mut files = vec![(runs::FILE, runs)];
     if campaign.volatility {
@@ -495,29 +605,51 @@ fn write_final(
         }
         files.push((volatility::FILE, vol));
     }
-    Ok(crate::output::write_files(out, files)?)
+    Ok(files)
 }
 
-/// Assembles the final files of a sharded campaign from the shard folders into `out`,
-/// after checking that every folder holds this campaign (its `ring.json`) and that every
-/// chunk is intact in exactly one of them. The manifest and the chunks are copied into
-/// `out` too, so it becomes a complete campaign folder: resuming it recomputes nothing,
-/// and it can be merged again.
-///
-/// Errors name the folder given twice or holding another campaign, the chunk held twice,
-/// the corrupt chunk file, or the chunks no folder holds.
-pub fn merge(
+/// Writes `runs.csv` (and `volatility.csv`) of the campaign's `chunks` into `out`.
+fn write_final(
     campaign: &RingCampaign,
     dirs: &[PathBuf],
+    chunks: &[chunked::Held<Vec<RunRow>>],
     out: &Path,
 ) -> Result<Vec<PathBuf>, CampaignError> {
+    Ok(crate::output::write_files(
+        out,
+        final_csvs(campaign, dirs, chunks)?,
+    )?)
+}
+
+/// A checked merge of ring shard folders, nothing written yet (see
+/// `campaign::merge` (with `plots`)).
+pub(crate) struct RingMerge {
+    /// The campaign the manifests record.
+    pub campaign: RingCampaign,
+    /// Every row, in job order.
+    pub rows: Vec<RunRow>,
+    /// The chunk files to copy into the output folder (the volatility file first, as a
+    /// run writes them), then `runs.csv` (and `volatility.csv`).
+    pub files: Vec<(PathBuf, Vec<u8>)>,
+    /// How many of `files` are chunk files.
+    pub chunk_files: usize,
+}
+
+/// Checks the folders of a sharded ring campaign for a merge into `out`: every folder's
+/// manifest records the first one's campaign (figure included), every chunk is intact in
+/// exactly one of them, `out` holds no other campaign; reads the chunks and formats the
+/// final CSVs. Nothing is written.
+///
+/// Errors name the folder given twice or holding another campaign, the chunk held twice,
+/// the corrupt chunk file, the unfinished shard's folder, or the chunks no folder holds.
+pub(crate) fn plan_merge(dirs: &[PathBuf], out: &Path) -> Result<RingMerge, CampaignError> {
     let set = ShardSet::open(dirs)?;
-    set.check_jobs(campaign)?;
-    let chunks = set.chunks(campaign)?;
-    CampaignError::create_folder(out)?;
-    chunked::claim_folder(campaign, out)?;
+    let campaign = RingCampaign::from_manifest(&dirs[0])?;
+    set.check_jobs(&campaign)?;
+    let chunks = set.chunks(&campaign)?;
+    chunked::check_output(&campaign, out)?;
     // the volatility file first, as a run writes them: a runs file never exists alone
-    set.copy_chunks(&chunks, out, |dir, c| {
+    let mut files = set.chunk_copies(&chunks, out, |dir, c| {
         let (runs, volatility) = chunk_paths(dir, c);
         if campaign.volatility {
             vec![volatility, runs]
@@ -525,7 +657,17 @@ pub fn merge(
             vec![runs]
         }
     })?;
-    write_final(campaign, dirs, &chunks, out)
+    let chunk_files = files.len();
+    for (name, text) in final_csvs(&campaign, dirs, &chunks)? {
+        files.push((out.join(name), text.into_bytes()));
+    }
+    let rows = chunks.into_iter().flat_map(|(_, r)| r).collect();
+    Ok(RingMerge {
+        campaign,
+        rows,
+        files,
+        chunk_files,
+    })
 }
 
 /// The job list for explicit (N, R) pairs (the throughput figure's panels): for each

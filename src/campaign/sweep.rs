@@ -25,9 +25,10 @@
 //!   A rerun with a *different* job list into the same folder is an error
 //!   ([`CampaignError::DifferentJobs`]), never a silent mix.
 //! - **Shardable**: with [`SweepOptions::shard`] = `K/M` (1-based K, see [`Shard`]) a run
-//!   computes only the chunks c with `c mod M = K − 1`; [`merge`] combines the shard
-//!   folders (or one folder the shards shared), checks that no chunk is missing or
-//!   duplicated and writes the final CSVs.
+//!   computes only the chunks c with `c mod M = K − 1` (leaving `shard-K-of-M.started`,
+//!   then `shard-K-of-M.done`); `campaign::merge` combines the shard folders (or one
+//!   folder the shards shared), checks that no chunk is missing or duplicated and writes
+//!   every final file, the worst-case table the manifest records included.
 //! - Progress (cost-weighted ETA) goes to stderr: a bar on a terminal, plain lines
 //!   otherwise ([`SweepOptions::progress`]).
 //!
@@ -42,7 +43,7 @@
 //!     .map(|n| SweepGroup::new(setup.clone(), AllConfigurations::new(n, &plg).collect()));
 //! let sweep = Sweep::new(groups.to_vec(), DEFAULT_CHUNK_SIZE)?;
 //! // on a cluster: each task runs `shard: Some("K/M".parse()?)` into its own folder,
-//! // then `mixplat::campaign::sweep::merge(&folders, out)` assembles the final files
+//! // then `mixplat::campaign::merge::merge(&folders, out)` assembles the final files
 //! let outcome = run_sweep(&sweep, "results/sweep".as_ref(), &SweepOptions::default())?;
 //! assert_eq!(outcome.rows.map(|r| r.len()), Some(27 + 2187));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -100,6 +101,89 @@ impl SweepGroup {
     }
 }
 
+/// One reported selection of a campaign: the configurations of one alphabet (or an
+/// explicit list, `alphabet` empty) within one sweep group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    /// Index of the sweep group.
+    pub group: usize,
+    /// The alphabet's letters as written (empty for an explicit list).
+    pub alphabet: String,
+    /// Its configurations.
+    pub configs: BTreeSet<Configuration>,
+}
+
+/// The worst-case table a finished sweep writes next to its CSVs (`worst_cases.csv` and
+/// one distribution figure per (scenario, N), see [`crate::experiments::worst_cases`]),
+/// recorded in the manifest so that a merge of shard folders writes it too.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorstCaseReport {
+    /// What the table reports, in group order.
+    pub selections: Vec<Selection>,
+    /// Whether the groups differ in seed, comm mode or election (then the table gets
+    /// `seed,comm,election` columns).
+    pub varied_axes: bool,
+}
+
+/// A [`Selection`] as `sweep.json` records it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct ManifestSelection {
+    group: usize,
+    alphabet: String,
+    configs: Vec<String>,
+}
+
+/// A [`WorstCaseReport`] as `sweep.json` records it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct ManifestReport {
+    varied_axes: bool,
+    selections: Vec<ManifestSelection>,
+}
+
+impl ManifestReport {
+    fn of(report: &WorstCaseReport) -> Self {
+        Self {
+            varied_axes: report.varied_axes,
+            selections: report
+                .selections
+                .iter()
+                .map(|s| ManifestSelection {
+                    group: s.group,
+                    alphabet: s.alphabet.clone(),
+                    configs: s.configs.iter().map(ToString::to_string).collect(),
+                })
+                .collect(),
+        }
+    }
+
+    fn report(&self, groups: usize) -> Result<WorstCaseReport, String> {
+        let mut selections = Vec::with_capacity(self.selections.len());
+        for s in &self.selections {
+            if s.group >= groups {
+                return Err(format!(
+                    "a worst-case selection of group {}, of {groups}",
+                    s.group
+                ));
+            }
+            let configs = s
+                .configs
+                .iter()
+                .map(|c| c.parse::<Configuration>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| e.to_string())?;
+            selections.push(Selection {
+                group: s.group,
+                alphabet: s.alphabet.clone(),
+                configs,
+            });
+        }
+        Ok(WorstCaseReport {
+            selections,
+            varied_axes: self.varied_axes,
+        })
+    }
+}
+
 /// The job list as recorded in `sweep.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct ManifestGroup {
@@ -139,6 +223,9 @@ struct Manifest {
     chunk_count: usize,
     #[serde(flatten)]
     jobs: JobList,
+    /// What the finished sweep reports besides its CSVs (not hashed: the same jobs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    worst_cases: Option<ManifestReport>,
 }
 
 /// An ordered, validated job list cut into chunks.
@@ -152,6 +239,7 @@ pub struct Sweep {
     /// The name of the user laws (recorded in the manifest and hashed).
     laws_name: Option<String>,
     laws: LawsOfSweep,
+    report: Option<WorstCaseReport>,
 }
 
 impl Sweep {
@@ -186,6 +274,7 @@ impl Sweep {
             hash: String::new(),
             laws_name: None,
             laws: LawsOfSweep::default(),
+            report: None,
         };
         sweep.hash = hash_jobs(&sweep.job_list());
         Ok(sweep)
@@ -200,6 +289,19 @@ impl Sweep {
         self.laws = LawsOfSweep(Some(laws));
         self.hash = hash_jobs(&self.job_list());
         self
+    }
+
+    /// The same sweep reporting `report` once finished (recorded in its manifest, so a
+    /// merge of its shard folders writes the same table and figures; the job list and its
+    /// hash are unchanged).
+    pub fn with_worst_cases(mut self, report: WorstCaseReport) -> Self {
+        self.report = Some(report);
+        self
+    }
+
+    /// The worst-case table it writes once finished, if any.
+    pub fn worst_cases(&self) -> Option<&WorstCaseReport> {
+        self.report.as_ref()
     }
 
     fn job_list(&self) -> JobList {
@@ -253,6 +355,7 @@ impl Sweep {
             job_count: self.job_count(),
             chunk_count: self.chunk_count(),
             jobs: self.job_list(),
+            worst_cases: self.report.as_ref().map(ManifestReport::of),
         }
     }
 
@@ -279,6 +382,9 @@ impl Sweep {
             groups.push(SweepGroup::new(g.setup.clone(), configs));
         }
         let mut sweep = Sweep::new(groups, m.jobs.chunk_size)?;
+        if let Some(report) = &m.worst_cases {
+            sweep.report = Some(report.report(sweep.groups.len()).map_err(corrupt)?);
+        }
         // a merge only copies chunks: the laws' name is enough to check the hash
         sweep.laws_name = m.jobs.user_laws;
         sweep.hash = hash_jobs(&sweep.job_list());
@@ -581,10 +687,6 @@ impl ChunkedJob for Sweep {
         Ok((Scorers { built, of_group }, counters))
     }
 
-    fn missing_shards(&self, dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
-        missing_shards(dirs, missing)
-    }
-
     fn chunk_work(&self, chunk: usize) -> Work {
         self.chunk_jobs(chunk)
             .map(|job| {
@@ -667,15 +769,6 @@ pub fn run_sweep(
             }
         }
     }
-    if let Some(shard) = options.shard {
-        if (0..total)
-            .filter(|&c| shard.owns(c))
-            .all(|c| rows[c].is_some())
-        {
-            let marker = dir.join(format!("shard-{}-of-{}.done", shard.index, shard.count));
-            output::write_atomic(&marker, format!("{}\n", sweep.hash).as_bytes())?;
-        }
-    }
     let (rows, files) = if rows.iter().all(Option::is_some) {
         let all: Vec<ConfigMetrics> = rows.into_iter().flatten().flatten().collect();
         let files = write_final(dir, &all)?;
@@ -695,73 +788,58 @@ pub fn run_sweep(
     })
 }
 
-/// Shard counts M recorded by `shard-K-of-M.done` markers in `dir`.
-fn shard_markers(dir: &Path) -> Vec<(usize, usize)> {
-    let Ok(entries) = fs::read_dir(dir) else {
-        return Vec::new();
-    };
-    entries
-        .filter_map(|e| {
-            let name = e.ok()?.file_name().to_string_lossy().into_owned();
-            let rest = name.strip_prefix("shard-")?.strip_suffix(".done")?;
-            let (k, m) = rest.split_once("-of-")?;
-            Some((k.parse().ok()?, m.parse().ok()?))
-        })
-        .collect()
+/// A checked merge of sweep shard folders, nothing written yet (see
+/// `campaign::merge` (with `plots`)).
+pub(crate) struct SweepMerge {
+    /// The sweep the manifests record.
+    pub sweep: Sweep,
+    /// Every row, in job order.
+    pub rows: Vec<ConfigMetrics>,
+    /// The chunk files to copy into the output folder (vehicles first, as a run writes
+    /// them), then `configs.csv` and `vehicles.csv`.
+    pub files: Vec<(PathBuf, Vec<u8>)>,
+    /// How many of `files` are chunk files.
+    pub chunk_files: usize,
 }
 
-/// The shards of the `missing` chunks when the `shard-K-of-M.done` markers in `dirs`
-/// agree on M, else none.
-fn missing_shards(dirs: &[PathBuf], missing: &[usize]) -> Vec<Shard> {
-    let markers: Vec<(usize, usize)> = dirs.iter().flat_map(|d| shard_markers(d)).collect();
-    let counts: BTreeSet<usize> = markers.iter().map(|&(_, m)| m).collect();
-    match counts.iter().next() {
-        Some(&count) if counts.len() == 1 => {
-            let shards: BTreeSet<usize> =
-                missing.iter().map(|&c| Shard::of_chunk(c, count)).collect();
-            shards
-                .into_iter()
-                .map(|index| Shard { index, count })
-                .collect()
-        }
-        _ => Vec::new(),
-    }
-}
-
-/// Combines the folders of a sharded sweep (or one folder the shards shared) into `out`:
-/// checks that they hold the same sweep, that every chunk is present in exactly one of
-/// them and intact, then copies the chunks and the manifest into `out` (which becomes a
-/// complete, resumable sweep folder) and writes `configs.csv` and `vehicles.csv`.
+/// Checks the folders of a sharded sweep (or one folder the shards shared) for a merge
+/// into `out`: that they hold the same sweep (the first one's manifest, report
+/// included), that every chunk is present in exactly one of them and intact, that `out`
+/// holds no other campaign; reads the chunks and formats the final CSVs. Nothing is
+/// written.
 ///
-/// Errors name the duplicate folder or chunk, the corrupt chunk file, or the missing
-/// chunks (and, when the shards left `shard-K-of-M.done` markers, the missing shards).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, CampaignError> {
+/// Errors name the duplicate folder or chunk, the corrupt chunk file, the unfinished
+/// shard's folder or the missing chunks (and, when the shards left their markers, the
+/// missing shards).
+pub(crate) fn plan_merge(dirs: &[PathBuf], out: &Path) -> Result<SweepMerge, CampaignError> {
     let set = ShardSet::open(dirs)?;
     let (path, manifest) = read_manifest(&dirs[0])?.ok_or_else(|| CampaignError::NoManifest {
         kind: CampaignKind::Sweep,
         path: dirs[0].join(MANIFEST_FILE),
     })?;
     let sweep = Sweep::from_manifest(&path, manifest)?;
-    let total = sweep.chunk_count();
     set.check_jobs(&sweep)?;
     let chunks = set.chunks(&sweep)?;
-    CampaignError::create_folder(out)?;
-    chunked::claim_folder(&sweep, out)?;
+    chunked::check_output(&sweep, out)?;
     // vehicles first: a configs chunk never exists without its vehicles
-    set.copy_chunks(&chunks, out, |dir, c| {
+    let mut files = set.chunk_copies(&chunks, out, |dir, c| {
         let (configs, vehicles) = chunk_paths(dir, c);
         vec![vehicles, configs]
     })?;
+    let chunk_files = files.len();
     let rows: Vec<ConfigMetrics> = chunks.into_iter().flat_map(|(_, r)| r).collect();
-    let files = write_final(out, &rows)?;
-    Ok(SweepOutcome {
-        chunks_total: total,
-        chunks_computed: 0,
-        chunks_reused: total,
-        simulations: 0,
-        steps: 0,
-        vehicle_updates: 0,
-        rows: Some(rows),
+    files.push((
+        out.join(schema::configs::FILE),
+        output::configs_csv(&rows)?.into_bytes(),
+    ));
+    files.push((
+        out.join(schema::vehicles::FILE),
+        output::vehicles_csv(&rows)?.into_bytes(),
+    ));
+    Ok(SweepMerge {
+        sweep,
+        rows,
         files,
+        chunk_files,
     })
 }

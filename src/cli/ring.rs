@@ -1,16 +1,24 @@
 //! Flags shared by the ring examples (`ring_throughput`, `ring_volatility`,
-//! `ring_campaign`). Unset flags take the example's own defaults ([`RingDefaults`]).
+//! `ring_campaign`), their campaigns and how they run or merge them
+//! ([`RingArgs::run_or_merge`]). Unset flags take the example's own defaults
+//! ([`RingDefaults`]).
 //! [`RingCli`] is the whole command line of an example with no flags of its own; one with
 //! more flattens [`RingArgs`] into its own parser (`ring_campaign`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use clap::{Args, CommandFactory as _, FromArgMatches as _, Parser};
 use sim_core::FieldError;
 
-use crate::campaign::ring::{self as campaign, RingCampaign, RingJob, STUDY_DENSITIES};
+use crate::campaign::merge::{finish_ring, merge, Merged};
+use crate::campaign::ring::{
+    self as campaign, run_campaign, CampaignFigure, RingCampaign, RingJob, STUDY_DENSITIES,
+};
 use crate::campaign::sweep::{Shard, SweepOptions};
+use crate::campaign::{CampaignError, CampaignKind};
 use crate::error::SetupError;
+use crate::output::ring::RunRow;
 use crate::ring::{Composition, LaneChangeSpec, RingSetup, Start};
 
 /// Parses a seed list: `1..10` (inclusive) or `1,2,5`.
@@ -83,6 +91,18 @@ pub struct RingArgs {
     /// Jobs per chunk file.
     #[arg(long)]
     pub chunk: Option<usize>,
+    /// Merge these shard folders (comma-separated) into the output folder instead of
+    /// running: the job list comes from their manifests, so the grid flags are not
+    /// given again.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        conflicts_with_all = [
+            "densities", "compositions", "n", "r", "seeds", "warmup", "measure", "dt",
+            "length", "start", "lane_change", "shard", "chunk",
+        ]
+    )]
+    pub merge: Option<Vec<PathBuf>>,
     /// `--fresh`.
     #[command(flatten)]
     pub rerun: crate::cli::RerunArgs,
@@ -108,6 +128,19 @@ impl RingCli {
             .unwrap_or_else(|e| e.exit())
             .ring
     }
+}
+
+/// What [`RingArgs::run_or_merge`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingDone {
+    /// The campaign run, or the one the merged shards recorded.
+    pub campaign: RingCampaign,
+    /// Every run's row, in job order, once all are done (`None` after only a shard).
+    pub rows: Option<Vec<RunRow>>,
+    /// The final files written (CSVs, figure).
+    pub files: Vec<PathBuf>,
+    /// One line: chunks computed and reused and the work done, or what was merged.
+    pub summary: String,
 }
 
 /// An example's defaults for unset flags.
@@ -194,6 +227,107 @@ impl RingArgs {
             c.chunk_size = k;
         }
         Ok(c)
+    }
+
+    /// The `ring_throughput` example's campaign: its defaults (the ten densities, one
+    /// seed, the coarse base set-up), one figure panel per (N, R) pair — (4, 0.25),
+    /// (8, 0.5), (16, 0.75) unless `--n`/`--r` give their cross product — and the
+    /// throughput figure.
+    pub fn throughput_campaign(&self) -> Result<RingCampaign, SetupError> {
+        let defaults = RingDefaults::spec(vec![1], RingDefaults::coarse_base());
+        let template = self.campaign(&defaults)?;
+        let pairs: Vec<(usize, f64)> = match (&self.n, &self.r) {
+            (None, None) => vec![(4, 0.25), (8, 0.5), (16, 0.75)],
+            (n, r) => {
+                let n = n.as_ref().unwrap_or(&defaults.n);
+                let r = r.as_ref().unwrap_or(&defaults.r);
+                n.iter()
+                    .flat_map(|&n| r.iter().map(move |&r| (n, r)))
+                    .collect()
+            }
+        };
+        let mut seeds: Vec<u64> = template.jobs.iter().map(|j| j.seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        let densities = self.densities.as_ref().unwrap_or(&defaults.densities);
+        let compositions = self.compositions.as_ref().unwrap_or(&defaults.compositions);
+        let mut c = RingCampaign::new(
+            template.base,
+            campaign::jobs_for_pairs(densities, compositions, &pairs, &seeds)?,
+        );
+        c.chunk_size = template.chunk_size;
+        c.figure = Some(CampaignFigure::Throughput { panels: pairs });
+        Ok(c)
+    }
+
+    /// The `ring_volatility` example's campaign: N = 8 (R = 0.5) at D = 60 and 120,
+    /// every composition, seeds 1 to 3, the coarse base set-up (each overridden by its
+    /// flag), and the volatility figure.
+    pub fn volatility_campaign(&self) -> Result<RingCampaign, SetupError> {
+        let defaults = RingDefaults {
+            densities: vec![60.0, 120.0],
+            n: vec![8],
+            r: vec![0.5],
+            ..RingDefaults::spec(vec![1, 2, 3], RingDefaults::coarse_base())
+        };
+        let mut c = self.campaign(&defaults)?;
+        c.figure = Some(CampaignFigure::Volatility);
+        Ok(c)
+    }
+
+    /// With `--merge`, merges the shard folders into `out` ([`merge`]: the campaign
+    /// their manifests record, every file an unsharded run writes, nothing written
+    /// unless every shard is there and finished); else runs (or resumes) `campaign` into
+    /// `out` with [`RingArgs::options`] and, once every run is done, draws its figure.
+    pub fn run_or_merge(
+        &self,
+        campaign: &RingCampaign,
+        out: &Path,
+    ) -> Result<RingDone, CampaignError> {
+        if let Some(dirs) = &self.merge {
+            // a sweep's folders are not merged by a ring example
+            let not_ring = |d: &PathBuf| CampaignError::NoManifest {
+                kind: CampaignKind::RingCampaign,
+                path: d.join("ring.json"),
+            };
+            if let Some(d) = dirs.iter().find(|d| !d.join("ring.json").exists()) {
+                return Err(not_ring(d));
+            }
+            let merged = merge(dirs, out)?;
+            let Merged::Ring { campaign, rows } = merged.merged else {
+                return Err(not_ring(&dirs[0]));
+            };
+            return Ok(RingDone {
+                summary: format!(
+                    "merged {} from {}",
+                    crate::output::plural(merged.chunks_total, "chunk"),
+                    crate::output::plural(dirs.len(), "folder")
+                ),
+                campaign,
+                rows: Some(rows),
+                files: merged.files,
+            });
+        }
+        let started = Instant::now();
+        let outcome = run_campaign(campaign, out, &self.options())?;
+        let wall = started.elapsed().as_secs_f64();
+        let mut files = outcome.files;
+        if let Some(rows) = &outcome.rows {
+            files.extend(finish_ring(campaign, rows, out)?);
+        }
+        Ok(RingDone {
+            summary: format!(
+                "{} ({} computed, {} reused), {:.3e} vehicle-updates in {wall:.1} s ({:.3e}/s)",
+                crate::output::plural(outcome.chunks_total, "chunk"),
+                outcome.chunks_computed,
+                outcome.chunks_reused,
+                outcome.vehicle_updates as f64,
+                outcome.vehicle_updates as f64 / wall.max(1e-9)
+            ),
+            campaign: campaign.clone(),
+            rows: outcome.rows,
+            files,
+        })
     }
 
     /// Sweep options (shard, `--fresh`; progress on stderr unless `--quiet`).

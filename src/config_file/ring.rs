@@ -43,13 +43,14 @@ use sim_core::{FieldPath, PathSegment};
 use super::{
     entry, file_header, position_of, span_of, ConfigFileError, Doc, FileKind, MAX_STEPS_PER_RUN,
 };
+use crate::campaign::merge::finish_ring;
 use crate::campaign::ring::{
-    jobs, jobs_for_pairs, run_campaign, CampaignOutcome, RingCampaign, RingJob, DEFAULT_RING_CHUNK,
+    jobs, jobs_for_pairs, run_campaign, CampaignFigure, CampaignOutcome, RingCampaign, RingJob,
+    DEFAULT_RING_CHUNK,
 };
 use crate::campaign::sweep::SweepOptions;
 use crate::campaign::CampaignError;
 use crate::error::SetupError;
-use crate::output::ring as ring_output;
 use crate::ring::{Composition, RingSetup, RingSimulation};
 
 /// Most vehicles one ring run may hold (`round(density_per_km · length_m / 1000)`).
@@ -75,6 +76,19 @@ pub enum RingFigure {
     /// `figure_volatility.svg`: volatility box plots, one panel per density (the
     /// `ring_volatility` example's figure; needs `volatility = true`).
     Volatility,
+}
+
+impl RingFigure {
+    /// The figure as the campaign records it, with the throughput figure's `panels`.
+    pub fn of_campaign(self, panels: &[(usize, f64)]) -> Option<CampaignFigure> {
+        match self {
+            Self::None => None,
+            Self::Throughput => Some(CampaignFigure::Throughput {
+                panels: panels.to_vec(),
+            }),
+            Self::Volatility => Some(CampaignFigure::Volatility),
+        }
+    }
 }
 
 /// Which outputs a ring file writes (`[output]`).
@@ -218,31 +232,7 @@ pub fn run_ring(
     let campaign = run_campaign(&file.campaign, out, options)?;
     let mut files = campaign.files.clone();
     if let Some(rows) = &campaign.rows {
-        match file.output.figure {
-            RingFigure::None => {}
-            RingFigure::Throughput => {
-                let svg = out.join("figure_throughput.svg");
-                ring_output::write_throughput_svg(&svg, rows, &file.panels)?;
-                files.push(svg);
-            }
-            RingFigure::Volatility => {
-                let path = out.join("volatility.csv");
-                let text =
-                    std::fs::read_to_string(&path).map_err(|e| CampaignError::Volatility {
-                        path: path.clone(),
-                        message: e.to_string(),
-                    })?;
-                let vol = ring_output::parse_volatility(&text).map_err(|e| {
-                    CampaignError::Volatility {
-                        path,
-                        message: e.to_string(),
-                    }
-                })?;
-                let svg = out.join("figure_volatility.svg");
-                ring_output::write_volatility_svg(&svg, &vol)?;
-                files.push(svg);
-            }
-        }
+        files.extend(finish_ring(&file.campaign, rows, out)?);
         if file.is_single() && file.output.trace {
             files.push(write_trace(file, out)?);
         }
@@ -557,14 +547,16 @@ impl<'a> Doc<'a> {
             density_per_km: setup.density_per_km,
             seed: setup.seed,
         };
+        let panels: Vec<(usize, f64)> = composition.platoon_shape().into_iter().collect();
         let mut campaign = RingCampaign::new(setup, vec![job]);
         campaign.volatility = keys.output.volatility;
+        campaign.figure = keys.output.figure.of_campaign(&panels);
         Ok(RingFile {
             name: self.name(keys.name, default_name)?,
             grid: None,
             campaign,
             output: keys.output,
-            panels: composition.platoon_shape().into_iter().collect(),
+            panels,
         })
     }
 
@@ -681,6 +673,7 @@ impl<'a> Doc<'a> {
         let mut campaign = RingCampaign::new(base, list);
         campaign.chunk_size = keys.chunk_size;
         campaign.volatility = keys.output.volatility;
+        campaign.figure = keys.output.figure.of_campaign(&panels);
         Ok(RingFile {
             name: self.name(keys.name, default_name)?,
             campaign,

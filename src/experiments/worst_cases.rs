@@ -48,6 +48,7 @@ use super::experiment::{Experiment, ExperimentError, Report};
 use crate::campaign::sweep::{
     run_sweep, Shard, Sweep, SweepGroup, SweepOptions, SweepOutcome, DEFAULT_CHUNK_SIZE,
 };
+pub use crate::campaign::sweep::{Selection, WorstCaseReport};
 use crate::campaign::MAX_CAMPAIGN_JOBS;
 use crate::metrics::ConfigMetrics;
 use crate::output::{
@@ -175,18 +176,6 @@ impl WorstCasesParams {
         }
         Ok(letters)
     }
-}
-
-/// One reported selection of a campaign: the configurations of one alphabet (or an
-/// explicit list, `alphabet` empty) within one sweep group.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Selection {
-    /// Index of the sweep group.
-    pub group: usize,
-    /// The alphabet's letters as written (empty for an explicit list).
-    pub alphabet: String,
-    /// Its configurations.
-    pub configs: BTreeSet<Configuration>,
 }
 
 /// The jobs of one group of N vehicles and its per-alphabet selections: each alphabet's
@@ -347,6 +336,27 @@ pub fn worst_cases_csv(
     csv
 }
 
+/// What a finished `sweep` (all its `rows`, in job order) writes into `out` besides its
+/// CSVs, formatted: with a worst-case report ([`Sweep::worst_cases`]), `worst_cases.csv`
+/// ([`worst_cases_csv`]) and the distribution figures ([`distribution_figures`]); nothing
+/// without.
+pub fn report_files(
+    sweep: &Sweep,
+    rows: &[ConfigMetrics],
+    out: &Path,
+) -> Result<Vec<(PathBuf, String)>, OutputError> {
+    let Some(report) = sweep.worst_cases() else {
+        return Ok(Vec::new());
+    };
+    let groups = sweep.groups();
+    let mut files = vec![(
+        out.join("worst_cases.csv"),
+        worst_cases_csv(groups, &report.selections, report.varied_axes, rows),
+    )];
+    files.extend(distribution_figures(groups, rows, out)?);
+    Ok(files)
+}
+
 /// A readable summary of [`worst_cases_csv`]: one line per selection and criterion.
 pub fn worst_cases_summary(
     groups: &[SweepGroup],
@@ -405,7 +415,7 @@ impl WorstCasesOutcome {
 /// progress bar), on the current rayon pool, resuming the chunks already in `out`. The
 /// timing line and the per-selection worst cases go to `log` as they are known. Once
 /// every chunk is done (not after computing only a shard: merge the shard folders with
-/// [`crate::campaign::sweep::merge`] first), writes `worst_cases.csv` and the
+/// [`crate::campaign::merge::merge`] first), writes `worst_cases.csv` and the
 /// distribution figures, all formatted before the first is written and each written
 /// atomically. Invalid parameters are rejected before anything runs.
 pub fn run_with(
@@ -416,7 +426,10 @@ pub fn run_with(
 ) -> Result<WorstCasesOutcome, ExperimentError> {
     let (groups, selections) = plan(params)?;
     let jobs: usize = groups.iter().map(|g| g.configs.len()).sum();
-    let sweep = Sweep::new(groups, params.chunk_size)?;
+    let sweep = Sweep::new(groups, params.chunk_size)?.with_worst_cases(WorstCaseReport {
+        selections,
+        varied_axes: false,
+    });
     let started = Instant::now();
     let outcome = run_sweep(&sweep, out, options)?;
     let wall_s = started.elapsed().as_secs_f64();
@@ -443,8 +456,26 @@ pub fn run_with(
     let Some(rows) = &done.sweep.rows else {
         return Ok(done);
     };
+    log(&selection_report(&sweep, rows)?);
+    done.written = vec![out.join("configs.csv"), out.join("vehicles.csv")];
+    for (path, text) in report_files(&sweep, rows, out)? {
+        write_atomic(&path, text.as_bytes())?;
+        done.written.push(path);
+    }
+    Ok(done)
+}
+
+/// The worst cases of every selection of a finished `sweep`'s report, as the
+/// `worst_cases` example prints them: a heading per (scenario, N, alphabet) with its
+/// count of configurations (and of collided ones), then a line per pick. Errors if a
+/// selection's rows are not all there.
+pub fn selection_report(sweep: &Sweep, rows: &[ConfigMetrics]) -> Result<String, ExperimentError> {
+    let Some(report) = sweep.worst_cases() else {
+        return Ok(String::new());
+    };
     let groups = sweep.groups();
-    for (sel, picked) in selected(groups, &selections, rows) {
+    let mut text = String::new();
+    for (sel, picked) in selected(groups, &report.selections, rows) {
         let g = &groups[sel.group];
         let (scenario, n) = (g.setup.scenario.kind(), g.n());
         if picked.len() != sel.configs.len() {
@@ -456,7 +487,8 @@ pub fn run_with(
             )));
         }
         let collided = picked.iter().filter(|m| m.collided).count();
-        let mut text = format!(
+        let _ = write!(
+            text,
             "\n{scenario} scenario, N = {n}, alphabet {} ({} configurations{}):\n",
             sel.alphabet,
             picked.len(),
@@ -469,19 +501,8 @@ pub fn run_with(
         for (criterion, m) in worst_cases(picked.iter().copied()) {
             let _ = writeln!(text, "  {criterion:<13} {}", worst_case_line(m));
         }
-        log(&text);
     }
-    let mut files = vec![(
-        out.join("worst_cases.csv"),
-        worst_cases_csv(groups, &selections, false, rows),
-    )];
-    files.extend(distribution_figures(groups, rows, out)?);
-    done.written = vec![out.join("configs.csv"), out.join("vehicles.csv")];
-    for (path, text) in files {
-        write_atomic(&path, text.as_bytes())?;
-        done.written.push(path);
-    }
-    Ok(done)
+    Ok(text)
 }
 
 impl Experiment for WorstCasesParams {
@@ -566,7 +587,7 @@ pub fn distribution_figures(
     groups: &[SweepGroup],
     rows: &[ConfigMetrics],
     out: &Path,
-) -> Result<Vec<(PathBuf, String)>, ExperimentError> {
+) -> Result<Vec<(PathBuf, String)>, OutputError> {
     let mut files = Vec::new();
     let mut seen = Vec::new();
     for group in groups {

@@ -11,5 +11,7 @@ pub use crate::output::csv::volatility::{
     parse_volatility, volatility_lines, volatility_rows, VolatilityRow,
 };
 #[cfg(feature = "plots")]
-pub use crate::output::figure::ring::{write_throughput_svg, write_volatility_svg};
+pub use crate::output::figure::ring::{
+    throughput_svg, volatility_svg, write_throughput_svg, write_volatility_svg,
+};
 pub use crate::output::table::{format_lane_table, format_runs_table};

@@ -5,7 +5,7 @@
 use std::fs;
 
 use clap::Parser;
-use mixplat::campaign::ring::{jobs_for_pairs, run_campaign};
+use mixplat::campaign::ring::{jobs_for_pairs, run_campaign, CampaignFigure, RingCampaign};
 use mixplat::cli::ring::{RingCli, RingDefaults};
 use mixplat::config_file::{load_file, parse_str, run_ring, RingFigure, RingFile, ScenarioFile};
 use mixplat::output::ring::RunRow;
@@ -187,8 +187,17 @@ fn shipped_ring_campaigns_are_the_examples_job_lists() {
         },
         ..ring_campaign_defaults()
     };
-    assert_eq!(vol.campaign, example(&defaults));
+    assert_eq!(
+        vol.campaign,
+        RingCampaign {
+            figure: Some(CampaignFigure::Volatility),
+            ..example(&defaults)
+        }
+    );
     assert_eq!(vol.output.figure, RingFigure::Volatility);
+    // the file is the example's campaign, figure included
+    let flags = RingCli::parse_from(["example"]).ring;
+    assert_eq!(vol.campaign, flags.volatility_campaign().unwrap());
     // ring_throughput: the three panels
     let thr = ring_file("ring_throughput.toml");
     let pairs = [(4, 0.25), (8, 0.5), (16, 0.75)];
@@ -204,6 +213,13 @@ fn shipped_ring_campaigns_are_the_examples_job_lists() {
     );
     assert_eq!(thr.panels, pairs);
     assert_eq!(thr.output.figure, RingFigure::Throughput);
+    assert_eq!(
+        thr.campaign.figure,
+        Some(CampaignFigure::Throughput {
+            panels: pairs.to_vec()
+        })
+    );
+    assert_eq!(thr.campaign, flags.throughput_campaign().unwrap());
 }
 
 #[test]
@@ -382,12 +398,24 @@ fn ring_commands_dispatch_guard_and_merge() {
     assert!(again.contains("(0 computed, "), "{again}");
     let merged = dir.path().join("m");
     let m = merged.to_str().unwrap();
-    assert!(mixplat_fails(&["merge", out, "--out", m]).contains("--campaign"));
-    mixplat_ok(&["merge", out, "--out", m, "--campaign", file]);
-    assert_eq!(
-        fs::read(a.join("runs.csv")).unwrap(),
-        fs::read(merged.join("runs.csv")).unwrap()
-    );
+    // the manifest describes the campaign: no file needed (the old flag still accepted)
+    mixplat_ok(&["merge", out, "--out", m]);
+    for f in ["runs.csv", "volatility.csv", "ring.json"] {
+        assert_eq!(
+            fs::read(a.join(f)).unwrap(),
+            fs::read(merged.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let again = dir.path().join("m2");
+    mixplat_ok(&[
+        "merge",
+        out,
+        "--out",
+        again.to_str().unwrap(),
+        "--campaign",
+        file,
+    ]);
 }
 
 #[test]

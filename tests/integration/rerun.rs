@@ -224,6 +224,7 @@ fn the_ring_examples_flags() {
         threads: None,
         shard: None,
         chunk: None,
+        merge: None,
     };
     let run = |seeds: &str, fresh: bool| {
         let a = args(seeds, fresh);

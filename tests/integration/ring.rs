@@ -3,7 +3,8 @@
 
 use std::fs;
 
-use mixplat::campaign::ring::{jobs, merge, run_campaign, RingCampaign};
+use mixplat::campaign::merge::merge;
+use mixplat::campaign::ring::{jobs, run_campaign, RingCampaign};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
 use mixplat::output::csv::runs;
 use mixplat::output::ring::{runs_lines, RunRow};
@@ -402,18 +403,13 @@ fn campaigns_resume_shard_and_merge_to_the_same_bytes() {
         .unwrap();
         assert_eq!(o.chunks_computed, 3);
     }
-    merge(
-        &campaign,
-        &[a.path().into(), b.path().into()],
-        merged.path(),
-    )
-    .unwrap();
+    merge(&[a.path().into(), b.path().into()], merged.path()).unwrap();
     assert_eq!(fs::read(merged.path().join("runs.csv")).unwrap(), reference);
     assert_eq!(
         fs::read(merged.path().join("volatility.csv")).unwrap(),
         vol_ref
     );
-    assert!(merge(&campaign, &[a.path().into()], merged.path()).is_err());
+    assert!(merge(&[a.path().into()], merged.path()).is_err());
 
     // another job list into the same folder is refused
     let mut other = tiny_campaign();

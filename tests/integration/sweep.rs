@@ -5,8 +5,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use mixplat::campaign::ring::{self as campaign, jobs, run_campaign, RingCampaign};
-use mixplat::campaign::sweep::{merge, run_sweep, Shard, Sweep, SweepGroup, SweepOptions};
+use mixplat::campaign::merge::{merge, MergeOutcome, Merged};
+use mixplat::campaign::ring::{jobs, run_campaign, RingCampaign};
+use mixplat::campaign::sweep::{run_sweep, Shard, Sweep, SweepGroup, SweepOptions};
 use mixplat::campaign::CampaignError;
 use mixplat::output::{configs_csv, vehicles_csv};
 use mixplat::platoon::study::run_study;
@@ -31,6 +32,14 @@ fn sweep() -> Sweep {
         ),
     ];
     Sweep::new(groups, 4).unwrap()
+}
+
+/// How many rows a merge of sweep folders assembled.
+fn sweep_rows(merged: &MergeOutcome) -> Option<usize> {
+    match &merged.merged {
+        Merged::Sweep { rows, .. } => Some(rows.len()),
+        Merged::Ring { .. } => None,
+    }
 }
 
 /// `configs.csv` and `vehicles.csv` of a folder.
@@ -192,7 +201,7 @@ fn merged_shards_equal_the_unsharded_run() {
 
     // the merge of both shards is the unsharded output
     let merged = merge(&[s1.path().into(), s2.path().into()], out.path()).unwrap();
-    assert_eq!(merged.rows.map(|r| r.len()), Some(17));
+    assert_eq!(sweep_rows(&merged), Some(17));
     assert_eq!(&outputs(out.path()), reference());
     // and the merged folder is a complete sweep folder: a rerun computes nothing
     let again = run_sweep(&sweep(), out.path(), &quiet()).unwrap();
@@ -280,7 +289,7 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     let dirs: Vec<PathBuf> = vec![a.path().into(), c.path().into()];
     let err = merge(&dirs, out.path()).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &torn),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if *path == torn),
         "{err:?}"
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
@@ -305,7 +314,7 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     fs::remove_file(c.path().join("sweep.json")).unwrap();
     let err = merge(&dirs, out.path()).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::NoManifest { path, .. } if path == &c.path().join("sweep.json")),
+        matches!(&err, CampaignError::NoManifest { path, .. } if *path == c.path().join("sweep.json")),
         "{err:?}"
     );
     assert!(err.to_string().contains("no sweep manifest"), "{err}");
@@ -318,7 +327,7 @@ fn merging_another_sweep_a_torn_chunk_or_a_foreign_folder_is_refused() {
     // rerun, the shard is whole again and the merge goes through
     run_sweep(&small_sweep(2), c.path(), &half(2)).unwrap();
     let merged = merge(&dirs, out.path()).unwrap();
-    assert_eq!(merged.rows.map(|r| r.len()), Some(4));
+    assert_eq!(sweep_rows(&merged), Some(4));
 }
 
 /// eidm and acc at 20 veh/km, seeds 1 to 3, on a short ring: 6 jobs in 3 chunks of 2.
@@ -353,7 +362,7 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     }
     let merge = |dirs: &[&TempDir]| {
         let dirs: Vec<PathBuf> = dirs.iter().map(|d| d.path().to_path_buf()).collect();
-        campaign::merge(&campaign, &dirs, out.path())
+        merge(&dirs, out.path())
     };
 
     // a missing shard: its chunks are named
@@ -391,7 +400,7 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     assert!(!out.path().join("runs.csv").exists());
 
     // both shards: the unsharded bytes
-    let files = merge(&[&a, &b]).unwrap();
+    let files = merge(&[&a, &b]).unwrap().files;
     assert_eq!(
         files,
         ["runs.csv", "volatility.csv"].map(|f| out.path().join(f))
@@ -409,7 +418,7 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     assert_eq!(resumed.chunks_computed, 0);
     assert_eq!(resumed.chunks_reused, resumed.chunks_total);
     let again_out = TempDir::new("sweep", "ring-out-again");
-    campaign::merge(&campaign, &[out.path().to_path_buf()], again_out.path()).unwrap();
+    mixplat::campaign::merge::merge(&[out.path().to_path_buf()], again_out.path()).unwrap();
     for f in ["runs.csv", "volatility.csv", "ring.json"] {
         assert_eq!(
             fs::read(out.path().join(f)).unwrap(),
@@ -429,13 +438,13 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     fs::remove_file(&runs).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if *path == runs),
         "{err:?}"
     );
     fs::write(&runs, &text[..text.len() - 3]).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if *path == runs),
         "{err:?}"
     );
     assert!(err.to_string().contains("rerun that shard"), "{err}");
@@ -444,7 +453,7 @@ fn ring_shard_folders_merge_under_the_sweep_checks() {
     fs::write(&runs, text.replacen(",seed,", ",seeds,", 1)).unwrap();
     let err = merge(&[&a, &b]).unwrap_err();
     assert!(
-        matches!(&err, CampaignError::CorruptChunk { path, .. } if path == &runs),
+        matches!(&err, CampaignError::CorruptChunk { path, .. } if *path == runs),
         "{err:?}"
     );
     assert!(err.to_string().contains("`seeds`"), "{err}");

@@ -148,7 +148,7 @@ fn a_user_law_runs_in_a_sweep_and_its_folder_refuses_the_built_in_laws() {
     );
     // the laws' name is in the manifest, so a merge of the folder checks it
     let merged = TempDir::new("user-law", "merged");
-    mixplat::campaign::sweep::merge(&[dir.path().to_path_buf()], merged.path()).unwrap();
+    mixplat::campaign::merge::merge(&[dir.path().to_path_buf()], merged.path()).unwrap();
 }
 
 /// One lane (no lane changes), platoons of 4 whose followers and heads run the user law

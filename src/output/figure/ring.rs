@@ -48,8 +48,7 @@ pub fn write_throughput_svg(
     rows: &[RunRow],
     panels: &[(usize, f64)],
 ) -> Result<(), OutputError> {
-    let svg = throughput_svg(rows, panels).map_err(plot_err(path))?;
-    write_atomic(path, svg.as_bytes())
+    write_atomic(path, throughput_svg(path, rows, panels)?.as_bytes())
 }
 
 fn mean_by_density(rows: &[&RunRow], value: impl Fn(&RunRow) -> Option<f64>) -> Vec<(f64, f64)> {
@@ -68,7 +67,17 @@ fn mean_by_density(rows: &[&RunRow], value: impl Fn(&RunRow) -> Option<f64>) -> 
         .collect()
 }
 
-fn throughput_svg(rows: &[RunRow], panels: &[(usize, f64)]) -> Result<String, String> {
+/// The throughput figure of [`write_throughput_svg`], formatted (`path` names it in an
+/// error).
+pub fn throughput_svg(
+    path: &std::path::Path,
+    rows: &[RunRow],
+    panels: &[(usize, f64)],
+) -> Result<String, OutputError> {
+    draw_throughput(rows, panels).map_err(plot_err(path))
+}
+
+fn draw_throughput(rows: &[RunRow], panels: &[(usize, f64)]) -> Result<String, String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let mut svg = String::new();
     {
@@ -208,8 +217,7 @@ pub fn write_volatility_svg(
     path: &std::path::Path,
     rows: &[VolatilityRow],
 ) -> Result<(), OutputError> {
-    let svg = volatility_svg(rows).map_err(plot_err(path))?;
-    write_atomic(path, svg.as_bytes())
+    write_atomic(path, volatility_svg(path, rows)?.as_bytes())
 }
 
 /// `, N = 8, R = 0.5` when the platoon rows share one shape, else nothing.
@@ -223,7 +231,16 @@ fn platoon_shape(rows: &[VolatilityRow]) -> String {
     }
 }
 
-fn volatility_svg(rows: &[VolatilityRow]) -> Result<String, String> {
+/// The volatility figure of [`write_volatility_svg`], formatted (`path` names it in an
+/// error).
+pub fn volatility_svg(
+    path: &std::path::Path,
+    rows: &[VolatilityRow],
+) -> Result<String, OutputError> {
+    draw_volatility(rows).map_err(plot_err(path))
+}
+
+fn draw_volatility(rows: &[VolatilityRow]) -> Result<String, String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let mut ds: Vec<f64> = rows.iter().map(|r| r.density).collect();
     ds.sort_by(f64::total_cmp);
@@ -318,7 +335,7 @@ mod tests {
     #[test]
     fn throughput_panels_are_captioned_by_n_and_r() {
         let rows = crate::output::fixtures::run_rows();
-        let svg = throughput_svg(&rows, &[(8, 0.5)]).unwrap();
+        let svg = draw_throughput(&rows, &[(8, 0.5)]).unwrap();
         assert!(svg.contains("N = 8, R = 0.5"));
     }
 
@@ -328,14 +345,14 @@ mod tests {
         for r in &mut rows {
             r.collided = false;
         }
-        let clean = throughput_svg(&rows, &[(8, 0.5)]).unwrap();
+        let clean = draw_throughput(&rows, &[(8, 0.5)]).unwrap();
         assert!(!clean.contains("a run collided"));
         let first = rows.iter().map(|r| r.density).fold(f64::INFINITY, f64::min);
         for r in rows.iter_mut().filter(|r| r.density == first) {
             r.collided = true;
             r.throughput_vph = None;
         }
-        let svg = throughput_svg(&rows, &[(8, 0.5)]).unwrap();
+        let svg = draw_throughput(&rows, &[(8, 0.5)]).unwrap();
         assert!(svg.contains("a run collided"));
         // the shade is a grey no series uses
         let shade = format!(
