@@ -11,6 +11,7 @@ mod experiments_analysis;
 mod experiments_registry;
 mod golden;
 mod kernel;
+mod merge;
 mod physics;
 mod rerun;
 mod ring;
