@@ -16,6 +16,7 @@
 //! cargo run --release --example worst_cases                       # the whole campaign
 //! cargo run --release --example worst_cases -- --shard 2/4 --out results/wc-2   # one shard
 //! cargo run --release --example worst_cases -- --merge results/wc-1,results/wc-2,…  # merge
+//! cargo run --release --example worst_cases -- --n 4 --seeds 1..5   # spread over 5 beacon phases
 //! ```
 
 use std::path::PathBuf;
@@ -24,6 +25,7 @@ use anyhow::Context as _;
 use clap::Parser;
 use mixplat::campaign::merge::{merge, Merged};
 use mixplat::campaign::sweep::{Shard, SweepOptions};
+use mixplat::cli::ring::parse_seeds;
 use mixplat::cli::thread_pool;
 use mixplat::experiments::worst_cases::{run_with, selection_report, WorstCasesParams};
 use mixplat::experiments::Report as _;
@@ -54,6 +56,11 @@ struct Cli {
     /// Master seed: the random sample and the beacon phases.
     #[arg(long, default_value_t = WorstCasesParams::default().seed)]
     seed: u64,
+    /// Beacon-phase seeds (`1..3` or `1,2,3`): every configuration runs once under each,
+    /// and each picked configuration is reported with its min / median / max over them
+    /// (ranked by the median). Default: one run, phases drawn with `--seed`.
+    #[arg(long)]
+    seeds: Option<String>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -66,7 +73,7 @@ struct Cli {
         long,
         value_delimiter = ',',
         conflicts_with_all = [
-            "n", "alphabet", "scenario", "sample", "exhaustive_max", "seed", "shard",
+            "n", "alphabet", "scenario", "sample", "exhaustive_max", "seed", "seeds", "shard",
             "chunk_size",
         ]
     )]
@@ -108,6 +115,12 @@ fn run() -> anyhow::Result<()> {
         sample: cli.sample,
         exhaustive_max: cli.exhaustive_max,
         seed: cli.seed,
+        seeds: cli
+            .seeds
+            .as_deref()
+            .map(parse_seeds)
+            .transpose()
+            .map_err(anyhow::Error::msg)?,
         chunk_size: cli.chunk_size,
     };
     if let Some(dirs) = &cli.merge {

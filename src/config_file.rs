@@ -1653,6 +1653,7 @@ impl<'a> Doc<'a> {
         let sweep = sweep.with_worst_cases(WorstCaseReport {
             selections,
             varied_axes: seeds.len() > 1 || comms.len() > 1 || elections.len() > 1,
+            over_seeds: false,
         });
         Ok(Campaign {
             name: self.name(keys.name, default_name)?,

@@ -123,6 +123,10 @@ pub struct WorstCaseReport {
     /// Whether the groups differ in seed, comm mode or election (then the table gets
     /// `seed,comm,election` columns).
     pub varied_axes: bool,
+    /// Whether the groups are the same configurations under several beacon-phase seeds,
+    /// reported together: each configuration's min / median / max over the seeds
+    /// (`worst_cases --seeds`).
+    pub over_seeds: bool,
 }
 
 /// A [`Selection`] as `sweep.json` records it.
@@ -137,6 +141,8 @@ struct ManifestSelection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct ManifestReport {
     varied_axes: bool,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    over_seeds: bool,
     selections: Vec<ManifestSelection>,
 }
 
@@ -144,6 +150,7 @@ impl ManifestReport {
     fn of(report: &WorstCaseReport) -> Self {
         Self {
             varied_axes: report.varied_axes,
+            over_seeds: report.over_seeds,
             selections: report
                 .selections
                 .iter()
@@ -180,6 +187,7 @@ impl ManifestReport {
         Ok(WorstCaseReport {
             selections,
             varied_axes: self.varied_axes,
+            over_seeds: self.over_seeds,
         })
     }
 }

@@ -11,7 +11,8 @@
 //! `alphabet`, `limit`, `threads`, `chunk`, `top`, `sample`, `seed`, `comm`, `fresh`,
 //! `no_sim`, `refine`, `refine_starts`;
 //! [`WorstCasesParams`](crate::experiments::worst_cases::WorstCasesParams): `scenarios`,
-//! `n`, `alphabets`, `sample`, `exhaustive_max`, `seed`, `chunk_size`), next to `kind` and
+//! `n`, `alphabets`, `sample`, `exhaustive_max`, `seed`, `seeds`, `chunk_size`), next to
+//! `kind` and
 //! `name` (default: the file name; the output folder is `results/<name>/`). `mixplat run`
 //! runs them ([`ExperimentParams::run_printing`]); `--seed` overrides the `seed` of an
 //! experiment that has one ([`crate::experiments::Experiment::set_seed`]).

@@ -52,7 +52,8 @@ pub use crate::campaign::sweep::{Selection, WorstCaseReport};
 use crate::campaign::MAX_CAMPAIGN_JOBS;
 use crate::metrics::ConfigMetrics;
 use crate::output::{
-    worst_case_cells, worst_case_line, worst_cases, write_atomic, MetricKey, OutputError,
+    seed_spread_cells, seed_spread_line, seed_spread_picks, worst_case_cells, worst_case_line,
+    worst_cases, write_atomic, MetricKey, OutputError, SeedSpread, SEED_SPREAD_HEADER,
     WORST_CASES_HEADER,
 };
 use crate::platoon::scenario::MAX_VEHICLES;
@@ -78,6 +79,13 @@ pub struct WorstCasesParams {
     pub exhaustive_max: u64,
     /// Master seed: the random sample and the beacon phases. Default 1.
     pub seed: u64,
+    /// Beacon-phase seeds: when given, every configuration runs once under each (the
+    /// random sample is still drawn with `seed`), and `worst_cases.csv` and the printed
+    /// table report each picked configuration's min / median / max over them
+    /// ([`SeedSpread`], ranked by the median). Default none: one run per configuration,
+    /// its beacon phases drawn with `seed`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seeds: Option<Vec<u64>>,
     /// Jobs per resumable chunk (at least 1). Default
     /// [`DEFAULT_CHUNK_SIZE`].
     pub chunk_size: usize,
@@ -92,6 +100,7 @@ impl Default for WorstCasesParams {
             sample: 1000,
             exhaustive_max: 10_000,
             seed: 1,
+            seeds: None,
             chunk_size: DEFAULT_CHUNK_SIZE,
         }
     }
@@ -174,6 +183,15 @@ impl WorstCasesParams {
         if self.chunk_size == 0 {
             return Err(FieldError::new("chunk_size", 0, "at least 1"));
         }
+        if let Some(seeds) = &self.seeds {
+            if seeds.is_empty() || first_occurrences(seeds).len() != seeds.len() {
+                return Err(FieldError::new(
+                    "seeds",
+                    format!("{seeds:?}"),
+                    "distinct beacon-phase seeds such as [1, 2, 3]",
+                ));
+            }
+        }
         Ok(letters)
     }
 }
@@ -217,16 +235,15 @@ pub fn plan_group<'a>(
 }
 
 /// The sweep groups (one per (scenario, N), in that nesting order, with the default
-/// set-up of the scenario and `seed`) and the selections to report, in group order.
+/// set-up of the scenario and `seed`; with `seeds`, one per (scenario, N, seed), the
+/// seed innermost, each of the same configurations) and the selections to report, in
+/// group order.
 pub fn plan(params: &WorstCasesParams) -> Result<(Vec<SweepGroup>, Vec<Selection>), FieldError> {
     let letters = params.letters()?;
+    let phase_seeds = params.seeds.clone().unwrap_or_else(|| vec![params.seed]);
     let mut groups = Vec::new();
     let mut selections = Vec::new();
     for kind in first_occurrences(&params.scenarios) {
-        let setup = PlatoonSetup {
-            seed: params.seed,
-            ..PlatoonSetup::new(kind)
-        };
         for n in first_occurrences(&params.n) {
             let alphabets = params
                 .alphabets
@@ -240,14 +257,20 @@ pub fn plan(params: &WorstCasesParams) -> Result<(Vec<SweepGroup>, Vec<Selection
                 params.exhaustive_max,
                 params.seed,
             );
-            for (alphabet, configs) in picked {
-                selections.push(Selection {
-                    group: groups.len(),
-                    alphabet,
-                    configs,
-                });
+            for &seed in &phase_seeds {
+                for (alphabet, configs) in &picked {
+                    selections.push(Selection {
+                        group: groups.len(),
+                        alphabet: alphabet.clone(),
+                        configs: configs.clone(),
+                    });
+                }
+                let setup = PlatoonSetup {
+                    seed,
+                    ..PlatoonSetup::new(kind)
+                };
+                groups.push(SweepGroup::new(setup, jobs.clone()));
             }
-            groups.push(SweepGroup::new(setup.clone(), jobs));
         }
     }
     Ok((groups, selections))
@@ -336,6 +359,82 @@ pub fn worst_cases_csv(
     csv
 }
 
+/// The selections of `groups` that differ only in their beacon-phase seed, reported
+/// together: for each (set-up but the seed, N, alphabet), in order of first appearance,
+/// its first selection and each of its configurations' [`SeedSpread`] over the seeds (in
+/// that selection's job order; [`SeedSpread::seeds`] counts the seeds it ran under).
+pub fn seed_spreads<'a>(
+    groups: &[SweepGroup],
+    selections: &'a [Selection],
+    rows: &'a [ConfigMetrics],
+) -> Vec<(&'a Selection, Vec<SeedSpread>)> {
+    let key = |sel: &Selection| {
+        let g = &groups[sel.group];
+        (
+            PlatoonSetup {
+                seed: 0,
+                ..g.setup.clone()
+            },
+            g.n(),
+            sel.alphabet.clone(),
+        )
+    };
+    // (key, first selection, each seed's rows of it)
+    type Together<'a, 'r> = (
+        (PlatoonSetup, usize, String),
+        &'a Selection,
+        Vec<Vec<&'r ConfigMetrics>>,
+    );
+    let mut together: Vec<Together<'a, 'a>> = Vec::new();
+    for (sel, picked) in selected(groups, selections, rows) {
+        let k = key(sel);
+        match together.iter_mut().find(|t| t.0 == k) {
+            Some(t) => t.2.push(picked),
+            None => together.push((k, sel, vec![picked])),
+        }
+    }
+    let mut out = Vec::with_capacity(together.len());
+    for (_, sel, per_seed) in together {
+        let mut spreads = Vec::with_capacity(sel.configs.len());
+        for m in &per_seed[0] {
+            let runs: Vec<&ConfigMetrics> = per_seed
+                .iter()
+                .filter_map(|seed_rows| seed_rows.iter().copied().find(|r| r.config == m.config))
+                .collect();
+            spreads.extend(SeedSpread::of(&runs));
+        }
+        out.push((sel, spreads));
+    }
+    out
+}
+
+/// `worst_cases.csv` over several seeds (header [`SEED_SPREAD_HEADER`]): for each
+/// selection reported together ([`seed_spreads`]) the configuration with the worst
+/// median Δa(c), the one with the worst median Δd(c) and the one with the best median
+/// η_c, then every configuration that collided under some seed, each with its min /
+/// median / max over the seeds.
+pub fn seed_spread_csv(
+    groups: &[SweepGroup],
+    selections: &[Selection],
+    rows: &[ConfigMetrics],
+) -> String {
+    let mut csv = format!("{SEED_SPREAD_HEADER}\n");
+    for (sel, spreads) in seed_spreads(groups, selections, rows) {
+        let g = &groups[sel.group];
+        for (criterion, s) in seed_spread_picks(&spreads) {
+            csv.push_str(&seed_spread_cells(
+                g.setup.scenario.kind(),
+                g.n(),
+                &sel.alphabet,
+                criterion,
+                s,
+            ));
+            csv.push('\n');
+        }
+    }
+    csv
+}
+
 /// What a finished `sweep` (all its `rows`, in job order) writes into `out` besides its
 /// CSVs, formatted: with a worst-case report ([`Sweep::worst_cases`]), `worst_cases.csv`
 /// ([`worst_cases_csv`]) and the distribution figures ([`distribution_figures`]); nothing
@@ -349,10 +448,12 @@ pub fn report_files(
         return Ok(Vec::new());
     };
     let groups = sweep.groups();
-    let mut files = vec![(
-        out.join("worst_cases.csv"),
-        worst_cases_csv(groups, &report.selections, report.varied_axes, rows),
-    )];
+    let table = if report.over_seeds {
+        seed_spread_csv(groups, &report.selections, rows)
+    } else {
+        worst_cases_csv(groups, &report.selections, report.varied_axes, rows)
+    };
+    let mut files = vec![(out.join("worst_cases.csv"), table)];
     files.extend(distribution_figures(groups, rows, out)?);
     Ok(files)
 }
@@ -429,6 +530,7 @@ pub fn run_with(
     let sweep = Sweep::new(groups, params.chunk_size)?.with_worst_cases(WorstCaseReport {
         selections,
         varied_axes: false,
+        over_seeds: params.seeds.is_some(),
     });
     let started = Instant::now();
     let outcome = run_sweep(&sweep, out, options)?;
@@ -475,6 +577,30 @@ pub fn selection_report(sweep: &Sweep, rows: &[ConfigMetrics]) -> Result<String,
     };
     let groups = sweep.groups();
     let mut text = String::new();
+    if report.over_seeds {
+        for (sel, spreads) in seed_spreads(groups, &report.selections, rows) {
+            let g = &groups[sel.group];
+            let collided = spreads.iter().filter(|s| s.collided()).count();
+            let _ = write!(
+                text,
+                "\n{} scenario, N = {}, alphabet {} ({} configurations over {}{}):\n",
+                g.setup.scenario.kind(),
+                g.n(),
+                sel.alphabet,
+                spreads.len(),
+                crate::output::plural(spreads.first().map_or(0, |s| s.seeds), "seed"),
+                if collided > 0 {
+                    format!(", {collided} COLLIDED under some seed")
+                } else {
+                    String::new()
+                }
+            );
+            for (criterion, s) in seed_spread_picks(&spreads) {
+                let _ = writeln!(text, "  {criterion:<13} {}", seed_spread_line(s));
+            }
+        }
+        return Ok(text);
+    }
     for (sel, picked) in selected(groups, &report.selections, rows) {
         let g = &groups[sel.group];
         let (scenario, n) = (g.setup.scenario.kind(), g.n());
@@ -531,7 +657,10 @@ impl Experiment for WorstCasesParams {
             self.alphabets,
             self.sample,
             self.exhaustive_max,
-            self.seed,
+            match &self.seeds {
+                None => self.seed.to_string(),
+                Some(seeds) => format!("{} (beacon phases {seeds:?})", self.seed),
+            },
             self.chunk_size
         )
     }
@@ -651,11 +780,21 @@ fn draw_distribution(
         let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
         let pad = ((hi - lo) * 0.08).max(1e-3);
         let collided = rows.iter().filter(|m| m.collided).count();
+        // several beacon-phase seeds: a point per run
+        let distinct = rows
+            .iter()
+            .map(|m| &m.config)
+            .collect::<BTreeSet<_>>()
+            .len();
+        let counted = if distinct < rows.len() {
+            format!("{distinct} configurations, {} runs", rows.len())
+        } else {
+            format!("{} configurations", rows.len())
+        };
         let mut chart = ChartBuilder::on(panel)
             .caption(
                 format!(
-                    "{title}, {scenario} scenario, N = {n}: {} configurations{}",
-                    rows.len(),
+                    "{title}, {scenario} scenario, N = {n}: {counted}{}",
                     if collided > 0 {
                         format!(", {collided} collided (red ×, no value)")
                     } else {

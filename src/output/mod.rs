@@ -52,13 +52,14 @@ pub(crate) use self::csv::csv_text;
 pub use self::csv::vehicles::vehicles_csv;
 #[cfg(feature = "files")]
 pub use self::csv::worst_cases::{
-    extreme_by, worst_case_cells, worst_cases, MetricKey, WORST_CASES_HEADER, WORST_CASE_CRITERIA,
+    extreme_by, seed_spread_cells, seed_spread_picks, worst_case_cells, worst_cases, MetricKey,
+    SeedSpread, SEED_SPREAD_HEADER, WORST_CASES_HEADER, WORST_CASE_CRITERIA,
 };
 #[cfg(feature = "plots")]
 pub use self::figure::{write_figure_svg, PALETTE};
 pub use self::io::{write_atomic, write_files};
 #[cfg(feature = "files")]
-pub use self::table::{format_table, plural, worst_case_line};
+pub use self::table::{format_table, plural, seed_spread_line, worst_case_line};
 #[cfg(all(feature = "files", feature = "plots"))]
 use crate::metrics::ConfigMetrics;
 #[cfg(all(feature = "files", feature = "plots"))]

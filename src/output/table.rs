@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 
 use crate::metrics::{ConfigMetrics, VehicleMetrics};
-use crate::output::csv::worst_cases::extreme_by;
+use crate::output::csv::worst_cases::{extreme_by, SeedSpread};
 use crate::output::ring::RunRow;
 use crate::platoon::study::StudyResult;
 
@@ -20,6 +20,26 @@ pub fn worst_case_line(m: &ConfigMetrics) -> String {
         m.delta_d_vehicle,
         metric(m.eta),
         if m.collided { "  COLLIDED" } else { "" }
+    )
+}
+
+/// One readable line for a configuration picked over several seeds (no line end): its
+/// configuration, then min/median/max of Δa(c), Δd(c) and η_c over the seeds, and a
+/// `COLLIDED` marker with the number of seeds it collided under; three decimals.
+pub fn seed_spread_line(s: &SeedSpread) -> String {
+    let spread = |v: &[f64; 3]| format!("{}/{}/{}", metric(v[0]), metric(v[1]), metric(v[2]));
+    format!(
+        "{:<17} Δa = {} m/s²  Δd = {} m  η = {}  (min/median/max over {}){}",
+        s.config.to_string(),
+        spread(&s.delta_a),
+        spread(&s.delta_d),
+        spread(&s.eta),
+        plural(s.seeds, "seed"),
+        if s.collided() {
+            format!("  COLLIDED under {} of them", s.collided_seeds)
+        } else {
+            String::new()
+        }
     )
 }
 

@@ -9,7 +9,12 @@ use mixplat::campaign::sweep::run_sweep;
 use mixplat::config_file::{parse_str, worst_cases_csv, ScenarioFile};
 use mixplat::experiments::worst_cases::{run_with, WorstCasesParams};
 use mixplat::experiments::{Experiment, ExperimentParams, Report as _, KINDS};
-use mixplat::ScenarioKind;
+use mixplat::metrics::ConfigMetrics;
+use mixplat::output::MetricKey;
+use mixplat::platoon::study::run_study;
+use mixplat::{PlatoonSetup, ScenarioKind};
+use vehicles::topology::{parse_alphabet, AllConfigurations};
+use vehicles::Configuration;
 
 use crate::common::{mixplat_ok, quiet, TempDir};
 
@@ -116,6 +121,7 @@ fn worst_cases_experiment_reproduces_the_campaign_file() {
         sample: 5,
         exhaustive_max: 5,
         seed: 2,
+        seeds: None,
         chunk_size: 3,
     };
     let lib = dir.path().join("lib");
@@ -200,4 +206,83 @@ fn outputs_in(dir: &std::path::Path) -> Vec<String> {
         .collect();
     names.sort();
     names
+}
+
+/// `--seeds`: each configuration's min / median / max over the beacon-phase seeds are
+/// values of single-seed runs of that configuration (the study of each seed, run here on
+/// its own), and the picks rank the medians.
+#[test]
+fn worst_cases_over_seeds_report_each_seeds_own_values() {
+    let dir = TempDir::new("registry", "worst-cases-seeds");
+    let params = WorstCasesParams {
+        scenarios: vec![ScenarioKind::Braking],
+        n: vec![3],
+        alphabets: vec!["PL".into()],
+        seeds: Some(vec![1, 2]),
+        chunk_size: 3,
+        ..WorstCasesParams::default()
+    };
+    let mut printed = String::new();
+    run_with(&params, dir.path(), &quiet(), &mut |s| printed.push_str(s)).unwrap();
+    assert!(printed.contains("over 2 seeds"), "{printed}");
+    // each seed's study, independently
+    let configs: Vec<Configuration> =
+        AllConfigurations::new(3, &parse_alphabet("PL").unwrap()).collect();
+    let by_seed: Vec<Vec<ConfigMetrics>> = [1, 2]
+        .iter()
+        .map(|&seed| {
+            let setup = PlatoonSetup {
+                seed,
+                ..PlatoonSetup::new(ScenarioKind::Braking)
+            };
+            run_study(&setup, &configs).unwrap().configs
+        })
+        .collect();
+    let csv = fs::read_to_string(dir.path().join("worst_cases.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let mut criteria = Vec::new();
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        criteria.push(cells[col("criterion")].to_owned());
+        let config: Configuration = cells[col("config")].parse().unwrap();
+        assert_eq!(cells[col("seeds")], "2");
+        let runs: Vec<&ConfigMetrics> = by_seed
+            .iter()
+            .map(|rows| rows.iter().find(|m| m.config == config).unwrap())
+            .collect();
+        assert!(runs.iter().all(|m| !m.collided), "{line}");
+        let metrics: [(&str, MetricKey); 3] = [
+            ("delta_a", |m| m.delta_a),
+            ("delta_d", |m| m.delta_d),
+            ("eta", |m| m.eta),
+        ];
+        for (name, key) in metrics {
+            let value =
+                |stat: &str| -> f64 { cells[col(&format!("{name}_{stat}"))].parse().unwrap() };
+            let (min, median, max) = (value("min"), value("median"), value("max"));
+            assert!(min <= median && median <= max, "{name}: {line}");
+            let (v1, v2) = (key(runs[0]), key(runs[1]));
+            assert_eq!(min, v1.min(v2), "{name} min: {line}");
+            assert_eq!(max, v1.max(v2), "{name} max: {line}");
+            assert!(median == v1 || median == v2, "{name} median: {line}");
+        }
+    }
+    assert_eq!(criteria, ["worst_delta_a", "worst_delta_d", "best_eta"]);
+    // the worst Δd pick has the lowest median (with two seeds: the lower value) of all
+    let lowest = configs
+        .iter()
+        .min_by(|a, b| {
+            let median = |c: &Configuration| {
+                by_seed
+                    .iter()
+                    .map(|rows| rows.iter().find(|m| m.config == *c).unwrap().delta_d)
+                    .fold(f64::INFINITY, f64::min)
+            };
+            median(a).total_cmp(&median(b))
+        })
+        .unwrap();
+    let worst_d = csv.lines().nth(2).unwrap().split(',').nth(4).unwrap();
+    assert_eq!(worst_d, lowest.to_string());
 }
