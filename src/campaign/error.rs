@@ -167,6 +167,9 @@ pub enum CampaignError {
         /// Its chunks missing from every input folder.
         missing: usize,
     },
+    /// A finished campaign draws a figure, and the library was built without `plots`.
+    #[error("this campaign writes {0}, which needs mixplat built with the `plots` feature")]
+    NoPlots(&'static str),
     /// Merge: an input folder holds no campaign manifest.
     #[error(
         "`{}` holds no campaign manifest (sweep.json or ring.json): not a shard's output \

@@ -4,6 +4,10 @@
 //! ([`crate::campaign::sweep::Sweep::worst_cases`]), a ring campaign's figure
 //! ([`RingCampaign::figure`]).
 //!
+//! Drawing the figures (and the worst-case table, written by the experiment) needs the
+//! `plots` feature; without it a campaign that records them is refused
+//! ([`CampaignError::NoPlots`]), one of plain CSVs merges as usual.
+//!
 //! A merge needs nothing but the shard folders: their manifests (`sweep.json`,
 //! `ring.json`) record the job list and what the campaign writes. It checks everything
 //! before it writes anything (every folder holds the same campaign, every chunk is intact
@@ -15,14 +19,18 @@
 use std::path::{Path, PathBuf};
 
 use crate::campaign::chunked;
-use crate::campaign::ring::{self, CampaignFigure, RingCampaign};
+use crate::campaign::ring::{self, RingCampaign};
 use crate::campaign::sweep::{self, Sweep};
 use crate::campaign::CampaignError;
-use crate::experiments::worst_cases::report_files;
 use crate::metrics::ConfigMetrics;
 use crate::output::csv::volatility;
-use crate::output::ring::{parse_volatility, throughput_svg, volatility_svg, RunRow};
+use crate::output::ring::RunRow;
 use crate::output::write_atomic;
+#[cfg(feature = "plots")]
+use crate::{
+    campaign::ring::CampaignFigure,
+    output::ring::{parse_volatility, throughput_svg, volatility_svg},
+};
 
 /// The campaign a merge assembled.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,7 +78,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, CampaignError
             .iter()
             .map(|(p, _)| p.clone())
             .collect();
-        for (path, text) in report_files(&plan.sweep, &plan.rows, out)? {
+        for (path, text) in sweep_report(&plan.sweep, &plan.rows, out)? {
             finals.push(path.clone());
             files.push((path, text.into_bytes()));
         }
@@ -122,11 +130,54 @@ pub fn finish_sweep(
     rows: &[ConfigMetrics],
     out: &Path,
 ) -> Result<Vec<PathBuf>, CampaignError> {
-    write_all(report_files(sweep, rows, out)?)
+    write_all(sweep_report(sweep, rows, out)?)
+}
+
+/// What a finished sweep writes besides its CSVs, formatted
+/// ([`crate::experiments::worst_cases::report_files`]).
+#[cfg(feature = "plots")]
+fn sweep_report(
+    sweep: &Sweep,
+    rows: &[ConfigMetrics],
+    out: &Path,
+) -> Result<Vec<(PathBuf, String)>, CampaignError> {
+    Ok(crate::experiments::worst_cases::report_files(
+        sweep, rows, out,
+    )?)
+}
+
+/// Without `plots`: nothing for a sweep of plain CSVs, else an error.
+#[cfg(not(feature = "plots"))]
+fn sweep_report(
+    sweep: &Sweep,
+    _rows: &[ConfigMetrics],
+    _out: &Path,
+) -> Result<Vec<(PathBuf, String)>, CampaignError> {
+    match sweep.worst_cases() {
+        None => Ok(Vec::new()),
+        Some(_) => Err(CampaignError::NoPlots(
+            "a worst-case table and distribution figures",
+        )),
+    }
+}
+
+/// Without `plots`: nothing for a campaign without a figure, else an error.
+#[cfg(not(feature = "plots"))]
+fn ring_figure(
+    campaign: &RingCampaign,
+    _rows: &[RunRow],
+    _volatility: Option<&str>,
+    _out: &Path,
+) -> Result<Option<(PathBuf, String)>, CampaignError> {
+    match campaign.figure {
+        None => Ok(None),
+        Some(_) => Err(CampaignError::NoPlots("a figure")),
+    }
 }
 
 /// The figure of a finished ring campaign, formatted, if it draws one; the volatility
 /// figure reads `volatility` (the text of `volatility.csv`).
+#[cfg(feature = "plots")]
 fn ring_figure(
     campaign: &RingCampaign,
     rows: &[RunRow],
@@ -162,7 +213,7 @@ pub fn finish_ring(
     out: &Path,
 ) -> Result<Vec<PathBuf>, CampaignError> {
     let text = match campaign.figure {
-        Some(CampaignFigure::Volatility) => {
+        Some(ring::CampaignFigure::Volatility) => {
             let path = out.join(volatility::FILE);
             Some(
                 std::fs::read_to_string(&path).map_err(|e| CampaignError::Volatility {

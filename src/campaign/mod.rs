@@ -4,7 +4,7 @@
 //!   reuse, shard ownership, parallel chunk computation, merging of shard folders.
 //! - [`sweep`] runs single-platoon campaigns (many (scenario, N) groups of configurations).
 //! - [`ring`] runs ring-road campaigns (densities × compositions × seeds).
-//! - [`merge`] (with `plots`) merges the shard folders of either kind, reading the job
+//! - [`merge`] merges the shard folders of either kind, reading the job
 //!   list from their manifests, and writes what a finished campaign writes besides its
 //!   CSVs (a sweep's worst-case table and figures, a ring campaign's figure).
 //!
@@ -17,7 +17,6 @@ pub const MAX_CAMPAIGN_JOBS: usize = 2_000_000;
 
 pub(crate) mod chunked;
 mod error;
-#[cfg(feature = "plots")]
 pub mod merge;
 mod progress;
 pub mod rerun;
