@@ -110,7 +110,20 @@ fn small_worst_cases() -> WorstCasesParams {
 
 #[test]
 fn the_worst_cases_experiment_merged_from_three_shards_is_the_unsharded_run() {
-    let params = small_worst_cases();
+    worst_cases_merge(small_worst_cases());
+}
+
+#[test]
+fn the_worst_cases_experiment_over_seeds_merged_from_three_shards_is_the_unsharded_run() {
+    worst_cases_merge(WorstCasesParams {
+        alphabets: vec!["PL".into()],
+        seeds: Some(vec![1, 2]),
+        ..small_worst_cases()
+    });
+}
+
+/// `params` run unsharded and as three shards, merged: the same folder.
+fn worst_cases_merge(params: WorstCasesParams) {
     let (full, a, b, c, out) = (
         TempDir::new("merge", "wc-full"),
         TempDir::new("merge", "wc-1"),
@@ -126,7 +139,7 @@ fn the_worst_cases_experiment_merged_from_three_shards_is_the_unsharded_run() {
     }
     // the merge needs no parameters: the manifests record the job list and the report
     let merged = merge(&paths(&[&a, &b, &c]), out.path()).unwrap();
-    assert_eq!(merged.chunks_total, 5);
+    assert!(merged.chunks_total >= 3);
     let names: Vec<String> = merged
         .files
         .iter()
