@@ -16,15 +16,18 @@
 //! cargo run --release --example worst_cases                       # the whole campaign
 //! cargo run --release --example worst_cases -- --shard 2/4 --out results/wc-2   # one shard
 //! cargo run --release --example worst_cases -- --merge results/wc-1,results/wc-2,…  # merge
+//! cargo run --release --example worst_cases -- --n 4 --seeds 1..5   # spread over 5 beacon phases
 //! ```
 
 use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::Parser;
-use mixplat::campaign::sweep::{merge, Shard, SweepOptions};
+use mixplat::campaign::merge::{merge, Merged};
+use mixplat::campaign::sweep::{Shard, SweepOptions};
+use mixplat::cli::ring::parse_seeds;
 use mixplat::cli::thread_pool;
-use mixplat::experiments::worst_cases::{run_with, WorstCasesParams};
+use mixplat::experiments::worst_cases::{run_with, selection_report, WorstCasesParams};
 use mixplat::experiments::Report as _;
 use mixplat::ScenarioKind;
 
@@ -53,14 +56,27 @@ struct Cli {
     /// Master seed: the random sample and the beacon phases.
     #[arg(long, default_value_t = WorstCasesParams::default().seed)]
     seed: u64,
+    /// Beacon-phase seeds (`1..3` or `1,2,3`): every configuration runs once under each,
+    /// and each picked configuration is reported with its min / median / max over them
+    /// (ranked by the median). Default: one run, phases drawn with `--seed`.
+    #[arg(long)]
+    seeds: Option<String>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
     /// Compute only shard K/M (1-based K: chunk c goes to shard c mod M + 1).
     #[arg(long)]
     shard: Option<Shard>,
-    /// Merge these shard folders into `--out` instead of running, then report.
-    #[arg(long, value_delimiter = ',')]
+    /// Merge these shard folders into `--out` instead of running, then report: the job
+    /// list comes from their manifests, so the grid flags are not given again.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        conflicts_with_all = [
+            "n", "alphabet", "scenario", "sample", "exhaustive_max", "seed", "seeds", "shard",
+            "chunk_size",
+        ]
+    )]
     merge: Option<Vec<PathBuf>>,
     /// Jobs per resumable chunk.
     #[arg(long, default_value_t = WorstCasesParams::default().chunk_size)]
@@ -99,10 +115,31 @@ fn run() -> anyhow::Result<()> {
         sample: cli.sample,
         exhaustive_max: cli.exhaustive_max,
         seed: cli.seed,
+        seeds: cli
+            .seeds
+            .as_deref()
+            .map(parse_seeds)
+            .transpose()
+            .map_err(anyhow::Error::msg)?,
         chunk_size: cli.chunk_size,
     };
     if let Some(dirs) = &cli.merge {
-        merge(dirs, &cli.out).context("merging shard folders")?;
+        if let Some(d) = dirs.iter().find(|d| !d.join("sweep.json").exists()) {
+            anyhow::bail!(
+                "`{}` holds no sweep (sweep.json): not a worst_cases shard folder",
+                d.display()
+            );
+        }
+        let merged = merge(dirs, &cli.out).context("merging shard folders")?;
+        let Merged::Sweep { sweep, rows } = &merged.merged else {
+            anyhow::bail!("ring campaign folders: merge them with `mixplat merge`");
+        };
+        print!("{}", selection_report(sweep, rows)?);
+        println!();
+        for p in &merged.files {
+            println!("wrote {}", p.display());
+        }
+        return Ok(());
     }
     let options = SweepOptions {
         shard: cli.shard,
