@@ -67,6 +67,7 @@ fn execute(
         ScenarioFile::Ring(mut ring) => {
             if !figures {
                 ring.output.figure = RingFigure::None;
+                ring.campaign.figure = None;
             }
             let outcome = config_file::run_ring(&ring, dir, &options)?;
             let report = outcome
