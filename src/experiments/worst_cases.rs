@@ -51,6 +51,7 @@ use crate::campaign::sweep::{
 pub use crate::campaign::sweep::{Selection, WorstCaseReport};
 use crate::campaign::MAX_CAMPAIGN_JOBS;
 use crate::metrics::ConfigMetrics;
+use crate::output::figure::tick_label;
 use crate::output::{
     seed_spread_cells, seed_spread_line, seed_spread_picks, worst_case_cells, worst_case_line,
     worst_cases, write_atomic, MetricKey, OutputError, SeedSpread, SEED_SPREAD_HEADER,
@@ -819,6 +820,7 @@ fn draw_distribution(
                     String::new()
                 }
             })
+            .y_label_formatter(&tick_label)
             .x_desc("number of GSBL (G) followers")
             .y_desc(y_desc)
             .label_style(("sans-serif", 15))
