@@ -12,7 +12,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert;
 use crate::errors;
 use crate::law::{builtin_gap, take_error, ErrorSlot, PythonLaw};
-use crate::stepping::{failed_earlier_error, finished_error, run_in_slices};
+use crate::stepping::{failed_earlier_error, finish_in_slices, finished_error, run_in_slices};
 
 /// One platoon run, stepped from Python.
 #[pyclass(module = "mixplat._native")]
@@ -159,21 +159,11 @@ impl Platoon {
         })
     }
 
-    /// Runs what is left and returns the run's metrics.
+    /// Runs what is left and returns the run's metrics (Ctrl-C stops it and leaves the
+    /// run where it is, as `run_until` does).
     fn finish<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let mut guard = self.lock()?;
-        // Ctrl-C stops the run where it is (it stays, as after `run_until`)
-        let sim = guard.as_mut().ok_or_else(finished_error)?;
-        self.advance(py, sim, f64::INFINITY)?;
-        let sim = guard.take().ok_or_else(finished_error)?;
-        let outcome = if self.python_laws {
-            sim.finish()
-        } else {
-            py.detach(|| sim.finish())
-        };
-        if let Some(e) = take_error(&self.errors) {
-            return Err(e);
-        }
+        let outcome = finish_in_slices(py, &mut guard, self.python_laws, &self.errors)?;
         if let Some(failure) = &outcome.failure {
             return Err(errors::RunError::new_err(format!(
                 "configuration `{}`: {failure}",

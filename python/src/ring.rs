@@ -14,7 +14,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert;
 use crate::errors;
 use crate::law::{take_error, ErrorSlot, PythonLaw};
-use crate::stepping::{failed_earlier_error, finished_error, run_in_slices};
+use crate::stepping::{failed_earlier_error, finish_in_slices, finished_error, run_in_slices};
 
 /// One ring run, stepped from Python.
 #[pyclass(module = "mixplat._native")]
@@ -146,17 +146,7 @@ impl Ring {
     /// `run_until` does) and returns the run's outcome.
     fn finish<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let mut guard = self.lock()?;
-        let sim = guard.as_mut().ok_or_else(finished_error)?;
-        run_in_slices(py, sim, f64::INFINITY, self.python_laws, &self.errors)?;
-        let sim = guard.take().ok_or_else(finished_error)?;
-        let outcome = if self.python_laws {
-            sim.finish()
-        } else {
-            py.detach(|| sim.finish())
-        };
-        if let Some(e) = take_error(&self.errors) {
-            return Err(e);
-        }
+        let outcome = finish_in_slices(py, &mut guard, self.python_laws, &self.errors)?;
         if let Some(failure) = &outcome.failure {
             return Err(errors::RunError::new_err(failure.to_string()));
         }

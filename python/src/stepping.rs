@@ -7,9 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
+use mixplat::ring::kernel::RingOutcome;
 use mixplat::ring::RingSimulation;
 use mixplat::stop::StopCheck;
-use mixplat::PlatoonSimulation;
+use mixplat::{PlatoonSimulation, RunOutcome};
 use pyo3::prelude::*;
 
 use crate::errors;
@@ -26,6 +27,10 @@ pub trait Stepped {
     fn time_s(&self) -> f64;
     /// Runs every event up to and including `t_s` [s].
     fn run_until(&mut self, t_s: f64);
+    /// What the run ends with.
+    type Outcome: Send;
+    /// Reduces the run to its outcome.
+    fn finish(self) -> Self::Outcome;
 }
 
 impl Stepped for PlatoonSimulation {
@@ -38,6 +43,10 @@ impl Stepped for PlatoonSimulation {
     fn run_until(&mut self, t_s: f64) {
         PlatoonSimulation::run_until(self, t_s);
     }
+    type Outcome = RunOutcome;
+    fn finish(self) -> RunOutcome {
+        PlatoonSimulation::finish(self)
+    }
 }
 
 impl Stepped for RingSimulation {
@@ -49,6 +58,10 @@ impl Stepped for RingSimulation {
     }
     fn run_until(&mut self, t_s: f64) {
         RingSimulation::run_until(self, t_s);
+    }
+    type Outcome = RingOutcome;
+    fn finish(self) -> RingOutcome {
+        RingSimulation::finish(self)
     }
 }
 
@@ -77,6 +90,30 @@ pub fn run_in_slices<S: Stepped + Send>(
         }
     }
     Ok(())
+}
+
+/// Runs the simulation held in `slot` to its end with [`run_in_slices`] and takes its
+/// outcome out of the slot. Ctrl-C (or a Python law's exception) while it runs leaves
+/// the simulation in the slot where it stopped, as after `run_until`; a finished slot
+/// is [`finished_error`].
+pub fn finish_in_slices<S: Stepped + Send>(
+    py: Python<'_>,
+    slot: &mut Option<S>,
+    python_laws: bool,
+    errors: &ErrorSlot,
+) -> PyResult<S::Outcome> {
+    let sim = slot.as_mut().ok_or_else(finished_error)?;
+    run_in_slices(py, sim, f64::INFINITY, python_laws, errors)?;
+    let sim = slot.take().ok_or_else(finished_error)?;
+    let outcome = if python_laws {
+        sim.finish()
+    } else {
+        py.detach(|| sim.finish())
+    };
+    match take_error(errors) {
+        Some(e) => Err(e),
+        None => Ok(outcome),
+    }
 }
 
 /// How often a whole run looks at Ctrl-C.
