@@ -17,7 +17,7 @@ use mixplat::experiments::worst_cases::{run_with, WorstCasesParams};
 use mixplat::ring::RingSetup;
 use mixplat::ScenarioKind;
 
-use crate::common::{mixplat_fails, mixplat_ok, quiet, TempDir};
+use crate::common::{file_names, mixplat_fails, mixplat_ok, quiet, TempDir};
 
 /// Every file under `dir` (relative path → bytes); nothing for a folder that does not
 /// exist.
@@ -140,13 +140,8 @@ fn worst_cases_merge(params: WorstCasesParams) {
     // the merge needs no parameters: the manifests record the job list and the report
     let merged = merge(&paths(&[&a, &b, &c]), out.path()).unwrap();
     assert!(merged.chunks_total >= 3);
-    let names: Vec<String> = merged
-        .files
-        .iter()
-        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
-        .collect();
     assert_eq!(
-        names,
+        file_names(&merged.files),
         [
             "configs.csv",
             "vehicles.csv",
