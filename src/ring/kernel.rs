@@ -197,6 +197,19 @@ enum Driver {
     Automated(Box<dyn Controller + Send>),
 }
 
+/// What a lane-change evaluation reads of a neighbour, held together so that one look-up
+/// reads one cache line instead of six columns (see [`RingSimulation::neighbour`]).
+#[derive(Debug, Clone, Copy)]
+struct NeighbourRow {
+    pos: f64,
+    len: f64,
+    speed: f64,
+    accel: f64,
+    desired: f64,
+    kind: VehicleKind,
+    platoon: Option<(u32, u32)>,
+}
+
 /// An automated vehicle (single ACC vehicle or platoon member) offered to the `laws` of
 /// [`RingSimulation::with_controllers`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -251,8 +264,14 @@ pub struct RingSimulation {
     lane_change_sweep: bool,
     /// The model caps speeds ([`LaneChangeModel::speed_cap`]).
     speed_caps: bool,
+    /// The model evaluates each vehicle at its own phase ([`Schedule::Periodic`]).
+    lane_change_periodic: bool,
     /// Scratch: the order of a sweep.
     sweep_order: Vec<u32>,
+    /// Every vehicle's [`NeighbourRow`], refreshed from the columns before lane-change
+    /// evaluations read it ([`Self::refresh_rows`]); the state does not move between a
+    /// refresh and the evaluations that follow it.
+    rows: Vec<NeighbourRow>,
     /// During a sweep over lanes sorted by position: per lane, the latest insertion index
     /// searched there (where the next search starts walking); only read while
     /// [`Self::sweep_walks`].
@@ -442,7 +461,9 @@ impl RingSimulation {
             lane_change: Some(lane_change),
             lane_change_steps: lane_change_period.or(sweep_period).unwrap_or(1),
             lane_change_sweep: sweep_period.is_some(),
+            lane_change_periodic: lane_change_period.is_some(),
             sweep_order: Vec::with_capacity(n),
+            rows: Vec::with_capacity(n),
             sweep_cursors: Vec::new(),
             sweep_walks: false,
             wrapped: Vec::new(),
@@ -494,6 +515,7 @@ impl RingSimulation {
                 }
             }
         }
+        sim.refresh_rows();
         sim.schedule(SimTime::ZERO, Event::ControlTick);
         Ok(sim)
     }
@@ -641,19 +663,7 @@ impl RingSimulation {
     }
 
     fn ring_gap(&self, rear: usize, front: usize) -> f64 {
-        let (d, l) = (self.pos[front] - self.pos[rear], self.length);
-        // for |d| < L the remainder is d itself (fmod is exact), so `rem_euclid` reduces to
-        // one addition; the same value, without the library call
-        let ahead = if d.abs() < l {
-            if d < 0.0 {
-                d + l
-            } else {
-                d
-            }
-        } else {
-            d.rem_euclid(l)
-        };
-        ahead - self.len[front]
+        ring_distance(self.pos[front] - self.pos[rear], self.length) - self.len[front]
     }
 
     /// Index of vehicle i in its lane order.
@@ -768,8 +778,14 @@ impl RingSimulation {
                     self.end_run(now);
                     return;
                 }
-                if self.lane_change_sweep && self.steps % self.lane_change_steps == 0 {
-                    self.lane_change_sweep(now + self.dt);
+                if self.lane_change_sweep {
+                    if self.steps % self.lane_change_steps == 0 {
+                        self.refresh_rows();
+                        self.lane_change_sweep(now + self.dt);
+                    }
+                } else if self.lane_change_periodic {
+                    // vehicles evaluate one by one until the next motion update
+                    self.refresh_rows();
                 }
                 self.schedule(now + self.dt, Event::ControlTick);
             }
@@ -1070,17 +1086,44 @@ impl RingSimulation {
         accels.map(|a| (speed + self.setup.dt_s * a.min(max_accel)).max(0.0))
     }
 
-    /// The vehicle `rear` sees as `front` in a lane-change situation.
+    /// Copies the columns a lane-change evaluation reads into [`Self::rows`] (lengths,
+    /// laws, desired speeds and platoon places never change during a run: only the
+    /// state is copied once the rows exist).
+    fn refresh_rows(&mut self) {
+        let n = self.pos.len();
+        if self.rows.len() != n {
+            self.rows.clear();
+            self.rows.extend((0..n).map(|i| NeighbourRow {
+                pos: self.pos[i],
+                len: self.len[i],
+                speed: self.speed[i],
+                accel: self.accel[i],
+                desired: self.desired[i],
+                kind: self.kind[i],
+                platoon: self.platoon[i],
+            }));
+            return;
+        }
+        let state = self.pos.iter().zip(&self.speed).zip(&self.accel);
+        for (row, ((&pos, &speed), &accel)) in self.rows.iter_mut().zip(state) {
+            row.pos = pos;
+            row.speed = speed;
+            row.accel = accel;
+        }
+    }
+
+    /// The vehicle `rear` sees as `front` in a lane-change situation (from the rows).
     #[inline]
     fn neighbour(&self, rear: usize, front: usize, of: usize) -> Neighbour {
+        let (r, f, o) = (&self.rows[rear], &self.rows[front], &self.rows[of]);
         Neighbour {
             id: VehicleId::from_index(of),
-            kind: self.kind[of],
-            gap: self.ring_gap(rear, front),
-            speed: self.speed[of],
-            acceleration: self.accel[of],
-            desired_speed: self.desired[of],
-            platoon: self.platoon[of],
+            kind: o.kind,
+            gap: ring_distance(f.pos - r.pos, self.length) - f.len,
+            speed: o.speed,
+            acceleration: o.accel,
+            desired_speed: o.desired,
+            platoon: o.platoon,
         }
     }
 
@@ -1119,7 +1162,8 @@ impl RingSimulation {
 
     /// Asks the lane-change model about vehicle `i` and applies its decision.
     fn evaluate_lane_change(&mut self, i: usize, now: SimTime) {
-        if self.finished || self.platoon[i].is_some() {
+        let me = self.rows[i];
+        if self.finished || me.platoon.is_some() {
             return;
         }
         let Some(mut model) = self.lane_change.take() else {
@@ -1127,77 +1171,83 @@ impl RingSimulation {
         };
         self.lane_changes.evaluations += 1;
         let q = self.lane[i];
-        let k = self.insertion_index(q, self.pos[i]);
+        let k = self.insertion_index(q, me.pos);
         let rank = self.rank_from(q, i, k);
         let ord = &self.lanes[q];
         let m = ord.len();
         let (leader, follower) = if m > 1 {
             let (f, b) = (
-                ord[(rank + 1) % m] as usize,
-                ord[(rank + m - 1) % m] as usize,
+                ord[next_index(rank, m)] as usize,
+                ord[previous_index(rank, m)] as usize,
             );
             (Some(self.neighbour(i, f, f)), Some(self.neighbour(b, i, b)))
         } else {
             (None, None)
         };
-        // (target lane, insertion index) per side
-        let mut at = [None; 2];
-        let mut sides = [None; 2];
-        for (s, target_lane) in [
-            (q + 1 < self.setup.lanes).then_some(q + 1),
-            q.checked_sub(1),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let Some(t) = target_lane else { continue };
-            let k = self.insertion_index(t, self.pos[i]);
-            let tord = &self.lanes[t];
-            let tm = tord.len();
-            let (new_leader, new_follower) = if tm == 0 {
-                (None, None)
-            } else {
-                let (f, b) = (tord[k % tm] as usize, tord[(k + tm - 1) % tm] as usize);
-                (Some(self.neighbour(i, f, f)), Some(self.neighbour(b, i, b)))
-            };
-            if new_follower.is_some_and(|f| matches!(f.platoon, Some((_, idx)) if idx > 0)) {
-                continue; // never cut into a platoon
-            }
-            at[s] = Some((t, k));
-            sides[s] = Some(TargetLane {
-                lane: t,
-                leader: new_leader,
-                follower: new_follower,
-            });
-        }
+        // the lane a side leads to and its insertion index, if the side may be entered
+        let left_at = (q + 1 < self.setup.lanes)
+            .then(|| self.target_lane(i, q + 1, me.pos))
+            .flatten();
+        let right_at = q
+            .checked_sub(1)
+            .and_then(|t| self.target_lane(i, t, me.pos));
         let situation = Situation {
             time_s: now.as_secs_f64(),
             vehicle: VehicleId::from_index(i),
-            kind: self.kind[i],
+            kind: me.kind,
             lane: q,
-            speed: self.speed[i],
-            acceleration: self.accel[i],
-            desired_speed: self.desired[i],
-            length: self.len[i],
+            speed: me.speed,
+            acceleration: me.accel,
+            desired_speed: me.desired,
+            length: me.len,
             radar_range_m: self.setup.radar_range_m,
             period_s: self.lane_change_steps as f64 * self.setup.dt_s,
             dt_s: self.setup.dt_s,
             leader,
             follower,
-            left: sides[0],
-            right: sides[1],
+            left: left_at.map(|(side, _)| side),
+            right: right_at.map(|(side, _)| side),
             follow: &*self,
         };
         let decision = model.decide(&situation);
         self.lane_change = Some(model);
         let side = match decision {
             Decision::Stay => None,
-            Decision::Change(Direction::Left) => at[0],
-            Decision::Change(Direction::Right) => at[1],
+            Decision::Change(Direction::Left) => left_at,
+            Decision::Change(Direction::Right) => right_at,
         };
         if let Some((t, k)) = side {
-            self.change_lane(i, q, rank, t, k);
+            self.change_lane(i, q, rank, t.lane, k);
         }
+    }
+
+    /// Lane `t` as vehicle `i` at position `p` would enter it, with its insertion index
+    /// there; `None` if entering would cut into a platoon.
+    #[inline]
+    fn target_lane(&mut self, i: usize, t: usize, p: f64) -> Option<(TargetLane, usize)> {
+        let k = self.insertion_index(t, p);
+        let tord = &self.lanes[t];
+        let tm = tord.len();
+        if tm == 0 {
+            let empty = TargetLane {
+                lane: t,
+                leader: None,
+                follower: None,
+            };
+            return Some((empty, k));
+        }
+        // k in 0..=tm: the leader is at k (wrapping to the front), the follower at k − 1
+        let f = tord[if k == tm { 0 } else { k }] as usize;
+        let b = tord[previous_index(k, tm)] as usize;
+        if matches!(self.rows[b].platoon, Some((_, idx)) if idx > 0) {
+            return None; // never cut into a platoon
+        }
+        let side = TargetLane {
+            lane: t,
+            leader: Some(self.neighbour(i, f, f)),
+            follower: Some(self.neighbour(b, i, b)),
+        };
+        Some((side, k))
     }
 
     fn change_lane(&mut self, i: usize, from: usize, rank: usize, to: usize, at: usize) {
@@ -1335,8 +1385,8 @@ impl CarFollowing for RingSimulation {
         &self,
         vehicle: VehicleId,
         speed: f64,
-        leaders: [Option<RadarTarget>; 2],
-    ) -> [f64; 2] {
+        leaders: [Option<RadarTarget>; 3],
+    ) -> [f64; 3] {
         self.next_speeds_behind(vehicle, speed, leaders)
     }
 
@@ -1358,6 +1408,44 @@ impl CarFollowing for RingSimulation {
                 min_gap: 0.0,
             },
         }
+    }
+}
+
+/// The index after `k` in a lane order of `m > 0` vehicles (the first after the last).
+#[inline]
+fn next_index(k: usize, m: usize) -> usize {
+    if k + 1 >= m {
+        0
+    } else {
+        k + 1
+    }
+}
+
+/// The index before `k` (`k ≤ m`) in a lane order of `m > 0` vehicles (the last before the
+/// first).
+#[inline]
+fn previous_index(k: usize, m: usize) -> usize {
+    if k == 0 {
+        m - 1
+    } else {
+        k - 1
+    }
+}
+
+/// The distance ahead along a ring of length `l` for a position difference `d` (front
+/// minus rear), in `[0, l)`.
+#[inline]
+fn ring_distance(d: f64, l: f64) -> f64 {
+    // for |d| < L the remainder is d itself (fmod is exact), so `rem_euclid` reduces to
+    // one addition; the same value, without the library call
+    if d.abs() < l {
+        if d < 0.0 {
+            d + l
+        } else {
+            d
+        }
+    } else {
+        d.rem_euclid(l)
     }
 }
 

@@ -320,9 +320,10 @@ struct Evaluation<'s, 'a> {
     v_max: f64,
     limits: FollowLimits,
     decays: Decays,
-    /// The anticipated own-lane speed behind an accelerating leader, once computed (the
-    /// right and the left examination need the same one).
-    own_accelerating: Cell<Option<f64>>,
+    /// The anticipated speeds behind the own lane's, the right lane's and the left lane's
+    /// leaders when one of them accelerates, once computed (the right and the left
+    /// examination share them).
+    accelerating_speeds: Cell<Option<[f64; 3]>>,
 }
 
 impl Evaluation<'_, '_> {
@@ -337,23 +338,38 @@ impl Evaluation<'_, '_> {
             .any(|n| self.seen(n).is_some_and(|n| n.acceleration > 0.0))
     }
 
+    /// The leader car-following would see on the lane in `direction`.
+    fn seen_leader(&self, direction: Direction) -> Option<RadarTarget> {
+        let target = self.s.side(direction)?;
+        self.seen(target.leader.as_ref()).map(radar)
+    }
+
     /// The anticipated speeds (`anticipateFollowSpeed`) behind the own lane's leader and
-    /// behind `target`'s: `(v_cur, v_tgt)`.
-    fn lane_speeds(&self, target: &TargetLane) -> (f64, f64) {
+    /// behind the leader of the lane in `direction`: `(v_cur, v_tgt)`.
+    fn lane_speeds(&self, direction: Direction, target: &TargetLane) -> (f64, f64) {
         let (s, me) = (self.s, self.s.vehicle);
         let own = self.seen(s.leader.as_ref()).map(radar);
-        let new = self.seen(target.leader.as_ref()).map(radar);
         let (v_cur, v_tgt) = if self.accelerating(target) {
-            let from = self.v + self.limits.max_accel * (1.0 - s.dt_s);
-            match self.own_accelerating.get() {
-                Some(v_cur) => (v_cur, s.follow.next_speed(me, from, new)),
+            let [v_cur, v_right, v_left] = match self.accelerating_speeds.get() {
+                Some(speeds) => speeds,
                 None => {
-                    let [v_cur, v_tgt] = s.follow.next_speeds(me, from, [own, new]);
-                    self.own_accelerating.set(Some(v_cur));
-                    (v_cur, v_tgt)
+                    let from = self.v + self.limits.max_accel * (1.0 - s.dt_s);
+                    let leaders = [
+                        own,
+                        self.seen_leader(Direction::Right),
+                        self.seen_leader(Direction::Left),
+                    ];
+                    let speeds = s.follow.next_speeds(me, from, leaders);
+                    self.accelerating_speeds.set(Some(speeds));
+                    speeds
                 }
+            };
+            match direction {
+                Direction::Right => (v_cur, v_right),
+                Direction::Left => (v_cur, v_left),
             }
         } else {
+            let new = self.seen(target.leader.as_ref()).map(radar);
             let safe = |l: Option<RadarTarget>| {
                 l.map_or(self.v_max, |n| s.follow.safe_speed(me, n.gap, n.speed))
             };
@@ -382,7 +398,7 @@ impl Evaluation<'_, '_> {
     /// The right examination: updates `P_R` and `K`; whether right is wanted.
     fn wants_right(&self, t: &TargetLane, acc: &mut Accumulators) -> bool {
         let p = self.p;
-        let (v_cur, v_tgt) = self.lane_speeds(t);
+        let (v_cur, v_tgt) = self.lane_speeds(Direction::Right, t);
         if v_cur - p.right_discount_kmh * KMH > v_tgt {
             acc.speed_gain_right *= self.decays.slower;
             return false;
@@ -434,9 +450,9 @@ impl Evaluation<'_, '_> {
                     gap: n.gap - p.impulse_horizon_s * dv,
                     speed: n.speed,
                 };
-                let [follow, follow_closer] =
+                let [follow, follow_closer, _] =
                     s.follow
-                        .next_speeds(me, self.v, [Some(radar(n)), Some(closer)]);
+                        .next_speeds(me, self.v, [Some(radar(n)), Some(closer), None]);
                 // SUMO 1.28 `MSAbstractLaneChangeModel::canOvertakeRight`: the follow speed
                 // if it needs at most the comfortable deceleration, else the comfortable
                 // floor, at least the left leader's speed less `HELP_OVERTAKE`
@@ -459,7 +475,7 @@ impl Evaluation<'_, '_> {
                 }
             }
         }
-        let (v_cur, v_tgt) = self.lane_speeds(t);
+        let (v_cur, v_tgt) = self.lane_speeds(Direction::Left, t);
         let v_cur = v_cur.min(v_cur_bound);
         let r = Self::relative_gain(v_cur, v_tgt);
         if v_cur > v_tgt {
@@ -507,7 +523,7 @@ impl LaneChangeModel for Lc2013 {
             v_max: s.desired_speed,
             limits: limits_of(s),
             decays,
-            own_accelerating: Cell::new(None),
+            accelerating_speeds: Cell::new(None),
         };
         let mut acc = self.memory[i].acc;
         let mut cap = None;

@@ -101,14 +101,15 @@ pub trait CarFollowing {
     /// from `speed` behind `leader` (`None`: free road); stateless.
     fn next_speed(&self, vehicle: VehicleId, speed: f64, leader: Option<RadarTarget>) -> f64;
 
-    /// [`Self::next_speed`] behind each of two leaders from the same `speed`: the same
-    /// numbers, for models that can share the work of the two.
+    /// [`Self::next_speed`] behind each of three leaders from the same `speed`: the same
+    /// numbers, for models that can share the work (LC2013 asks for the own lane's and
+    /// both target lanes' leaders at once).
     fn next_speeds(
         &self,
         vehicle: VehicleId,
         speed: f64,
-        leaders: [Option<RadarTarget>; 2],
-    ) -> [f64; 2] {
+        leaders: [Option<RadarTarget>; 3],
+    ) -> [f64; 3] {
         leaders.map(|leader| self.next_speed(vehicle, speed, leader))
     }
 
