@@ -117,6 +117,11 @@
 //! - **Integer exponents as products**: the free-road term `(v/v0)^δ` is a product of
 //!   factors when δ is a whole number (the default δ = 4: two squarings), as exact as
 //!   `powf` to an ulp or two and several times cheaper.
+//! - **The free-road phantom only where it can bind**: IIDM's acceleration falls as `s*/s`
+//!   grows, so behind a radar target whose value lies below a cheap lower bound of the
+//!   phantom's (whole powers instead of `z^(2a/a_free)`, with a margin far above rounding)
+//!   the phantom can neither be the minimum nor win the action point's choice, and its
+//!   `powf` is skipped. The results are the same bits.
 //! - The value of SUMO's `SPEED_EPS` (floor of the leader speed in the CAH) is taken as
 //!   0.001 m/s (not verified against SUMO's headers).
 //! - **Lane-change speed advice**: SUMO's lane-change model may lower the next speed
@@ -163,6 +168,10 @@ const ESTIMATION_INNOVATION_SD: f64 = 0.5;
 const CRITICALITY_WEIGHT: f64 = 2.75;
 /// A radar gap further than this from the prediction means a new target [m].
 const TARGET_SWITCH_TOLERANCE: f64 = 1.0;
+/// How far [`EidmParams::iidm_lower_bound`] stays below the bound it derives [m/s²]: far
+/// more than the rounding of the few operations that compute an IIDM acceleration, so a
+/// value below the bound is below the computed value too, whatever the rounding.
+const DOMINANCE_MARGIN: f64 = 1e-9;
 
 /// EIDM parameters (defaults: SUMO's, docs/model.md, *Control laws*).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -341,23 +350,59 @@ impl EidmParams {
         }
     }
 
+    /// A lower bound of [`Self::iidm_with_free_road`] for the same arguments, without
+    /// `powf`, at least [`DOMINANCE_MARGIN`] below the value as computed (`-∞` where no
+    /// cheap bound holds). For `z < 1` below `v0` the value is `a_free·(1 − z^e)` with
+    /// `e = 2a/a_free`; for `0 < z < 1`, `z^e ≤ z^k` for any whole `k ≤ e`.
+    fn iidm_lower_bound(&self, a_free: f64, v: f64, gap: f64, s: f64, v0: f64) -> f64 {
+        let a = self.accel;
+        let z = s / gap;
+        if !(z > 0.0 && z < 1.0 && a_free > 0.0 && v <= v0) {
+            return f64::NEG_INFINITY;
+        }
+        // a whole exponent up to 4 (z^e ≤ z^4 for e ≥ 4): the phantom's z is small, so
+        // z^4 already makes the bound almost a_free
+        let e = 2.0 * a / a_free;
+        let power = if e >= 4.0 {
+            (z * z) * (z * z)
+        } else if e >= 3.0 {
+            z * z * z
+        } else if e >= 2.0 {
+            z * z
+        } else if e >= 1.0 {
+            z
+        } else {
+            1.0
+        };
+        a_free * (1.0 - power) - DOMINANCE_MARGIN
+    }
+
     /// IIDM with SUMO's raised desired gap close to a stopped leader (item 5 of the module
     /// docs).
     fn interaction(&self, p: &Perception, dt: f64, v0: f64) -> f64 {
-        self.interaction_with_free_road(self.free_road_acceleration(p.speed, v0), p, dt, v0)
+        let s = self.interaction_gap(p, dt);
+        self.iidm_with_free_road(
+            self.free_road_acceleration(p.speed, v0),
+            p.speed,
+            p.gap,
+            s,
+            v0,
+        )
     }
 
-    /// [`Self::interaction`] with the free-road acceleration at `p.speed` already computed.
-    fn interaction_with_free_road(&self, a_free: f64, p: &Perception, dt: f64, v0: f64) -> f64 {
-        let mut s = self.desired_gap(p.speed, p.leader_speed);
+    /// The desired gap [`Self::interaction`] uses: s*, raised to the floor close to a
+    /// stopped leader.
+    fn interaction_gap(&self, p: &Perception, dt: f64) -> f64 {
+        let s = self.desired_gap(p.speed, p.leader_speed);
         let floor = p.gap * (1.0 + 2.0 * POS_ACC_EPS / self.accel).sqrt();
         if p.gap < self.min_gap + (dt * 10.0 + 1.0) * POS_ACC_EPS
             && p.speed < EST_REAC_THRESHOLD
             && s < floor
         {
-            s = floor;
+            floor
+        } else {
+            s
         }
-        self.iidm_with_free_road(a_free, p.speed, p.gap, s, v0)
     }
 
     /// The CAH blend (Kesting, Treiber, Helbing 2010) of `acc` for perception `p` and leader
@@ -747,29 +792,52 @@ impl Eidm {
         let a_free = p.free_road_acceleration(v, v0);
 
         // acceleration wanted without reaction time (SUMO `wouldacc`): current perception,
-        // plain desired gap, never a negative speed
-        let would_acc = candidates
-            .iter()
+        // plain desired gap, never a negative speed; the minimum over the free-road phantom
+        // and the radar target. IIDM falls as s*/s grows, so the phantom's value is
+        // computed only where its cheap lower bound does not already lie above the
+        // target's (it cannot be the minimum, nor win the action point's choice, then)
+        let floor_acc = -v / dt;
+        let [free, target] = candidates;
+        let free = free.unwrap_or_else(|| unreachable!("the free road is always a candidate"));
+        let q_free = self.perceive(v, &free);
+        let s_free = p.desired_gap(v, q_free.leader_speed);
+        let target = target.map(|c| {
+            let q = self.perceive(v, &c);
+            let s = p.desired_gap(v, q.leader_speed);
+            let acc = p.iidm_with_free_road(a_free, v, q.gap, s, v0);
+            (c, q, s, acc)
+        });
+        let free_bound = p
+            .iidm_lower_bound(a_free, v, q_free.gap, s_free, v0)
+            .max(floor_acc);
+        let free_acc = match target {
+            Some((.., acc)) if acc.max(floor_acc) < free_bound => None,
+            _ => Some(p.iidm_with_free_road(a_free, v, q_free.gap, s_free, v0)),
+        };
+        let would_acc = [free_acc, target.map(|(.., acc)| acc)]
+            .into_iter()
             .flatten()
-            .map(|c| {
-                let q = self.perceive(v, c);
-                p.iidm_with_free_road(a_free, v, q.gap, p.desired_gap(v, q.leader_speed), v0)
-                    .max(-v / dt)
-            })
+            .map(|acc| acc.max(floor_acc))
             .fold(f64::INFINITY, f64::min);
 
         // the perception the driver acts on, the binding candidate's true values and the
         // IIDM acceleration for it: at an action point the candidate with the lowest
-        // (non-negative-speed) acceleration, the first one on a tie
+        // (non-negative-speed) acceleration, the first one on a tie (the phantom's desired
+        // gap is never raised: its gap is the free-road distance)
         let at_action_point = self.ap_counter == 0;
         let (perceived, observed, iidm) = if at_action_point {
             let mut best: Option<(f64, f64, Perception, Candidate)> = None;
-            for c in candidates.iter().flatten() {
-                let q = self.perceive(v, c);
-                let acc = p.interaction_with_free_road(a_free, &q, dt, v0);
+            let interactions = [free_acc.map(|acc| (free, q_free, s_free, acc)), target];
+            for (c, q, s_plain, plain) in interactions.into_iter().flatten() {
+                let s = p.interaction_gap(&q, dt);
+                let acc = if s.to_bits() == s_plain.to_bits() {
+                    plain
+                } else {
+                    p.iidm_with_free_road(a_free, v, q.gap, s, v0)
+                };
                 let key = acc.max(-q.speed / dt);
                 if best.is_none_or(|b| key.total_cmp(&b.0).is_lt()) {
-                    best = Some((key, acc, q, *c));
+                    best = Some((key, acc, q, c));
                 }
             }
             let (_, acc, q, c) =
@@ -1021,6 +1089,37 @@ mod tests {
         let beyond = |k: f64| xs.iter().filter(|x| x.abs() > k).count() as f64 / n as f64;
         assert!((beyond(2.0) - 0.0455).abs() < 0.002, "{}", beyond(2.0));
         assert!((beyond(3.0) - 0.0027).abs() < 0.0005, "{}", beyond(3.0));
+    }
+
+    #[test]
+    fn the_free_road_bound_lies_below_every_iidm_value_it_stands_for() {
+        // a sweep over speeds, desired speeds and gap ratios, the phantom's small ones and
+        // a leader's large ones: the bound is below the value by at least the margin
+        let p = EidmParams::default();
+        let mut checked = 0;
+        for v0 in [5.0, 20.0, 27.8, 36.1] {
+            for k in 0..=60 {
+                let v = v0 * f64::from(k) / 60.0;
+                let a_free = p.free_road_acceleration(v, v0);
+                for j in 1..200 {
+                    let z = f64::from(j) / 200.0;
+                    let (gap, s) = (500.0, 500.0 * z);
+                    let bound = p.iidm_lower_bound(a_free, v, gap, s, v0);
+                    let value = p.iidm_with_free_road(a_free, v, gap, s, v0);
+                    assert!(
+                        bound <= value - DOMINANCE_MARGIN / 2.0,
+                        "v {v} v0 {v0} z {z}: bound {bound} value {value}"
+                    );
+                    checked += usize::from(bound.is_finite());
+                }
+            }
+        }
+        // the bound exists wherever z < 1 below v0 with a positive free-road term
+        assert!(checked > 40_000, "{checked}");
+        // and it is close where it matters: the phantom's z = 0.1 far below v0
+        let a_free = p.free_road_acceleration(10.0, 36.1);
+        let bound = p.iidm_lower_bound(a_free, 10.0, 500.0, 50.0, 36.1);
+        assert!((p.iidm_with_free_road(a_free, 10.0, 500.0, 50.0, 36.1) - bound) < 1e-3);
     }
 
     #[test]
