@@ -122,8 +122,6 @@
 //!   phantom's (whole powers instead of `z^(2a/a_free)`, with a margin far above rounding)
 //!   the phantom can neither be the minimum nor win the action point's choice, and its
 //!   `powf` is skipped. The results are the same bits.
-//! - The value of SUMO's `SPEED_EPS` (floor of the leader speed in the CAH) is taken as
-//!   0.001 m/s (not verified against SUMO's headers).
 //! - **Lane-change speed advice**: SUMO's lane-change model may lower the next speed
 //!   (`patchSpeed`); the only advice modelled is LC2013's "avoid overtaking on the right"
 //!   ([`Eidm::desired_acceleration_advised`]).
@@ -140,8 +138,11 @@ use crate::controller::{ControlInputs, Controller, DataNeeds, EquilibriumGap, Ra
 
 /// SUMO `NUMERICAL_EPS` [m, m/s or m/s² depending on use].
 const NUMERICAL_EPS: f64 = 0.001;
-/// Floor of the leader speed in the CAH (SUMO `SPEED_EPS`, value assumed) [m/s].
-const SPEED_EPS: f64 = 0.001;
+/// Floor of the leader speed in the CAH and the least leader speed whose acceleration the
+/// CAH reads (SUMO `SPEED_EPS`) [m/s]. 0.01: a deterministic SUMO 1.28 run (errors off, a
+/// follower behind a leader that has just stopped) gives the follower's next speed to 13
+/// digits with 0.01 and not with 0.001.
+const SPEED_EPS: f64 = 0.01;
 /// Below this speed estimation errors are not advanced and the driver reacts at once when
 /// slowing down (SUMO `EST_REAC_THRESHOLD`) [m/s].
 const EST_REAC_THRESHOLD: f64 = 3.0;
@@ -1089,6 +1090,31 @@ mod tests {
         let beyond = |k: f64| xs.iter().filter(|x| x.abs() > k).count() as f64 / n as f64;
         assert!((beyond(2.0) - 0.0455).abs() < 0.002, "{}", beyond(2.0));
         assert!((beyond(3.0) - 0.0027).abs() < 0.0005, "{}", beyond(3.0));
+    }
+
+    #[test]
+    fn behind_a_just_stopped_leader_the_cah_floors_its_speed_at_one_centimetre_per_second() {
+        // One step of SUMO 1.28's EIDM (errors off, desired speed 30 m/s, dt 0.1 s), read
+        // back from a deterministic run: the follower at 2.7602942288727128 m/s, 4.6475889589598864 m
+        // (bumper) behind a leader that has just stopped, wants -2.8114805143754484 m/s².
+        // The leader is below the floor, so its acceleration is SUMO's "none" (0.001 m/s²)
+        // and its speed enters the CAH as the floor; 0.001 m/s as the floor gives -2.81253.
+        let p = EidmParams {
+            desired_speed: 30.0,
+            ..EidmParams::default()
+        }
+        .without_errors();
+        let perceived = Perception {
+            speed: 2.760_294_228_872_713,
+            leader_speed: 0.0,
+            gap: p.model_gap(4.647_588_958_959_886),
+        };
+        let iidm = p.interaction(&perceived, 0.1, 30.0);
+        let wanted = p.cah_blend(iidm, &perceived, NUMERICAL_EPS);
+        assert!(
+            (wanted - -2.8114805143754484).abs() < 1e-12,
+            "{wanted} against SUMO's -2.8114805143754484"
+        );
     }
 
     #[test]
