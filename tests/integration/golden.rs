@@ -1,4 +1,5 @@
-//! Golden digests: the bytes of the CSV outputs of one platoon study and one ring run.
+//! Golden digests: the bytes of the CSV outputs of one platoon study and two ring runs
+//! (automated traffic, human drivers).
 //!
 //! Refactors must leave every output byte-identical; these digests (size and SHA-256 of
 //! each CSV) prove it at every commit. A change that is *meant* to change the numbers
@@ -42,8 +43,8 @@ svg = false
 trace = true
 "#;
 
-/// One ring run: humans, ACC vehicles and mixed platoons on a 3-lane ring with MOBIL lane
-/// changes (pinned: the default is LC2013) and a lossy channel, with its per-step trace.
+/// One ring run: ACC vehicles and mixed platoons on a 3-lane ring with MOBIL lane changes
+/// (pinned: the default is LC2013) and a lossy channel, with its per-step trace.
 const RING_RUN: &str = r#"
 kind = "ring"
 length_m = 900.0
@@ -60,6 +61,21 @@ model = "mobil"
 [channel.loss]
 model = "bernoulli"
 loss = 0.2
+[output]
+trace = true
+"#;
+
+/// One ring run of human drivers (EIDM, estimation and driving errors on) with the default
+/// lane changes (LC2013; the warm-up is long enough for them), with its per-step trace.
+const HUMAN_RING_RUN: &str = r#"
+kind = "ring"
+length_m = 900.0
+density_per_km = 20.0
+composition = "eidm"
+seed = 3
+warmup_s = 30.0
+measure_s = 10.0
+dt_s = 0.1
 [output]
 trace = true
 "#;
@@ -174,6 +190,25 @@ fn check(tag: &str, toml: &str, golden: &[(&str, usize, &str)]) {
     );
 }
 
+/// (file, size in bytes, SHA-256) of the human ring run's CSVs.
+const HUMAN_RING_GOLDEN: &[(&str, usize, &str)] = &[
+    (
+        "runs.csv",
+        480,
+        "1fd0014814ebade2c003b68dcb62621d2bf350db761b41cd14242e201b524af8",
+    ),
+    (
+        "trace.csv",
+        744084,
+        "0ac5aa2e8a81708cd1523e175b933b27ff634b83008056575e32aa429f428761",
+    ),
+    (
+        "volatility.csv",
+        728,
+        "76f4231021943cd570d5f8a178c5f3c0a4f59a63683c975603e296c2997e7009",
+    ),
+];
+
 #[test]
 fn platoon_study_outputs_match_their_golden_digests() {
     check("platoon", PLATOON_STUDY, PLATOON_GOLDEN);
@@ -182,4 +217,9 @@ fn platoon_study_outputs_match_their_golden_digests() {
 #[test]
 fn ring_run_outputs_match_their_golden_digests() {
     check("ring", RING_RUN, RING_GOLDEN);
+}
+
+#[test]
+fn human_ring_run_outputs_match_their_golden_digests() {
+    check("human_ring", HUMAN_RING_RUN, HUMAN_RING_GOLDEN);
 }
