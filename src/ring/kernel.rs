@@ -26,7 +26,7 @@ use crate::metrics::ring::{LaneStats, LaneSummary, LoopDetectors, SampleClock, S
 use net_models::{Beacon, BeaconSlot, ChannelModel, LinkCounters};
 use sim_core::rand::RngExt as _;
 use sim_core::{FieldError, RngStreams, SimDuration, SimTime, VehicleId};
-use vehicles::powertrain::{bound_command, integrate_ballistic};
+use vehicles::powertrain::{bound_command, integrate_euler};
 use vehicles::{
     Acc, BuiltinController, ControlInputs, Controller, ControllerKind, EgoState, Eidm,
     EquilibriumGap, FirstOrderLag, RadarTarget, Role as ControllerRole, VehicleState,
@@ -943,7 +943,7 @@ impl RingSimulation {
                         _ => e.desired_acceleration_advised(&inputs, None),
                     };
                     let a = finite(i, a);
-                    let (x, v1, realised) = integrate_ballistic(ego.position, v, a, dt_s);
+                    let (x, v1, realised) = integrate_euler(ego.position, v, a, dt_s);
                     (x, v1, realised, a)
                 }
                 Driver::Builtin(c) => automated_step(

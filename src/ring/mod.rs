@@ -37,8 +37,10 @@
 //! - **EIDM motion**: SUMO's EIDM has no actuator lag. [`vehicles::Eidm`] already returns
 //!   the acceleration SUMO would realise in the step (its own bounds: speed in
 //!   `[v − b_emergency·dt, v + a·dt]`, ≥ 0, jerk limit); the ring applies it directly with
-//!   the ballistic update (`powertrain::integrate_ballistic`, speed never negative). ACC
-//!   and platoon vehicles go through docs/model.md, *Vehicle dynamics* (bounds on u, first-order lag, ballistic).
+//!   SUMO's default Euler position update, as SUMO's EIDM rings run
+//!   (`powertrain::integrate_euler`: `x' = x + dt·v'`, speed never negative). ACC and
+//!   platoon vehicles go through docs/model.md, *Vehicle dynamics* (bounds on u,
+//!   first-order lag, ballistic update, which Plexe's configurations select).
 //! - **Platoons are closed formations**: a lane change is refused if it would put the
 //!   vehicle between two members of one platoon (its new follower would be a platoon
 //!   member other than V0).

@@ -195,17 +195,17 @@ const HUMAN_RING_GOLDEN: &[(&str, usize, &str)] = &[
     (
         "runs.csv",
         480,
-        "1fd0014814ebade2c003b68dcb62621d2bf350db761b41cd14242e201b524af8",
+        "2da664cce7c100a6c3c25921459e5ad33cf7fab4beb697279199c9b20aaae9c6",
     ),
     (
         "trace.csv",
-        744084,
-        "0ac5aa2e8a81708cd1523e175b933b27ff634b83008056575e32aa429f428761",
+        744461,
+        "7d87ebb435f3a7a1f3e9fddb85816c585810c53fabff2a3b69155e6487bdba2e",
     ),
     (
         "volatility.csv",
-        728,
-        "76f4231021943cd570d5f8a178c5f3c0a4f59a63683c975603e296c2997e7009",
+        726,
+        "f153a9442d7eb39e50606446e673fb2c3b19f3e6f45a770a76f542c4b7eaad0d",
     ),
 ];
 

@@ -66,6 +66,49 @@ fn single_lane_leader_is_the_next_vehicle_ahead_across_the_wrap() {
     assert!(sim.time_s() >= 40.0 - 1e-9);
 }
 
+/// Each step's displacement of every vehicle, checked against the position update of its
+/// kind: human drivers as SUMO's EIDM rings move them (Euler, `dt·v'`), automated vehicles
+/// as Plexe's configurations do (ballistic, `dt·(v + v')/2`).
+fn displacements_follow(composition: Composition, euler: bool) {
+    let setup = RingSetup {
+        start: Start::Moving,
+        ..small(composition, 40.0)
+    };
+    let dt = setup.dt_s;
+    let mut sim = RingSimulation::new(&setup).unwrap();
+    // the step at t = 0, then one step per call
+    sim.run_until(0.0);
+    let ids: Vec<VehicleId> = (0..sim.vehicle_count())
+        .map(VehicleId::from_index)
+        .collect();
+    let mut moved = 0.0;
+    for k in 1..=150 {
+        let before: Vec<(f64, f64)> = ids
+            .iter()
+            .map(|&i| (sim.position(i), sim.speed(i)))
+            .collect();
+        sim.run_until(k as f64 * dt);
+        for (&i, &(x, v)) in ids.iter().zip(&before) {
+            let (x1, v1) = (sim.position(i), sim.speed(i));
+            let dx = (x1 - x).rem_euclid(setup.length_m);
+            let expected = if euler { dt * v1 } else { dt * (v + v1) / 2.0 };
+            assert!(
+                (dx - expected).abs() < 1e-9,
+                "step {k}, {i:?}: moved {dx}, expected {expected}"
+            );
+            moved += (v1 - v).abs();
+        }
+    }
+    // the speeds did change, so the two updates differ
+    assert!(moved > 1.0, "speeds hardly changed ({moved})");
+}
+
+#[test]
+fn human_drivers_move_as_sumo_s_eidm_does_and_automated_vehicles_ballistically() {
+    displacements_follow(Composition::Eidm, true);
+    displacements_follow(Composition::Acc, false);
+}
+
 /// The lane changes counted so far are the lane switches a step-by-step watcher sees
 /// (at most one per vehicle and step), left plus right, and what the outcome reports.
 #[test]

@@ -108,6 +108,12 @@
 //!   lane ahead): `v0` is constant per vehicle; [`Eidm::set_desired_speed`] changes it at
 //!   once. No `startupDelay` (SUMO's default is 0). The vehicle type's `maxSpeed` does not
 //!   cap the next speed.
+//! - **No hold at rest until the next action point.** A SUMO driver that has stood for
+//!   longer than the start-up wait threshold (2 s by default) is held at 0 until its next
+//!   action point and then starts with the drive-off profile (`finalizeSpeed`,
+//!   `applyStartupDelay` with the time to the next action point); here it starts at the
+//!   first step its dead-reckoned gap opens (about 0.26 m/s faster for a second, measured
+//!   against SUMO 1.28 behind a scripted leader). Only drive-offs after such stops differ.
 //! - **Guards added**: the dead-reckoned gap is floored at 0.001 m (SUMO could divide by a
 //!   non-positive value); a non-positive or non-finite `dt` yields 0 without changing state.
 //! - **Random numbers**: standard normal variates by the Ziggurat method

@@ -147,6 +147,16 @@ pub fn integrate_ballistic(position: f64, speed: f64, accel: f64, dt: f64) -> (f
     (next_position, next_speed, (next_speed - speed) / dt)
 }
 
+/// SUMO's default (Euler) update, `x' = x + dt·v'`: returns `(x', v', realised a)`.
+pub fn integrate_euler(position: f64, speed: f64, accel: f64, dt: f64) -> (f64, f64, f64) {
+    let next_speed = (speed + dt * accel).max(0.0);
+    (
+        position + dt * next_speed,
+        next_speed,
+        (next_speed - speed) / dt,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
