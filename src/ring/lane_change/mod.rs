@@ -21,8 +21,8 @@
 //! deciding one would be a platoon member other than its head is not offered (platoons
 //! are closed formations).
 //!
-//! [`mobil`] is MOBIL (Kesting, Treiber, Helbing 2007) in its asymmetric form, the
-//! default; [`LaneChangeSpec`] picks the model of a run.
+//! [`lc2013`] is SUMO's LC2013, the default; [`mobil`] is MOBIL (Kesting, Treiber, Helbing
+//! 2007) in its asymmetric form; [`LaneChangeSpec`] picks the model of a run.
 
 pub mod lc2013;
 pub mod mobil;
