@@ -195,17 +195,17 @@ const HUMAN_RING_GOLDEN: &[(&str, usize, &str)] = &[
     (
         "runs.csv",
         480,
-        "2da664cce7c100a6c3c25921459e5ad33cf7fab4beb697279199c9b20aaae9c6",
+        "ad83ca707f05eff2526165cf861bda063ecddeb7b9e4b736dd326f1611ed1896",
     ),
     (
         "trace.csv",
-        744461,
-        "7d87ebb435f3a7a1f3e9fddb85816c585810c53fabff2a3b69155e6487bdba2e",
+        746190,
+        "c63df702e1e41996c8e7255ddd7e3ec435bbddaa48ca923a8f87d8b44604c44b",
     ),
     (
         "volatility.csv",
-        726,
-        "f153a9442d7eb39e50606446e673fb2c3b19f3e6f45a770a76f542c4b7eaad0d",
+        730,
+        "eb16bd13bc93a0c3ecd807b2916633945d98e93bd218039b3bf27e24c10e787d",
     ),
 ];
 

@@ -68,9 +68,10 @@
 //! 7. **Bounds** (SUMO `finalizeSpeed`): the speed after the step lies in
 //!    `[v − b_emergency·dt, v + a·dt]` (and `≥ 0`); braking beyond `b` only when needed.
 //! 8. **Driving error** (SUMO `patchSpeedBeforeLCEIDM`): `σ_error·w_error·I·(2.75²·κ² + 1)`
-//!    is added, with intensity `I = min(a, max(v_max − a/2, 0))` (`v_max`: the bounded next
-//!    speed, SUMO's mix of units) and criticality `κ = clamp(s*_AP/s_AP − 0.5, −0.4, 0)`:
-//!    more error on a free road.
+//!    is added, with intensity `I = min(a, 1.5 m/s², max(v_max − a/2, 0))` (`v_max`: the
+//!    bounded next speed, SUMO's mix of units; the 1.5 m/s² bound since SUMO's pull request
+//!    15066, 2024) and criticality `κ = clamp(s*_AP/s_AP − 0.5, −0.4, 0)`: more error on a
+//!    free road.
 //! 9. **Jerk limit** (SUMO `finalizeSpeed`): above 1 m/s and after the drive-off phase, an
 //!    increase of acceleration is limited to `jerk_max·dt` per step (`2·jerk_max·dt` while
 //!    still braking); when braking, only the part of a deceleration that comes from the
@@ -173,6 +174,12 @@ const LEADER_LOOKUP_MARGIN: f64 = 25.0;
 const ESTIMATION_INNOVATION_SD: f64 = 0.5;
 /// Criticality weight of the driving error (SUMO literal 2.75).
 const CRITICALITY_WEIGHT: f64 = 2.75;
+/// Upper bound of the driving error's intensity [m/s²] (SUMO `patchSpeedBeforeLCEIDM`,
+/// added by SUMO's pull request 15066, "Add upper boundary to drivererror-intensity in
+/// EIDM", 2024, in SUMO 1.28). Statistics of SUMO 1.28 runs confirm it: a lone driver's
+/// speed fluctuates 1.73 times less than without it at `accel` 2.6 (2.6/1.5), and exactly
+/// as much at `accel` 1.2, where it does not bind.
+const DRIVING_ERROR_INTENSITY_MAX: f64 = 1.5;
 /// A radar gap further than this from the prediction means a new target [m].
 const TARGET_SWITCH_TOLERANCE: f64 = 1.0;
 /// How far [`EidmParams::iidm_lower_bound`] stays below the bound it derives [m/s²]: far
@@ -910,7 +917,10 @@ impl Eidm {
         // driving error, stronger when the stored situation is uncritical
         let s = self.stored;
         let s_star = p.desired_gap(s.speed, s.leader_speed);
-        let intensity = p.accel.min((v_max - 0.5 * p.accel).max(0.0));
+        let intensity = p
+            .accel
+            .min(DRIVING_ERROR_INTENSITY_MAX)
+            .min((v_max - 0.5 * p.accel).max(0.0));
         let criticality = (s_star / s.gap - 0.5).clamp(-0.4, 0.0);
         let driving_error = p.sigma_error
             * self.w_error
@@ -1096,6 +1106,60 @@ mod tests {
         let beyond = |k: f64| xs.iter().filter(|x| x.abs() > k).count() as f64 / n as f64;
         assert!((beyond(2.0) - 0.0455).abs() < 0.002, "{}", beyond(2.0));
         assert!((beyond(3.0) - 0.0027).abs() < 0.0005, "{}", beyond(3.0));
+    }
+
+    /// The standard deviation of a lone driver's speed over 3600 s at dt 0.1 s after 100 s,
+    /// the mean over `seeds` drivers.
+    fn free_road_speed_sd(params: EidmParams, desired: f64, seeds: u64) -> f64 {
+        let dt = 0.1;
+        let mut total = 0.0;
+        for seed in 0..seeds {
+            let mut eidm = Eidm::new(params, desired, seed).unwrap();
+            let (mut v, mut a, mut t) = (desired, 0.0, 0.0);
+            let (mut n, mut sum, mut sum_sq) = (0.0, 0.0, 0.0);
+            for k in 0..37_000 {
+                let inputs = ControlInputs {
+                    time_s: t,
+                    dt_s: dt,
+                    ego: EgoState {
+                        speed: v,
+                        acceleration: a,
+                        ..EgoState::default()
+                    },
+                    radar: None,
+                    predecessor: None,
+                    leader: None,
+                    follower: None,
+                };
+                let u = eidm.desired_acceleration(&inputs);
+                let v1 = (v + u * dt).max(0.0);
+                a = (v1 - v) / dt;
+                v = v1;
+                t += dt;
+                if k >= 1000 {
+                    n += 1.0;
+                    sum += v;
+                    sum_sq += v * v;
+                }
+            }
+            total += (sum_sq / n - (sum / n) * (sum / n)).sqrt();
+        }
+        total / seeds as f64
+    }
+
+    #[test]
+    fn a_lone_driver_s_speed_fluctuates_as_in_sumo() {
+        // SUMO 1.28, one EIDM driver alone at 30 m/s with its default errors, dt 0.1 s, the
+        // speed's standard deviation over 3600 s: 0.305 m/s (80 seeds; 0.010 from seed to
+        // seed), 0.402 m/s with accel 1.2 (where the intensity bound does not bind)
+        let sd = free_road_speed_sd(EidmParams::default(), 30.0, 8);
+        assert!((sd - 0.305).abs() < 0.03, "{sd} against SUMO's 0.305");
+        let gentle = EidmParams {
+            accel: 1.2,
+            ..EidmParams::default()
+        };
+        let sd = free_road_speed_sd(gentle, 30.0, 8);
+        assert!((sd - 0.402).abs() < 0.04, "{sd} against SUMO's 0.402");
     }
 
     #[test]
