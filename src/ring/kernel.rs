@@ -897,9 +897,7 @@ impl RingSimulation {
             &mut self.just_wrapped[..n],
         );
         let (left_gaps, left_speeds) = (&self.left_gap[..], &self.left_speed[..]);
-        // the lane-change model's speed cap applies to human drivers (automated vehicles
-        // never take it: SUMO's CC model computes its speed without the lane-change
-        // model's speed advice, `MSCFModel_CC::finalizeSpeed` not calling `patchSpeed`)
+        // the lane-change model's speed cap applies (an upper bound on every command)
         let capping = self.speed_caps && self.lane_change.is_some();
         for i in 0..n {
             let g = gaps[i];
@@ -915,6 +913,10 @@ impl RingSimulation {
                 command: commands[i],
                 length: lengths[i],
             };
+            let cap = match &self.lane_change {
+                Some(model) if capping => model.speed_cap(VehicleId::from_index(i)),
+                _ => None,
+            };
             let (odo, speed, accel, command) = match &mut drivers[i] {
                 Driver::Human(e) => {
                     let inputs = ControlInputs {
@@ -927,10 +929,7 @@ impl RingSimulation {
                         follower: None,
                     };
                     let a = match &self.lane_change {
-                        Some(model) if capping => e.desired_acceleration_capped(
-                            &inputs,
-                            model.speed_cap(VehicleId::from_index(i)),
-                        ),
+                        Some(_) if capping => e.desired_acceleration_capped(&inputs, cap),
                         Some(model) if self.no_passing_right => {
                             let advice = model.advice(
                                 v,
@@ -954,7 +953,7 @@ impl RingSimulation {
                     (time_s, dt_s, max_accel),
                     ego,
                     radar,
-                    |raw| finite(i, raw),
+                    |raw| capped(finite(i, raw), cap, v, dt_s),
                 ),
                 Driver::Automated(c) => automated_step(
                     &mut **c,
@@ -963,7 +962,7 @@ impl RingSimulation {
                     (time_s, dt_s, max_accel),
                     ego,
                     radar,
-                    |raw| finite(i, raw),
+                    |raw| capped(finite(i, raw), cap, v, dt_s),
                 ),
             };
             let old = pos[i];
@@ -1448,6 +1447,12 @@ fn ring_distance(d: f64, l: f64) -> f64 {
     } else {
         d.rem_euclid(l)
     }
+}
+
+/// An automated command `u` [m/s²] bounded so that the speed `v` [m/s] reaches at most
+/// `cap` [m/s] after a step of `dt_s` \[s\] (`None`: `u`).
+fn capped(u: f64, cap: Option<f64>, v: f64, dt_s: f64) -> f64 {
+    cap.map_or(u, |c| u.min((c - v) / dt_s))
 }
 
 /// One step of an automated vehicle: its law on the start-of-step inputs (beacons from

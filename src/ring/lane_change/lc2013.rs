@@ -41,9 +41,7 @@
 //!   `max(v − b·Δt, v_N − 10 km/h)`; `canOvertakeRight`), raised to `v_N` while
 //!   `P_L < 0.2`; the cap also caps `v_cur` in the left comparison. If the follow
 //!   speed at the gap `g_N − 8·ΔV` is below the cap, `P_L` grows by `Δt·ΔV/max(v_max, 10)`
-//!   (the overtaking impulse). The cap is not applied while the vehicle wants right, and
-//!   only human drivers slow down for it (the kernel: Plexe's CC model in SUMO ignores a
-//!   lane-change model's speed advice).
+//!   (the overtaking impulse). The cap is not applied while the vehicle wants right.
 //! - **Safety**: the gap to the new leader must be at least the vehicle's own secure gap
 //!   and the gap of the new follower at least that follower's
 //!   ([`CarFollowing::secure_gap`](super::CarFollowing::secure_gap): [`eidm_secure_gap`] for humans, Plexe's

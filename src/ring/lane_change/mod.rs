@@ -232,8 +232,8 @@ pub trait LaneChangeModel {
 
     /// The highest speed [m/s] `vehicle` may reach in the coming step, as decided at its
     /// latest evaluation (`None`: no limit). Human drivers reach it jerk-limited
-    /// ([`vehicles::Eidm::desired_acceleration_capped`]); automated vehicles ignore it, as
-    /// Plexe's CC model in SUMO ignores a lane-change model's speed advice. Default none.
+    /// ([`vehicles::Eidm::desired_acceleration_capped`]), automated vehicles take it as an
+    /// upper bound on their command. Default none.
     fn speed_cap(&self, _vehicle: VehicleId) -> Option<f64> {
         None
     }
