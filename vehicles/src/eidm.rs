@@ -1108,6 +1108,24 @@ mod tests {
         assert!((beyond(3.0) - 0.0027).abs() < 0.0005, "{}", beyond(3.0));
     }
 
+    /// The inputs of a driver alone on the road at `time_s` with speed `v` and realised
+    /// acceleration `a`.
+    fn free_road_inputs(time_s: f64, dt_s: f64, v: f64, a: f64) -> ControlInputs<'static> {
+        ControlInputs {
+            time_s,
+            dt_s,
+            ego: EgoState {
+                speed: v,
+                acceleration: a,
+                ..EgoState::default()
+            },
+            radar: None,
+            predecessor: None,
+            leader: None,
+            follower: None,
+        }
+    }
+
     /// The standard deviation of a lone driver's speed over 3600 s at dt 0.1 s after 100 s,
     /// the mean over `seeds` drivers.
     fn free_road_speed_sd(params: EidmParams, desired: f64, seeds: u64) -> f64 {
@@ -1118,20 +1136,7 @@ mod tests {
             let (mut v, mut a, mut t) = (desired, 0.0, 0.0);
             let (mut n, mut sum, mut sum_sq) = (0.0, 0.0, 0.0);
             for k in 0..37_000 {
-                let inputs = ControlInputs {
-                    time_s: t,
-                    dt_s: dt,
-                    ego: EgoState {
-                        speed: v,
-                        acceleration: a,
-                        ..EgoState::default()
-                    },
-                    radar: None,
-                    predecessor: None,
-                    leader: None,
-                    follower: None,
-                };
-                let u = eidm.desired_acceleration(&inputs);
+                let u = eidm.desired_acceleration(&free_road_inputs(t, dt, v, a));
                 let v1 = (v + u * dt).max(0.0);
                 a = (v1 - v) / dt;
                 v = v1;
@@ -1467,19 +1472,7 @@ mod tests {
     #[test]
     fn slower_left_leader_advice_caps_speed_without_hard_braking() {
         let driver = || Eidm::new(EidmParams::default(), 130.0 / 3.6, 7).unwrap();
-        let inputs = |t: f64, v: f64, a: f64| ControlInputs {
-            time_s: t,
-            dt_s: 0.1,
-            ego: EgoState {
-                speed: v,
-                acceleration: a,
-                ..EgoState::default()
-            },
-            radar: None,
-            predecessor: None,
-            leader: None,
-            follower: None,
-        };
+        let inputs = |t: f64, v: f64, a: f64| free_road_inputs(t, 0.1, v, a);
         // no advice: identical to the plain controller, step by step
         let (mut plain, mut advised) = (driver(), driver());
         let (mut v, mut a) = (30.0, 0.0);
@@ -1524,19 +1517,7 @@ mod tests {
         let cap = 25.0;
         let (mut v, mut a) = (30.0, 0.0);
         for k in 0..200 {
-            let inputs = ControlInputs {
-                time_s: f64::from(k) * dt,
-                dt_s: dt,
-                ego: EgoState {
-                    speed: v,
-                    acceleration: a,
-                    ..EgoState::default()
-                },
-                radar: None,
-                predecessor: None,
-                leader: None,
-                follower: None,
-            };
+            let inputs = free_road_inputs(f64::from(k) * dt, dt, v, a);
             let u = d.desired_acceleration_capped(&inputs, Some(cap));
             // braking for the cap grows by at most jerk_max·dt per step, never beyond b
             assert!(
