@@ -1264,8 +1264,8 @@ impl RingSimulation {
         let ord = &self.lanes[to];
         let m = ord.len();
         if m > 1 {
-            let f = ord[(at + 1) % m] as usize;
-            let b = ord[(at + m - 1) % m] as usize;
+            let f = ord[next_index(at, m)] as usize;
+            let b = ord[previous_index(at, m)] as usize;
             let ahead = self.ring_gap(i, f);
             let behind = self.ring_gap(b, i);
             let st = &mut self.lane_changes;
