@@ -22,6 +22,9 @@ pub use beacons::Beacons;
 pub use observer::{Finish, Observer, StepView, Tick};
 
 use net_models::Beacon;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
 use sim_core::{EventQueue, Phase, SimTime, VehicleId};
 
 /// The largest control and integration step either kernel accepts \[s\] (`dt_s` of a
@@ -132,21 +135,32 @@ impl ControllerFailure {
 }
 
 /// What a kernel has scheduled: an [`EventQueue`] for the events that come and go
-/// (beacons, deliveries, the kernel's own), and one slot each for the two events that
-/// recur once per step, [`Event::Sample`] and [`Event::ControlTick`].
+/// (deliveries, the kernel's own), a binary heap of beacon sends, and one slot each for
+/// the two events that recur once per step, [`Event::Sample`] and [`Event::ControlTick`].
 ///
-/// The slots keep the per-step events out of the heap (two heap operations per step
-/// saved) without changing the order anything runs in: each of the two is the only event
-/// of its phase at any instant (a kernel keeps at most one of each pending), so
-/// "(time, phase, insertion sequence)" never has to fall back on the sequence to place
-/// it, and comparing (time, phase) with the queue's head gives the order the queue
-/// itself would have given.
+/// None of this changes the order anything runs in. Each of the two per-step events is
+/// the only event of its phase at any instant (a kernel keeps at most one of each
+/// pending), and every [`Event::BeaconSend`] is in the send heap, the only place that
+/// holds its phase: so "(time, phase, insertion sequence)" never has to compare
+/// sequences across the three places, and comparing (time, phase) of their heads gives
+/// the order one queue would have given. Among themselves the sends pop by (time,
+/// insertion order), as in the queue. The sends are the bulk of a ring's events (every
+/// platoon member, every beacon interval) and never need cancelling, so a plain
+/// [`BinaryHeap`] holds them, far cheaper per push and pop than the indexed heap the
+/// queue needs for cancellation.
 pub struct Agenda<K> {
     queue: EventQueue<Event<K>>,
+    /// Pending [`Event::BeaconSend`]s as (time, insertion sequence, sender), earliest
+    /// first.
+    sends: BinaryHeap<Reverse<(SimTime, u64, VehicleId)>>,
+    /// The insertion sequence of the next beacon send.
+    next_send: u64,
     /// When the next [`Event::Sample`] is due, if one is scheduled.
     sample: Option<SimTime>,
     /// When the next [`Event::ControlTick`] is due, if one is scheduled.
     tick: Option<SimTime>,
+    /// The time of the latest event popped.
+    now: SimTime,
 }
 
 impl<K> Agenda<K> {
@@ -154,8 +168,11 @@ impl<K> Agenda<K> {
     pub fn with_capacity(n: usize) -> Self {
         Self {
             queue: EventQueue::with_capacity(n),
+            sends: BinaryHeap::with_capacity(n),
+            next_send: 0,
             sample: None,
             tick: None,
+            now: SimTime::ZERO,
         }
     }
 
@@ -173,6 +190,14 @@ impl<K> Agenda<K> {
                 debug_assert!(self.tick.is_none(), "two control ticks pending");
                 self.tick = Some(time);
             }
+            Event::BeaconSend(sender) => {
+                if time < self.now {
+                    debug_assert!(false, "kernel scheduled a beacon send into the past");
+                    return;
+                }
+                self.sends.push(Reverse((time, self.next_send, sender)));
+                self.next_send += 1;
+            }
             other => {
                 let phase = other.phase();
                 if let Err(e) = self.queue.schedule(time, phase, other) {
@@ -182,36 +207,42 @@ impl<K> Agenda<K> {
         }
     }
 
-    /// Removes and returns the next event due at or before `horizon`, in
-    /// (time, phase, insertion sequence) order.
+    /// The next event if it is due at or before `horizon`, removed from the agenda.
     #[inline]
     pub fn pop_at_or_before(&mut self, horizon: SimTime) -> Option<(SimTime, Event<K>)> {
-        // the earlier of the two per-step slots (a sample runs before a tick at one instant)
+        // the earliest (time, phase) of the four heads; no two share a phase
         let stepped = match (self.sample, self.tick) {
             (Some(s), Some(t)) if t < s => Some((t, phase::CONTROL_TICK)),
             (Some(s), _) => Some((s, phase::SAMPLE)),
             (None, Some(t)) => Some((t, phase::CONTROL_TICK)),
             (None, None) => None,
         };
+        let send = self
+            .sends
+            .peek()
+            .map(|&Reverse((time, _, _))| (time, phase::BEACON_SEND));
         let queued = self.queue.peek().map(|(time, phase, _)| (time, phase));
-        match (stepped, queued) {
-            (Some(st), q) if q.is_none_or(|q| st < q) => {
-                if st.0 > horizon {
-                    return None;
-                }
-                if st.1 == phase::SAMPLE {
-                    self.sample = None;
-                    Some((st.0, Event::Sample))
-                } else {
-                    self.tick = None;
-                    Some((st.0, Event::ControlTick))
-                }
-            }
-            _ => self
-                .queue
-                .pop_at_or_before(horizon)
-                .map(|item| (item.time, item.event)),
+        let next = [stepped, send, queued].into_iter().flatten().min()?;
+        if next.0 > horizon {
+            return None;
         }
+        self.now = next.0;
+        let event = match next.1 {
+            p if Some(next) == stepped && p == phase::SAMPLE => {
+                self.sample = None;
+                Event::Sample
+            }
+            p if Some(next) == stepped && p == phase::CONTROL_TICK => {
+                self.tick = None;
+                Event::ControlTick
+            }
+            _ if Some(next) == send => {
+                let Reverse((_, _, sender)) = self.sends.pop()?;
+                Event::BeaconSend(sender)
+            }
+            _ => self.queue.pop()?.event,
+        };
+        Some((next.0, event))
     }
 }
 
