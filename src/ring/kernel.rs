@@ -264,6 +264,11 @@ pub struct RingSimulation {
     lane_change_sweep: bool,
     /// The model caps speeds ([`LaneChangeModel::speed_cap`]).
     speed_caps: bool,
+    /// Every vehicle's speed cap as of its latest evaluation (the model's
+    /// [`LaneChangeModel::speed_cap`], read once per evaluation instead of once per
+    /// step: a cap only changes when its vehicle is evaluated); all `None` unless
+    /// [`Self::speed_caps`].
+    caps: Vec<Option<f64>>,
     /// The model evaluates each vehicle at its own phase ([`Schedule::Periodic`]).
     lane_change_periodic: bool,
     /// Scratch: the order of a sweep.
@@ -458,6 +463,7 @@ impl RingSimulation {
             left_speed: vec![0.0; n],
             no_passing_right: lane_change.advises() && setup.lanes > 1 && has_human,
             speed_caps: lane_change.caps_speed() && setup.lanes > 1,
+            caps: vec![None; n],
             lane_change: Some(lane_change),
             lane_change_steps: lane_change_period.or(sweep_period).unwrap_or(1),
             lane_change_sweep: sweep_period.is_some(),
@@ -899,6 +905,7 @@ impl RingSimulation {
         let (left_gaps, left_speeds) = (&self.left_gap[..], &self.left_speed[..]);
         // the lane-change model's speed cap applies (an upper bound on every command)
         let capping = self.speed_caps && self.lane_change.is_some();
+        let caps = &self.caps[..n];
         for i in 0..n {
             let g = gaps[i];
             let radar = (g <= range).then_some(RadarTarget {
@@ -913,10 +920,7 @@ impl RingSimulation {
                 command: commands[i],
                 length: lengths[i],
             };
-            let cap = match &self.lane_change {
-                Some(model) if capping => model.speed_cap(VehicleId::from_index(i)),
-                _ => None,
-            };
+            let cap = if capping { caps[i] } else { None };
             let (odo, speed, accel, command) = match &mut drivers[i] {
                 Driver::Human(e) => {
                     let inputs = ControlInputs {
@@ -1184,13 +1188,18 @@ impl RingSimulation {
         } else {
             (None, None)
         };
-        // the lane a side leads to and its insertion index, if the side may be entered
-        let left_at = (q + 1 < self.setup.lanes)
-            .then(|| self.target_lane(i, q + 1, me.pos))
-            .flatten();
-        let right_at = q
-            .checked_sub(1)
-            .and_then(|t| self.target_lane(i, t, me.pos));
+        // each side that may be entered, and the vehicle's insertion index in its lane
+        // (built in place: a side is large, and a step makes many)
+        let (mut left_at, mut right_at) = (0, 0);
+        let left = if q + 1 < self.setup.lanes {
+            self.target_lane(i, q + 1, me.pos, &mut left_at)
+        } else {
+            None
+        };
+        let right = match q.checked_sub(1) {
+            Some(t) => self.target_lane(i, t, me.pos, &mut right_at),
+            None => None,
+        };
         let situation = Situation {
             time_s: now.as_secs_f64(),
             vehicle: VehicleId::from_index(i),
@@ -1205,36 +1214,39 @@ impl RingSimulation {
             dt_s: self.setup.dt_s,
             leader,
             follower,
-            left: left_at.map(|(side, _)| side),
-            right: right_at.map(|(side, _)| side),
+            left,
+            right,
             follow: &*self,
         };
         let decision = model.decide(&situation);
+        if self.speed_caps {
+            self.caps[i] = model.speed_cap(VehicleId::from_index(i));
+        }
         self.lane_change = Some(model);
         let side = match decision {
             Decision::Stay => None,
-            Decision::Change(Direction::Left) => left_at,
-            Decision::Change(Direction::Right) => right_at,
+            Decision::Change(Direction::Left) => left.map(|t| (t.lane, left_at)),
+            Decision::Change(Direction::Right) => right.map(|t| (t.lane, right_at)),
         };
         if let Some((t, k)) = side {
-            self.change_lane(i, q, rank, t.lane, k);
+            self.change_lane(i, q, rank, t, k);
         }
     }
 
-    /// Lane `t` as vehicle `i` at position `p` would enter it, with its insertion index
-    /// there; `None` if entering would cut into a platoon.
+    /// Lane `t` as vehicle `i` at position `p` would enter it (its insertion index there
+    /// into `at`); `None` if entering would cut into a platoon.
     #[inline]
-    fn target_lane(&mut self, i: usize, t: usize, p: f64) -> Option<(TargetLane, usize)> {
+    fn target_lane(&mut self, i: usize, t: usize, p: f64, at: &mut usize) -> Option<TargetLane> {
         let k = self.insertion_index(t, p);
+        *at = k;
         let tord = &self.lanes[t];
         let tm = tord.len();
         if tm == 0 {
-            let empty = TargetLane {
+            return Some(TargetLane {
                 lane: t,
                 leader: None,
                 follower: None,
-            };
-            return Some((empty, k));
+            });
         }
         // k in 0..=tm: the leader is at k (wrapping to the front), the follower at k − 1
         let f = tord[if k == tm { 0 } else { k }] as usize;
@@ -1242,12 +1254,11 @@ impl RingSimulation {
         if matches!(self.rows[b].platoon, Some((_, idx)) if idx > 0) {
             return None; // never cut into a platoon
         }
-        let side = TargetLane {
+        Some(TargetLane {
             lane: t,
             leader: Some(self.neighbour(i, f, f)),
             follower: Some(self.neighbour(b, i, b)),
-        };
-        Some((side, k))
+        })
     }
 
     fn change_lane(&mut self, i: usize, from: usize, rank: usize, to: usize, at: usize) {
