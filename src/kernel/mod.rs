@@ -21,10 +21,10 @@ mod observer;
 pub use beacons::Beacons;
 pub use observer::{Finish, Observer, StepView, Tick};
 
-use net_models::Beacon;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+use net_models::Beacon;
 use sim_core::{EventQueue, Phase, SimTime, VehicleId};
 
 /// The largest control and integration step either kernel accepts \[s\] (`dt_s` of a
@@ -227,16 +227,17 @@ impl<K> Agenda<K> {
             return None;
         }
         self.now = next.0;
+        // each phase lives in one place only: the phase names where the event is
         let event = match next.1 {
-            p if Some(next) == stepped && p == phase::SAMPLE => {
+            phase::SAMPLE => {
                 self.sample = None;
                 Event::Sample
             }
-            p if Some(next) == stepped && p == phase::CONTROL_TICK => {
+            phase::CONTROL_TICK => {
                 self.tick = None;
                 Event::ControlTick
             }
-            _ if Some(next) == send => {
+            phase::BEACON_SEND => {
                 let Reverse((_, _, sender)) = self.sends.pop()?;
                 Event::BeaconSend(sender)
             }
